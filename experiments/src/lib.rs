@@ -1,0 +1,1 @@
+//! geokeep-experiments

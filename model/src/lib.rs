@@ -1,0 +1,9 @@
+//! # geokeep-model
+//!
+//! The physics of geokeep: constants, frames and time, analytic ephemerides, perturbation
+//! models, the spacecraft and its thruster geometry (paper eq. 2–4), the nonlinear truth
+//! dynamics (eq. 1a–1d) with the inner-loop attitude controller and disturbance observer
+//! (§III-A), and the integrator that honours thruster switch times.
+
+pub mod constants;
+pub mod rotation;

@@ -1,0 +1,85 @@
+//! Principal rotations and small vector helpers (DESIGN §2: passive, frame-to-frame DCMs).
+//!
+//! `C1(a) = [[1,0,0],[0,c,s],[0,-s,c]]` and so on; `v_b = C_ba v_a`.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Principal rotation about axis 1 (passive): `C1(a)`.
+pub fn c1(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
+}
+
+/// Principal rotation about axis 2 (passive): `C2(a)`.
+pub fn c2(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
+}
+
+/// Principal rotation about axis 3 (passive): `C3(a)`.
+pub fn c3(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Cross-product matrix `v^×`, so that `v^× u = v × u`.
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// The inverse of [`skew`] applied to the antisymmetric projection `P_a(U) = ½(U − Uᵀ)`:
+/// returns `P_a(U)^∨`.
+pub fn vee_antisym(u: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        0.5 * (u[(2, 1)] - u[(1, 2)]),
+        0.5 * (u[(0, 2)] - u[(2, 0)]),
+        0.5 * (u[(1, 0)] - u[(0, 1)]),
+    )
+}
+
+/// The 3-2-1 Euler angles of a DCM `C = C1(a1) C2(a2) C3(a3)` (rotate about axis 3, then 2,
+/// then 1; paper §III-B), returned in body-axis order `[a1, a2, a3]` so that element `i` is the
+/// rotation about axis `i`. For small angles `C ≈ I − [a1, a2, a3]^×`.
+pub fn small_angles_321(c: &Matrix3<f64>) -> Vector3<f64> {
+    // C = C1(x) C2(y) C3(z):
+    // C[0][2] = -sin y, C[1][2] = sin x cos y, C[2][2] = cos x cos y,
+    // C[0][1] = cos y sin z, C[0][0] = cos y cos z.
+    let y = (-c[(0, 2)]).clamp(-1.0, 1.0).asin();
+    let x = c[(1, 2)].atan2(c[(2, 2)]);
+    let z = c[(0, 1)].atan2(c[(0, 0)]);
+    Vector3::new(x, y, z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn principal_rotations_are_passive() {
+        // Rotating the frame by +90° about 3 makes the old x axis appear at −y.
+        let v = c3(std::f64::consts::FRAC_PI_2) * Vector3::x();
+        assert!((v - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
+        let v = c1(std::f64::consts::FRAC_PI_2) * Vector3::y();
+        assert!((v - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-15);
+        let v = c2(std::f64::consts::FRAC_PI_2) * Vector3::z();
+        assert!((v - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn small_angles_round_trip() {
+        let (x, y, z) = (0.01, -0.02, 0.03);
+        let c = c1(x) * c2(y) * c3(z);
+        let a = small_angles_321(&c);
+        assert!((a - Vector3::new(x, y, z)).norm() < 1e-14);
+        // and small rotations linearise to I − δθ^×
+        let e = Vector3::new(1e-6, 2e-6, -3e-6);
+        let c = c1(e.x) * c2(e.y) * c3(e.z);
+        assert!((c - (Matrix3::identity() - skew(&e))).norm() < 1e-11);
+    }
+
+    #[test]
+    fn vee_inverts_skew() {
+        let v = Vector3::new(0.3, -1.2, 2.0);
+        assert!((vee_antisym(&skew(&v)) - v).norm() < 1e-15);
+    }
+}
