@@ -7,3 +7,5 @@
 
 pub mod constants;
 pub mod rotation;
+pub mod time;
+pub mod precession;
