@@ -25,9 +25,9 @@ use crate::time::tt_centuries_j2000;
 /// since J2000.0.
 pub fn precession_angles(t_tt_centuries: f64) -> (f64, f64, f64) {
     let t = t_tt_centuries;
-    let zeta = ((0.017_998 * t + 0.301_88) * t + 2306.218_1) * t * ARCSEC;
-    let z = ((0.018_203 * t + 1.094_68) * t + 2306.218_1) * t * ARCSEC;
-    let theta = ((-0.041_833 * t - 0.426_65) * t + 2004.310_9) * t * ARCSEC;
+    let zeta = ((0.017_998 * t + 0.301_88) * t + 2_306.218_1) * t * ARCSEC;
+    let z = ((0.018_203 * t + 1.094_68) * t + 2_306.218_1) * t * ARCSEC;
+    let theta = ((-0.041_833 * t - 0.426_65) * t + 2_004.310_9) * t * ARCSEC;
     (zeta, z, theta)
 }
 
@@ -98,7 +98,7 @@ mod tests {
         );
         let e = c1(mean_obliquity(1.0)) * x;
         let lon = e.y.atan2(e.x) / ARCSEC;
-        assert!((lon - 5030.207_7).abs() < 0.05, "{lon}″");
+        assert!((lon - 5_030.207_7).abs() < 0.05, "{lon}″");
     }
 
     #[test]
