@@ -9,3 +9,4 @@ pub mod constants;
 pub mod rotation;
 pub mod time;
 pub mod precession;
+pub mod ephemeris;
