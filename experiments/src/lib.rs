@@ -1,1 +1,8 @@
-//! geokeep-experiments
+//! # geokeep-experiments
+//!
+//! Scenarios and configuration, the closed-loop simulator, metrics, experiment grids, results
+//! and reports.
+
+pub mod config;
+pub mod propagate;
+pub mod scenario;

@@ -5,8 +5,13 @@
 //! dynamics (eq. 1a–1d) with the inner-loop attitude controller and disturbance observer
 //! (§III-A), and the integrator that honours thruster switch times.
 
+pub mod attitude;
 pub mod constants;
-pub mod rotation;
-pub mod time;
-pub mod precession;
 pub mod ephemeris;
+pub mod error;
+pub mod forces;
+pub mod precession;
+pub mod rotation;
+pub mod spacecraft;
+pub mod time;
+pub mod truth;

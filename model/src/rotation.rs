@@ -74,7 +74,7 @@ mod tests {
         // and small rotations linearise to I − δθ^×
         let e = Vector3::new(1e-6, 2e-6, -3e-6);
         let c = c1(e.x) * c2(e.y) * c3(e.z);
-        assert!((c - (Matrix3::identity() - skew(&e))).norm() < 1e-11);
+        assert!((c - (Matrix3::identity() - skew(&e))).norm() < 1e-10); // second order: |e|² ≈ 1e-11
     }
 
     #[test]

@@ -1,0 +1,238 @@
+//! The configuration of a geokeep scenario: TOML, `deny_unknown_fields`, `Default` = the paper,
+//! one [`Config::validate`] step that turns raw input into checked parameters.
+//!
+//! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
+//! the base (default `paper`), and every other key overrides the base value.
+
+use geokeep_model::attitude::AttitudeLoopConfig;
+use geokeep_model::error::{require_finite, ConfigError};
+use geokeep_model::forces::PerturbationConfig;
+use geokeep_model::spacecraft::SpacecraftConfig;
+use geokeep_model::time::parse_utc;
+use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Names of the built-in scenarios.
+pub const SCENARIOS: [&str; 2] = ["paper", "realistic"];
+
+/// Scenario identity, epoch and station.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioConfig {
+    /// Name of the built-in base scenario (`paper` or `realistic`).
+    pub name: String,
+    /// Epoch in UTC, ISO 8601 (e.g. `2017-01-01T00:00:00Z`). **Assumption** for `paper`: the
+    /// paper gives none.
+    pub epoch_utc: String,
+    /// East longitude of the station (deg).
+    pub station_longitude_deg: f64,
+}
+
+impl Default for ScenarioConfig {
+    fn default() -> Self {
+        Self {
+            name: "paper".into(),
+            epoch_utc: "2017-01-01T00:00:00Z".into(),
+            station_longitude_deg: 0.0,
+        }
+    }
+}
+
+/// The whole configuration. `Default` is the paper's scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Scenario identity, epoch, station.
+    pub scenario: ScenarioConfig,
+    /// The spacecraft and its thrusters.
+    pub spacecraft: SpacecraftConfig,
+    /// Perturbations included in the truth.
+    pub perturbations: PerturbationConfig,
+    /// Inner-loop attitude controller and observer.
+    pub attitude_loop: AttitudeLoopConfig,
+    /// Truth integration.
+    pub integrator: IntegratorConfig,
+    /// Initial deviation from the nominal state.
+    pub initial: InitialStateConfig,
+}
+
+/// Why a configuration could not be loaded.
+#[derive(Debug, Error)]
+pub enum LoadError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Malformed TOML, a wrong type or an unknown key.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The path (or `<string>`).
+        path: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// Unknown built-in scenario.
+    #[error("scenario.name = \"{0}\": unknown scenario (built-in: paper, realistic)")]
+    UnknownScenario(String),
+    /// A value failed validation.
+    #[error(transparent)]
+    Invalid(#[from] ConfigError),
+}
+
+impl Config {
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Result<Self, LoadError> {
+        match name {
+            "paper" => Ok(Self::default()),
+            "realistic" => {
+                let mut c = Self::default();
+                c.scenario.name = "realistic".into();
+                c.scenario.epoch_utc = "2027-01-01T00:00:00Z".into();
+                // Astra's 19.2° E slot: between the J2,2 equilibria, so triaxiality drift is felt.
+                c.scenario.station_longitude_deg = 19.2;
+                c.perturbations.j22 = true;
+                Ok(c)
+            }
+            other => Err(LoadError::UnknownScenario(other.into())),
+        }
+    }
+
+    /// Parses TOML text on top of the scenario it names, then validates.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, LoadError> {
+        let parse_err = |e: toml::de::Error| LoadError::Parse {
+            path: origin.into(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        // First pass: syntax, types and unknown keys, with line/column in the message.
+        let _: Config = toml::from_str(text).map_err(parse_err)?;
+        let user: toml::Table = toml::from_str(text).map_err(parse_err)?;
+        let name = user
+            .get("scenario")
+            .and_then(|s| s.get("name"))
+            .and_then(|n| n.as_str())
+            .unwrap_or("paper")
+            .to_string();
+        let base = Self::builtin(&name)?;
+        let mut merged = toml::Table::try_from(&base).expect("config serialises");
+        merge(&mut merged, user);
+        check_finite(&toml::Value::Table(merged.clone()), "")?;
+        let cfg: Config = toml::Value::Table(merged).try_into().map_err(parse_err)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads a TOML file (see [`Config::from_toml_str`]).
+    pub fn from_file(path: &Path) -> Result<Self, LoadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The resolved configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serialises")
+    }
+
+    /// Checks every field; the error names the field and the bad value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !SCENARIOS.contains(&self.scenario.name.as_str()) {
+            return Err(ConfigError::invalid(
+                "scenario.name",
+                format!("\"{}\"", self.scenario.name),
+                "unknown scenario (built-in: paper, realistic)",
+            ));
+        }
+        parse_utc(&self.scenario.epoch_utc).map_err(|e| {
+            ConfigError::invalid(
+                "scenario.epoch_utc",
+                format!("\"{}\"", self.scenario.epoch_utc),
+                format!("not a UTC epoch ({e})"),
+            )
+        })?;
+        require_finite(
+            "scenario.station_longitude_deg",
+            &[self.scenario.station_longitude_deg],
+        )?;
+        self.spacecraft.validate("spacecraft")?;
+        self.perturbations.validate("perturbations")?;
+        self.attitude_loop.validate("attitude_loop")?;
+        self.integrator.validate("integrator")?;
+        self.initial.validate("initial")?;
+        Ok(())
+    }
+}
+
+/// Deep-merges `over` into `base` (tables recursively, everything else replaced).
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Rejects NaN and ±inf anywhere, naming the dotted path.
+fn check_finite(v: &toml::Value, path: &str) -> Result<(), ConfigError> {
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Err(ConfigError::NonFinite {
+            field: path.to_string(),
+            value: f.to_string(),
+        }),
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                check_finite(x, &p)?;
+            }
+            Ok(())
+        }
+        toml::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                check_finite(x, &format!("{path}[{i}]"))?;
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_round_trip_through_toml() {
+        for name in SCENARIOS {
+            let c = Config::builtin(name).unwrap();
+            c.validate().unwrap();
+            let back = Config::from_toml_str(&c.to_toml(), "<test>").unwrap();
+            assert_eq!(back, c);
+        }
+    }
+
+    #[test]
+    fn user_file_overrides_its_base_scenario() {
+        let c = Config::from_toml_str(
+            "[scenario]\nname = \"realistic\"\n[spacecraft]\nmass_kg = 3000.0\n",
+            "<test>",
+        )
+        .unwrap();
+        assert!(c.perturbations.j22);
+        assert_eq!(c.spacecraft.mass_kg, 3000.0);
+        assert_eq!(c.scenario.epoch_utc, "2027-01-01T00:00:00Z");
+    }
+}

@@ -1,0 +1,300 @@
+//! Quaternion kinematics and the inner-loop attitude controller with its disturbance observer
+//! (paper §III-A, after Weiss et al. 2013, eq. 5–6 and 11).
+
+use crate::error::{require_non_negative, require_positive, ConfigError};
+use crate::rotation::{skew, vee_antisym};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Gains and disturbance model of the inner loop. `Default` is the paper (§III-D, eq. 11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AttitudeLoopConfig {
+    /// Run the inner loop (otherwise the wheels are idle and the body is uncontrolled).
+    pub enabled: bool,
+    /// `K1 = k1 I` (1/s).
+    pub k1: f64,
+    /// `Kp = kp I` (N m).
+    pub kp: f64,
+    /// `Kν = k_nu I` (N m s).
+    pub k_nu: f64,
+    /// Damping of the disturbance model, the 0.001 of `Ā_d` (1/s).
+    pub observer_damping_per_s: f64,
+    /// `ω_d` of `Ā_d` (rad/day); the paper uses 2π rad/day.
+    pub omega_d_rad_per_day: f64,
+    /// `Q_d = q_d I` of the Lyapunov equation `A_dᵀ P_d + P_d A_d = −Q_d`.
+    pub q_d: f64,
+}
+
+impl Default for AttitudeLoopConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            k1: 0.2,
+            kp: 2.0,
+            k_nu: 100.0,
+            observer_damping_per_s: 0.001,
+            omega_d_rad_per_day: 2.0 * std::f64::consts::PI,
+            q_d: 0.001,
+        }
+    }
+}
+
+impl AttitudeLoopConfig {
+    /// Checks every field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        let f = |n: &str| format!("{prefix}.{n}");
+        require_positive(&f("k1"), self.k1)?;
+        require_positive(&f("kp"), self.kp)?;
+        require_positive(&f("k_nu"), self.k_nu)?;
+        require_positive(&f("observer_damping_per_s"), self.observer_damping_per_s)?;
+        require_non_negative(&f("omega_d_rad_per_day"), self.omega_d_rad_per_day)?;
+        require_positive(&f("q_d"), self.q_d)?;
+        Ok(())
+    }
+}
+
+/// The inner loop's matrices: `A_d = blkdiag(Ā_d)`, `C_d = blkdiag([1 0])`,
+/// `B_d = P_d⁻¹ C_dᵀ` (the paper prints `C_dᵀ P_d⁻¹`, which does not conform).
+#[derive(Debug, Clone)]
+pub struct InnerLoop {
+    /// Whether the loop runs.
+    pub enabled: bool,
+    /// K1 (scalar multiple of I).
+    pub k1: f64,
+    /// Kp.
+    pub kp: f64,
+    /// Kν.
+    pub k_nu: f64,
+    /// `A_d` (6×6).
+    pub a_d: SMatrix<f64, 6, 6>,
+    /// `B_d` (6×3).
+    pub b_d: SMatrix<f64, 6, 3>,
+    /// `C_d` (3×6).
+    pub c_d: SMatrix<f64, 3, 6>,
+    /// `P_d` (6×6), the Lyapunov solution.
+    pub p_d: SMatrix<f64, 6, 6>,
+}
+
+/// Solves `Aᵀ P + P A = −Q` for a 2×2 block by the Kronecker form.
+fn lyapunov_2x2(a: &SMatrix<f64, 2, 2>, q: &SMatrix<f64, 2, 2>) -> SMatrix<f64, 2, 2> {
+    // vec(AᵀP + PA) = (I⊗Aᵀ + Aᵀ⊗I) vec(P), column-major vec.
+    let at = a.transpose();
+    let i2 = SMatrix::<f64, 2, 2>::identity();
+    let k: SMatrix<f64, 4, 4> = i2.kronecker(&at) + at.kronecker(&i2);
+    let rhs = SVector::<f64, 4>::from_column_slice((-q).as_slice());
+    let p = k
+        .lu()
+        .solve(&rhs)
+        .expect("A_d is Hurwitz, so the Lyapunov equation is solvable");
+    let p = SMatrix::<f64, 2, 2>::from_column_slice(p.as_slice());
+    0.5 * (p + p.transpose())
+}
+
+impl InnerLoop {
+    /// Builds the loop from its configuration.
+    pub fn new(cfg: &AttitudeLoopConfig) -> Self {
+        let wd = cfg.omega_d_rad_per_day / crate::constants::DAY_S;
+        let z = cfg.observer_damping_per_s;
+        let ab = SMatrix::<f64, 2, 2>::new(-z, -wd * wd, 1.0, -z);
+        let qb = SMatrix::<f64, 2, 2>::identity() * cfg.q_d;
+        let pb = lyapunov_2x2(&ab, &qb);
+        let cb = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+        let bb = pb.try_inverse().expect("P_d is positive definite") * cb.transpose();
+        let mut a_d = SMatrix::<f64, 6, 6>::zeros();
+        let mut b_d = SMatrix::<f64, 6, 3>::zeros();
+        let mut c_d = SMatrix::<f64, 3, 6>::zeros();
+        let mut p_d = SMatrix::<f64, 6, 6>::zeros();
+        for k in 0..3 {
+            a_d.fixed_view_mut::<2, 2>(2 * k, 2 * k).copy_from(&ab);
+            p_d.fixed_view_mut::<2, 2>(2 * k, 2 * k).copy_from(&pb);
+            b_d.fixed_view_mut::<2, 1>(2 * k, k).copy_from(&bb);
+            c_d.fixed_view_mut::<1, 2>(k, 2 * k).copy_from(&cb);
+        }
+        Self {
+            enabled: cfg.enabled,
+            k1: cfg.k1,
+            kp: cfg.kp,
+            k_nu: cfg.k_nu,
+            a_d,
+            b_d,
+            c_d,
+            p_d,
+        }
+    }
+}
+
+/// Everything the inner loop computes from the current attitude state.
+#[derive(Debug, Clone, Copy)]
+pub struct InnerLoopOutput {
+    /// Wheel acceleration command η (rad/s²).
+    pub eta: Vector3<f64>,
+    /// Observer state derivative.
+    pub xd_dot: SVector<f64, 6>,
+    /// Attitude error DCM `C_pd`.
+    pub c_pd: Matrix3<f64>,
+    /// `ω_p^{pd}` (rad/s).
+    pub omega_pd: Vector3<f64>,
+}
+
+impl InnerLoop {
+    /// Evaluates the controller `η = −J_s⁻¹ (ν1 + ν2 + ν3)` and the observer (eq. 6).
+    ///
+    /// `c_pg`, `omega` (= ω_p^{pg}), `wheel` (= γ̇), `xd` (= x̂_d); the desired attitude
+    /// `c_dg` turns at `omega_d_d` (= ω_d^{dg} resolved in `F_d`, constant); `inertia` is J_p and
+    /// `js` the wheel axial inertia.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn eval(
+        &self,
+        c_pg: &Matrix3<f64>,
+        omega: &Vector3<f64>,
+        wheel: &Vector3<f64>,
+        xd: &SVector<f64, 6>,
+        c_dg: &Matrix3<f64>,
+        omega_d_d: &Vector3<f64>,
+        inertia: &Matrix3<f64>,
+        js: f64,
+    ) -> InnerLoopOutput {
+        let c_pd = c_pg * c_dg.transpose();
+        let omega_pd = omega - c_pd * omega_d_d;
+        // S = −P_a(C_pd)^∨ and Ṡ = −P_a(Ċ_pd)^∨ with Ċ_pd = −ω_pd^× C_pd.
+        let s = -vee_antisym(&c_pd);
+        let s_dot = vee_antisym(&(skew(&omega_pd) * c_pd));
+        let ud = omega_pd + self.k1 * s;
+        let xd_dot = self.a_d * xd + self.b_d * ud;
+        if !self.enabled {
+            return InnerLoopOutput {
+                eta: Vector3::zeros(),
+                xd_dot,
+                c_pd,
+                omega_pd,
+            };
+        }
+        let tau_hat = self.c_d * xd;
+        let h = inertia * omega + js * wheel;
+        let nu1 = omega.cross(&h) - inertia * (self.k1 * s_dot + omega_pd.cross(omega));
+        let nu2 = -tau_hat;
+        let nu3 = -self.k_nu * ud - self.kp * s;
+        InnerLoopOutput {
+            eta: -(nu1 + nu2 + nu3) / js,
+            xd_dot,
+            c_pd,
+            omega_pd,
+        }
+    }
+}
+
+/// Quaternion `[ε1, ε2, ε3, η]` (vector part first, Hughes) of a passive DCM `C_ba`:
+/// `C = (η² − εᵀε) I + 2 ε εᵀ − 2 η ε^×`.
+pub fn dcm_from_quat(q: &[f64; 4]) -> Matrix3<f64> {
+    let e = Vector3::new(q[0], q[1], q[2]);
+    let n = q[3];
+    Matrix3::identity() * (n * n - e.dot(&e)) + 2.0 * e * e.transpose() - 2.0 * n * skew(&e)
+}
+
+/// The inverse of [`dcm_from_quat`] (Shepperd's method), with η ≥ 0.
+pub fn quat_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
+    let tr = c.trace();
+    let cands = [tr, c[(0, 0)], c[(1, 1)], c[(2, 2)]];
+    let k = (0..4)
+        .max_by(|&a, &b| cands[a].partial_cmp(&cands[b]).unwrap())
+        .unwrap();
+    let (e1, e2, e3, n);
+    match k {
+        0 => {
+            n = 0.5 * (1.0 + tr).sqrt();
+            let f = 0.25 / n;
+            e1 = f * (c[(1, 2)] - c[(2, 1)]);
+            e2 = f * (c[(2, 0)] - c[(0, 2)]);
+            e3 = f * (c[(0, 1)] - c[(1, 0)]);
+        }
+        1 => {
+            e1 = 0.5 * (1.0 + 2.0 * c[(0, 0)] - tr).sqrt();
+            let f = 0.25 / e1;
+            n = f * (c[(1, 2)] - c[(2, 1)]);
+            e2 = f * (c[(0, 1)] + c[(1, 0)]);
+            e3 = f * (c[(0, 2)] + c[(2, 0)]);
+        }
+        2 => {
+            e2 = 0.5 * (1.0 + 2.0 * c[(1, 1)] - tr).sqrt();
+            let f = 0.25 / e2;
+            n = f * (c[(2, 0)] - c[(0, 2)]);
+            e1 = f * (c[(0, 1)] + c[(1, 0)]);
+            e3 = f * (c[(1, 2)] + c[(2, 1)]);
+        }
+        _ => {
+            e3 = 0.5 * (1.0 + 2.0 * c[(2, 2)] - tr).sqrt();
+            let f = 0.25 / e3;
+            n = f * (c[(0, 1)] - c[(1, 0)]);
+            e1 = f * (c[(0, 2)] + c[(2, 0)]);
+            e2 = f * (c[(1, 2)] + c[(2, 1)]);
+        }
+    }
+    let s = if n < 0.0 { -1.0 } else { 1.0 };
+    [s * e1, s * e2, s * e3, s * n]
+}
+
+/// Quaternion rate for `Ċ = −ω^× C` (Hughes): `ε̇ = ½ (η I + ε^×) ω`, `η̇ = −½ εᵀ ω`.
+#[inline]
+pub fn quat_rate(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
+    let e = Vector3::new(q[0], q[1], q[2]);
+    let n = q[3];
+    let ed = 0.5 * (n * w + e.cross(w));
+    [ed.x, ed.y, ed.z, -0.5 * e.dot(w)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::{c1, c2, c3};
+
+    #[test]
+    fn quaternion_round_trip_and_kinematics() {
+        let c = c1(0.3) * c2(-1.1) * c3(2.5);
+        let q = quat_from_dcm(&c);
+        assert!((dcm_from_quat(&q) - c).norm() < 1e-14);
+        // Ċ = −ω^× C: compare a small step of the quaternion rate with the DCM rate.
+        let w = Vector3::new(0.01, -0.02, 0.03);
+        let qd = quat_rate(&q, &w);
+        let h = 1e-6;
+        let qp: Vec<f64> = (0..4).map(|i| q[i] + h * qd[i]).collect();
+        let cp = dcm_from_quat(&[qp[0], qp[1], qp[2], qp[3]]);
+        let cdot_fd = (cp - c) / h;
+        let cdot = -skew(&w) * c;
+        assert!(
+            (cdot_fd - cdot).norm() < 1e-6,
+            "{}",
+            (cdot_fd - cdot).norm()
+        );
+    }
+
+    #[test]
+    fn observer_lyapunov_and_bd() {
+        let l = InnerLoop::new(&AttitudeLoopConfig::default());
+        let res =
+            l.a_d.transpose() * l.p_d + l.p_d * l.a_d + SMatrix::<f64, 6, 6>::identity() * 0.001;
+        assert!(res.norm() < 1e-9 * l.p_d.norm(), "{}", res.norm());
+        let bd = l.p_d.try_inverse().unwrap() * l.c_d.transpose();
+        assert!((bd - l.b_d).norm() < 1e-9 * bd.norm());
+    }
+
+    #[test]
+    fn s_dot_matches_finite_difference() {
+        let c0 = c1(0.01) * c2(0.02) * c3(-0.015);
+        let w = Vector3::new(1e-3, -2e-3, 5e-4);
+        let sdot = vee_antisym(&(skew(&w) * c0));
+        let h = 1e-4;
+        // C(t+h) ≈ exp(−h ω^×) C
+        let rot = nalgebra::Rotation3::from_scaled_axis(-h * w).into_inner();
+        let c_h = rot * c0;
+        let s0 = -vee_antisym(&c0);
+        let s1 = -vee_antisym(&c_h);
+        assert!(
+            ((s1 - s0) / h - sdot).norm() < 1e-7,
+            "{} vs {}",
+            (s1 - s0) / h,
+            sdot
+        );
+    }
+}

@@ -1,0 +1,328 @@
+//! Composable perturbation models for the truth (paper eq. 1a–1b; DESIGN §4).
+//!
+//! All accelerations are in the scenario inertial frame `g` (mean equator and equinox of the
+//! epoch, held fixed). J2 and J2,2 act about its z axis; the Earth's body-fixed frame turns
+//! about z at ω_E from the Greenwich mean sidereal angle of the epoch.
+
+use crate::constants::{AU, C22, J2, MU_EARTH, MU_MOON, MU_SUN, OMEGA_EARTH, R_EARTH, R_SUN, S22};
+use crate::error::ConfigError;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Which perturbations the truth includes. `Default` is the paper (§III-D): J2, Sun, Moon and
+/// SRP with its torque; no triaxiality, no gravity gradient.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerturbationConfig {
+    /// Earth oblateness J2.
+    pub j2: bool,
+    /// Earth triaxiality C22/S22 with Earth rotation (east-west realism).
+    pub j22: bool,
+    /// Solar third-body attraction.
+    pub sun: bool,
+    /// Lunar third-body attraction.
+    pub moon: bool,
+    /// Solar radiation pressure force.
+    pub srp: bool,
+    /// Solar radiation pressure torque about the centre of mass.
+    pub srp_torque: bool,
+    /// Conical Earth shadow on SRP (otherwise always sunlit).
+    pub shadow: bool,
+    /// Gravity-gradient torque.
+    pub gravity_gradient: bool,
+}
+
+impl Default for PerturbationConfig {
+    fn default() -> Self {
+        Self {
+            j2: true,
+            j22: false,
+            sun: true,
+            moon: true,
+            srp: true,
+            srp_torque: true,
+            shadow: true,
+            gravity_gradient: false,
+        }
+    }
+}
+
+impl PerturbationConfig {
+    /// Every perturbation switched off (two-body, torque-free).
+    pub fn none() -> Self {
+        Self {
+            j2: false,
+            j22: false,
+            sun: false,
+            moon: false,
+            srp: false,
+            srp_torque: false,
+            shadow: false,
+            gravity_gradient: false,
+        }
+    }
+
+    /// Checks option combinations.
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        if self.srp_torque && !self.srp {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.srp_torque"),
+                true,
+                format!("needs {prefix}.srp = true"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Two-body point-mass acceleration.
+#[inline]
+pub fn two_body(r: &Vector3<f64>) -> Vector3<f64> {
+    let r2 = r.norm_squared();
+    -MU_EARTH / (r2 * r2.sqrt()) * r
+}
+
+/// J2 acceleration in a frame whose z axis is the Earth's rotation axis.
+#[inline]
+pub fn j2_accel(r: &Vector3<f64>) -> Vector3<f64> {
+    let r2 = r.norm_squared();
+    let r1 = r2.sqrt();
+    let k = -1.5 * J2 * MU_EARTH * R_EARTH * R_EARTH / (r2 * r2 * r1);
+    let zz = 5.0 * r.z * r.z / r2;
+    Vector3::new(
+        k * r.x * (1.0 - zz),
+        k * r.y * (1.0 - zz),
+        k * r.z * (3.0 - zz),
+    )
+}
+
+/// Degree-2 order-2 (C22, S22) acceleration. `theta_g` is the Greenwich angle: the Earth-fixed
+/// frame is `C3(θ_g)` from the inertial frame. Potential `U22 = 3 μ R² / r⁵ (C22 (x²−y²) + 2 S22 x y)`
+/// in Earth-fixed coordinates.
+#[inline]
+pub fn j22_accel(r: &Vector3<f64>, theta_g: f64) -> Vector3<f64> {
+    let (s, c) = theta_g.sin_cos();
+    // Earth-fixed position.
+    let x = c * r.x + s * r.y;
+    let y = -s * r.x + c * r.y;
+    let z = r.z;
+    let r2 = x * x + y * y + z * z;
+    let r5 = r2 * r2 * r2.sqrt();
+    let k = 3.0 * MU_EARTH * R_EARTH * R_EARTH;
+    let u = C22 * (x * x - y * y) + 2.0 * S22 * x * y;
+    let ax = k * ((2.0 * C22 * x + 2.0 * S22 * y) / r5 - 5.0 * x * u / (r5 * r2));
+    let ay = k * ((-2.0 * C22 * y + 2.0 * S22 * x) / r5 - 5.0 * y * u / (r5 * r2));
+    let az = k * (-5.0 * z * u / (r5 * r2));
+    // Back to inertial: C3(θ)ᵀ.
+    Vector3::new(c * ax - s * ay, s * ax + c * ay, az)
+}
+
+/// Third-body acceleration of a body with parameter `mu` at geocentric position `s`.
+#[inline]
+pub fn third_body(r: &Vector3<f64>, s: &Vector3<f64>, mu: f64) -> Vector3<f64> {
+    let d = s - r;
+    let d2 = d.norm_squared();
+    let s2 = s.norm_squared();
+    mu * (d / (d2 * d2.sqrt()) - s / (s2 * s2.sqrt()))
+}
+
+/// Fraction of the solar disc visible from `r` (1 sunlit, 0 umbra): conical shadow with the
+/// Earth as a sphere of radius R_E (Montenbruck & Gill §3.4.2).
+pub fn sunlit_fraction(r: &Vector3<f64>, sun: &Vector3<f64>) -> f64 {
+    let d = sun - r;
+    let dn = d.norm();
+    let rn = r.norm();
+    let a = (R_SUN / dn).asin();
+    let b = (R_EARTH / rn).asin();
+    let c = (-(r.dot(&d)) / (rn * dn)).clamp(-1.0, 1.0).acos();
+    if c >= a + b {
+        1.0
+    } else if c < b - a {
+        0.0
+    } else if c < a - b {
+        1.0 - (b * b) / (a * a)
+    } else {
+        let x = (c * c + a * a - b * b) / (2.0 * c);
+        let y = (a * a - x * x).max(0.0).sqrt();
+        let area = a * a * (x / a).clamp(-1.0, 1.0).acos()
+            + b * b * ((c - x) / b).clamp(-1.0, 1.0).acos()
+            - c * y;
+        1.0 - area / (std::f64::consts::PI * a * a)
+    }
+}
+
+/// Parameters of the SRP model: force `C_srp S (1 + c_refl) (1 AU / d)²` directed away from the
+/// Sun (DESIGN §3).
+#[derive(Debug, Clone, Copy)]
+pub struct SrpModel {
+    /// `C_srp · S_facing · (1 + c_refl)` at 1 AU (N).
+    pub force_at_1au: f64,
+    /// Apply the conical shadow.
+    pub shadow: bool,
+}
+
+impl SrpModel {
+    /// SRP force on the spacecraft in the inertial frame (N).
+    #[inline]
+    pub fn force(&self, r: &Vector3<f64>, sun: &Vector3<f64>) -> Vector3<f64> {
+        let d = r - sun; // Sun → spacecraft
+        let dn2 = d.norm_squared();
+        let dn = dn2.sqrt();
+        let nu = if self.shadow {
+            sunlit_fraction(r, sun)
+        } else {
+            1.0
+        };
+        if nu == 0.0 {
+            return Vector3::zeros();
+        }
+        (nu * self.force_at_1au * AU * AU / (dn2 * dn)) * d
+    }
+}
+
+/// The orbital perturbation accelerations (everything but two-body and thrust), in `g`.
+#[derive(Debug, Clone)]
+pub struct OrbitPerturbations {
+    /// Switches.
+    pub config: PerturbationConfig,
+    /// SRP model.
+    pub srp: SrpModel,
+    /// Spacecraft mass (kg).
+    pub mass: f64,
+    /// Greenwich mean sidereal angle at t = 0 (rad).
+    pub gmst0: f64,
+}
+
+/// What one evaluation of the perturbations yields.
+#[derive(Debug, Clone, Copy)]
+pub struct PerturbationOutput {
+    /// Perturbation acceleration in `g` (m/s²).
+    pub accel: Vector3<f64>,
+    /// SRP force in `g` (N); zero when SRP is off or in umbra.
+    pub srp_force: Vector3<f64>,
+}
+
+impl OrbitPerturbations {
+    /// Greenwich angle at `t` seconds after the epoch.
+    #[inline]
+    pub fn greenwich_angle(&self, t: f64) -> f64 {
+        self.gmst0 + OMEGA_EARTH * t
+    }
+
+    /// Perturbation acceleration and SRP force at time `t`, position `r`, with the Sun and Moon
+    /// at `sun`, `moon` (geocentric, inertial).
+    #[inline]
+    pub fn eval(
+        &self,
+        t: f64,
+        r: &Vector3<f64>,
+        sun: &Vector3<f64>,
+        moon: &Vector3<f64>,
+    ) -> PerturbationOutput {
+        let c = &self.config;
+        let mut a = Vector3::zeros();
+        if c.j2 {
+            a += j2_accel(r);
+        }
+        if c.j22 {
+            a += j22_accel(r, self.greenwich_angle(t));
+        }
+        if c.sun {
+            a += third_body(r, sun, MU_SUN);
+        }
+        if c.moon {
+            a += third_body(r, moon, MU_MOON);
+        }
+        let srp_force = if c.srp {
+            self.srp.force(r, sun)
+        } else {
+            Vector3::zeros()
+        };
+        a += srp_force / self.mass;
+        PerturbationOutput {
+            accel: a,
+            srp_force,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grad_fd(f: impl Fn(&Vector3<f64>) -> f64, r: &Vector3<f64>) -> Vector3<f64> {
+        let h = 1.0;
+        let mut g = Vector3::zeros();
+        for i in 0..3 {
+            let mut p = *r;
+            let mut m = *r;
+            p[i] += h;
+            m[i] -= h;
+            g[i] = (f(&p) - f(&m)) / (2.0 * h);
+        }
+        g
+    }
+
+    #[test]
+    fn j2_is_gradient_of_its_potential() {
+        let u = |r: &Vector3<f64>| {
+            let rn = r.norm();
+            let s = r.z / rn;
+            -MU_EARTH / rn * J2 * (R_EARTH / rn).powi(2) * 0.5 * (3.0 * s * s - 1.0)
+        };
+        let r = Vector3::new(3.0e7, 2.5e7, 9.0e6);
+        let g = grad_fd(u, &r);
+        assert!(
+            (j2_accel(&r) - g).norm() < 1e-6 * g.norm(),
+            "{} {}",
+            j2_accel(&r),
+            g
+        );
+    }
+
+    #[test]
+    fn j22_is_gradient_of_its_potential() {
+        let th = 0.7;
+        let u = |r: &Vector3<f64>| {
+            let (s, c) = f64::sin_cos(th);
+            let x = c * r.x + s * r.y;
+            let y = -s * r.x + c * r.y;
+            let rn = r.norm();
+            3.0 * MU_EARTH * R_EARTH * R_EARTH / rn.powi(5)
+                * (C22 * (x * x - y * y) + 2.0 * S22 * x * y)
+        };
+        let r = Vector3::new(3.0e7, 2.5e7, 9.0e6);
+        let g = grad_fd(u, &r);
+        let a = j22_accel(&r, th);
+        assert!((a - g).norm() < 1e-6 * g.norm(), "{a} {g}");
+    }
+
+    #[test]
+    fn shadow_limits() {
+        let sun = Vector3::new(AU, 0.0, 0.0);
+        assert_eq!(sunlit_fraction(&Vector3::new(4.2e7, 0.0, 0.0), &sun), 1.0);
+        assert_eq!(sunlit_fraction(&Vector3::new(-4.2e7, 0.0, 0.0), &sun), 0.0);
+        // Penumbra edge: partially lit somewhere between.
+        let mut seen_partial = false;
+        for k in 0..2000 {
+            let y = R_EARTH * (0.9 + 0.0002 * k as f64);
+            let nu = sunlit_fraction(&Vector3::new(-4.2e7, y, 0.0), &sun);
+            assert!((0.0..=1.0).contains(&nu));
+            if nu > 0.0 && nu < 1.0 {
+                seen_partial = true;
+            }
+        }
+        assert!(seen_partial);
+    }
+
+    #[test]
+    fn srp_magnitude_at_1au() {
+        let m = SrpModel {
+            force_at_1au: 4.5e-6 * 37.5 * 1.6,
+            shadow: false,
+        };
+        let sun = Vector3::new(AU, 0.0, 0.0);
+        let f = m.force(&Vector3::zeros(), &sun);
+        assert!((f.x + 2.7e-4).abs() < 1e-12 && f.y == 0.0);
+    }
+}
