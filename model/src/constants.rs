@@ -44,6 +44,10 @@ mod tests {
     use super::*;
     #[test]
     fn geo_radius_is_42164_km() {
-        assert!((geo_radius() - 42_164_170.0).abs() < 50.0, "{}", geo_radius());
+        assert!(
+            (geo_radius() - 42_164_170.0).abs() < 50.0,
+            "{}",
+            geo_radius()
+        );
     }
 }
