@@ -1,0 +1,802 @@
+//! Warm-started dense dual active-set QP solver (Goldfarb–Idnani / DAQP style).
+//!
+//! # Why hand-written
+//!
+//! The MPC solves one dense QP of ~120–200 variables per control period with the *same* H and
+//! A and new `f` and bounds; the optimal working set barely changes between periods. A dual
+//! active-set method that keeps its factorisations and restarts from the previous working set
+//! needs only a few cheap iterations for such a sequence. No maintained Rust crate offers a
+//! warm-started dense dual active-set QP (the interior-point and ADMM crates cannot exploit
+//! the previous working set), so this module implements one.
+//!
+//! # Method
+//!
+//! The method is the dual active-set algorithm of Goldfarb & Idnani (1983), in the
+//! organisation of DAQP (Arnström, Bemporad & Axehill 2022), specialised to a QP whose H and A
+//! are fixed at setup:
+//!
+//! - D. Goldfarb, A. Idnani, "A numerically stable dual method for solving strictly convex
+//!   quadratic programs", *Mathematical Programming* 27, 1–33 (1983).
+//! - D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embedded quadratic
+//!   programming using recursive LDLᵀ updates", *IEEE Transactions on Automatic Control*
+//!   67(8), 4362–4369 (2022).
+//!
+//! With H = RᵀR (Cholesky, once) the QP is the least-distance problem
+//! `min ½‖u‖² s.t. lo ≤ M u ≤ hi` in u = R x + R⁻ᵀ f, where the rows of M are the general
+//! rows `A R⁻¹` and, for the simple bounds, the rows of `R⁻¹`. Every row j (bounds first, then
+//! general rows) is normalised by σ_j = ‖M_j‖, so the Gram matrix Ĝ = M̂ M̂ᵀ (equivalently
+//! `D⁻¹ [I; A] H⁻¹ [I; A]ᵀ D⁻¹`) has a unit diagonal. Ĝ and `P = D⁻¹ [I; A] H⁻¹` are
+//! precomputed at setup; a solve then costs one product `ĉ₀ = −P f` (the normalised
+//! constraint values of the unconstrained minimiser) plus the iterations. With multipliers λ
+//! on the working set W the constraint values are `ĉ = ĉ₀ − Ĝ_{·W} λ` and x is read off the
+//! bound rows (`x_i = σ_i ĉ_i`), so u itself is never formed.
+//!
+//! Each iteration solves the equality-constrained subproblem on W, `Ĝ_WW λ* = ĉ₀_W − b_W`
+//! (b the active side of each row), with an LDLᵀ factorisation of Ĝ_WW that is updated by one
+//! row when a constraint is added and by the rank-one downdate of Gill, Golub, Murray &
+//! Saunders (1974) when one is removed — it is never refactorised during a solve. If λ* has a
+//! multiplier of the wrong sign, λ moves towards λ* until the first one reaches zero and that
+//! constraint leaves W; otherwise λ = λ* and the most violated constraint (in normalised
+//! units, i.e. distance in u-space) enters W. A constraint that is linearly dependent on W
+//! makes the factorisation singular; λ then moves along the null direction of Ĝ_WW until a
+//! multiplier reaches zero, and if none does the dual is unbounded, which proves the primal
+//! infeasible ([`QpStatus::Infeasible`]).
+//!
+//! Both sides of a two-sided row (and of a simple bound) share one row of M; the active side
+//! is a flag and the sign of its multiplier (λ ≥ 0 at the upper side, λ ≤ 0 at the lower).
+//! Rows with `lo = hi` are equalities whose multiplier is free; they are put in W first on a
+//! cold start and never leave it.
+//!
+//! # Warm start
+//!
+//! Ĝ_WW depends only on W, not on `f` or the bounds, so the working set, its LDLᵀ factors and
+//! the optimal multipliers of the previous solve stay valid: the previous λ is dual feasible
+//! for any new `f` and bounds. A warm solve keeps them, moves each row to the side its
+//! multiplier's sign asks for, and drops rows whose active side became unbounded. Rows whose
+//! equality status changed are handled the same way. After a solve that did not end optimal
+//! the next solve is cold.
+//!
+//! # Cost
+//!
+//! Setup is O((n+m)² n) time and (n+m)(n + n + m) doubles of memory (P, Ĝ). A solve is
+//! O((n+m) n) for ĉ₀ plus O((n+m)|W|) per iteration; `solve` allocates nothing except the
+//! returned [`QpSolution`].
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{
+    cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem, QpSolution, QpSolver,
+    QpStatus,
+};
+
+/// Settings of [`ActiveSetSolver`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveSetSettings {
+    /// A constraint counts as violated when it exceeds its bound by more than
+    /// `primal_tol · (1 + |bound|)` in its own units. Default 1e-9.
+    pub primal_tol: f64,
+    /// A multiplier (of a normalised row) counts as having the wrong sign below `−dual_tol`.
+    /// Default 1e-12.
+    pub dual_tol: f64,
+    /// A row whose pivot in the LDLᵀ factorisation of the normalised Gram matrix (unit
+    /// diagonal, so the pivot is the squared sine of its angle to the span of the working
+    /// set in the H⁻¹ metric) falls below this is treated as linearly dependent. Default 1e-10.
+    pub sing_tol: f64,
+    /// Iteration cap per solve (one iteration adds or removes one constraint). Default 5000.
+    pub max_iter: usize,
+    /// Start from the previous optimal working set. Default true.
+    pub warm_start: bool,
+}
+
+impl Default for ActiveSetSettings {
+    fn default() -> Self {
+        ActiveSetSettings {
+            primal_tol: 1e-9,
+            dual_tol: 1e-12,
+            sing_tol: 1e-10,
+            max_iter: 5000,
+            warm_start: true,
+        }
+    }
+}
+
+/// The dual active-set back-end; see the [module documentation](self).
+#[derive(Debug, Clone)]
+pub struct ActiveSetSolver {
+    settings: ActiveSetSettings,
+    n: usize,
+    m: usize,
+    /// n + m constraints: bounds 0..n, general rows n..n+m.
+    nc: usize,
+
+    // ---- fixed at setup (row-major flat storage) ----
+    /// Upper-triangular Cholesky factor of H, n×n.
+    r: Vec<f64>,
+    /// nc×n, row j = (C_j H⁻¹)/σ_j with C = [I; A].
+    p: Vec<f64>,
+    /// nc×nc normalised Gram matrix.
+    gram: Vec<f64>,
+    /// σ_j and 1/σ_j (1/σ_j = 0 for an all-zero general row).
+    sigma: Vec<f64>,
+    inv_sigma: Vec<f64>,
+    /// General rows that are identically zero (never enter W).
+    zero_row: Vec<bool>,
+
+    // ---- per solve ----
+    /// Normalised constraint values of the unconstrained minimiser.
+    c0: Vec<f64>,
+    /// Normalised constraint values at the current multipliers.
+    c: Vec<f64>,
+    /// Normalised bounds (±∞ for none).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Normalised primal tolerance per row.
+    tol: Vec<f64>,
+    is_eq: Vec<bool>,
+
+    // ---- working set ----
+    active: Vec<bool>,
+    upper: Vec<bool>,
+    /// Constraint indices in W, in factorisation order.
+    ws: Vec<usize>,
+    lam: Vec<f64>,
+    lam_star: Vec<f64>,
+    /// Unit lower-triangular factor, stride `ld`, row i holds L[i, 0..i].
+    l: Vec<f64>,
+    ld: usize,
+    d: Vec<f64>,
+    /// Forward-substitution cache of the subproblem right-hand side, valid for rows < fwd_valid.
+    y: Vec<f64>,
+    fwd_valid: usize,
+    /// Position of a linearly dependent row in W (always the last one).
+    sing: Option<usize>,
+    /// Scratch for the LDLᵀ downdate.
+    w: Vec<f64>,
+    /// The working set is the optimum of the previous solve.
+    warm_valid: bool,
+}
+
+impl ActiveSetSolver {
+    /// Constraint indices (bounds `0..n`, general row i as `n + i`) of the current working set
+    /// and whether each is at its upper side.
+    pub fn working_set(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
+        self.ws.iter().map(move |&j| (j, self.upper[j]))
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &ActiveSetSettings {
+        &self.settings
+    }
+
+    fn build(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
+        problem.validate()?;
+        if !problem.socs.is_empty() {
+            return Err(QpError::ConesNotSupported {
+                backend: "active-set",
+                count: problem.socs.len(),
+            });
+        }
+        let n = problem.n();
+        let m = problem.m();
+        let nc = n + m;
+        let r = cholesky_upper(&problem.h)?;
+
+        // R⁻¹ (upper triangular) by back substitution, column by column of the identity.
+        let r_mat = DMatrix::from_row_slice(n, n, &r);
+        let rinv = r_mat
+            .solve_upper_triangular(&DMatrix::identity(n, n))
+            .ok_or(QpError::NotPositiveDefinite {
+                pivot: 0,
+                value: 0.0,
+            })?;
+        // Rows of M: bounds → rows of R⁻¹, general → A R⁻¹.
+        let ma = &problem.a * &rinv; // m×n
+        let hinv = &rinv * rinv.transpose(); // n×n
+        let hinv_at = &rinv * ma.transpose(); // n×m  = H⁻¹ Aᵀ
+        let gaa = &ma * ma.transpose(); // m×m  = A H⁻¹ Aᵀ
+
+        let mut sigma = vec![0.0; nc];
+        let mut inv_sigma = vec![0.0; nc];
+        let mut zero_row = vec![false; nc];
+        for j in 0..nc {
+            let g = if j < n {
+                hinv[(j, j)]
+            } else {
+                gaa[(j - n, j - n)]
+            };
+            let s = g.max(0.0).sqrt();
+            // A general row is "zero" when it is negligible against the bound rows.
+            let zero = j >= n && (problem.a.row(j - n).amax() == 0.0 || s.is_nan() || s <= 0.0);
+            sigma[j] = if zero { 0.0 } else { s };
+            inv_sigma[j] = if zero { 0.0 } else { 1.0 / s };
+            zero_row[j] = zero;
+        }
+
+        let mut gram = vec![0.0; nc * nc];
+        for i in 0..nc {
+            for j in 0..nc {
+                let g = match (i < n, j < n) {
+                    (true, true) => hinv[(i, j)],
+                    (true, false) => hinv_at[(i, j - n)],
+                    (false, true) => hinv_at[(j, i - n)],
+                    (false, false) => gaa[(i - n, j - n)],
+                };
+                gram[i * nc + j] = g * inv_sigma[i] * inv_sigma[j];
+            }
+        }
+        for j in 0..nc {
+            if !zero_row[j] {
+                gram[j * nc + j] = 1.0;
+            }
+        }
+        // P = D⁻¹ [I; A] H⁻¹: bound rows are rows of H⁻¹, general rows are rows of A H⁻¹.
+        let mut p = vec![0.0; nc * n];
+        for i in 0..nc {
+            for k in 0..n {
+                let v = if i < n {
+                    hinv[(i, k)]
+                } else {
+                    hinv_at[(k, i - n)]
+                };
+                p[i * n + k] = v * inv_sigma[i];
+            }
+        }
+
+        let ld = n + 1;
+        Ok(ActiveSetSolver {
+            settings,
+            n,
+            m,
+            nc,
+            r,
+            p,
+            gram,
+            sigma,
+            inv_sigma,
+            zero_row,
+            c0: vec![0.0; nc],
+            c: vec![0.0; nc],
+            lo: vec![0.0; nc],
+            hi: vec![0.0; nc],
+            tol: vec![0.0; nc],
+            is_eq: vec![false; nc],
+            active: vec![false; nc],
+            upper: vec![false; nc],
+            ws: Vec::with_capacity(ld),
+            lam: vec![0.0; ld],
+            lam_star: vec![0.0; ld],
+            l: vec![0.0; ld * ld],
+            ld,
+            d: vec![0.0; ld],
+            y: vec![0.0; ld],
+            fwd_valid: 0,
+            sing: None,
+            w: vec![0.0; ld],
+            warm_valid: false,
+        })
+    }
+
+    // ---------------------------------------------------------------------------------------
+    // Per-solve data.
+
+    /// Normalised bounds and tolerances; returns false if an all-zero row is violated.
+    fn load_bounds(
+        &mut self,
+        lb: &DVector<f64>,
+        ub: &DVector<f64>,
+        bl: &DVector<f64>,
+        bu: &DVector<f64>,
+    ) -> bool {
+        let n = self.n;
+        let tol = self.settings.primal_tol;
+        let mut consistent = true;
+        for j in 0..self.nc {
+            let (l, u) = if j < n {
+                (lb[j], ub[j])
+            } else {
+                (bl[j - n], bu[j - n])
+            };
+            let l = if no_lower(l) { f64::NEG_INFINITY } else { l };
+            let u = if no_upper(u) { f64::INFINITY } else { u };
+            if self.zero_row[j] {
+                // 0 must lie in [l, u].
+                if l > tol * (1.0 + l.abs()) || u < -tol * (1.0 + u.abs()) {
+                    consistent = false;
+                }
+                self.lo[j] = f64::NEG_INFINITY;
+                self.hi[j] = f64::INFINITY;
+                self.is_eq[j] = false;
+                self.tol[j] = 0.0;
+                continue;
+            }
+            let s = self.inv_sigma[j];
+            self.lo[j] = l * s;
+            self.hi[j] = u * s;
+            self.is_eq[j] = l == u;
+            let mag = match (l.is_finite(), u.is_finite()) {
+                (true, true) => l.abs().max(u.abs()),
+                (true, false) => l.abs(),
+                (false, true) => u.abs(),
+                (false, false) => 0.0,
+            };
+            self.tol[j] = tol * (1.0 + mag) * s;
+        }
+        consistent
+    }
+
+    /// ĉ₀ = −P f.
+    fn load_linear_term(&mut self, f: &DVector<f64>) {
+        let n = self.n;
+        let f = f.as_slice();
+        for (j, c0) in self.c0.iter_mut().enumerate() {
+            *c0 = -dot(&self.p[j * n..(j + 1) * n], f);
+        }
+    }
+
+    // ---------------------------------------------------------------------------------------
+    // Working-set factorisation.
+
+    #[inline]
+    fn bound_of(&self, j: usize) -> f64 {
+        if self.upper[j] {
+            self.hi[j]
+        } else {
+            self.lo[j]
+        }
+    }
+
+    /// Appends constraint `j` to W with multiplier `lam0` and extends the LDLᵀ factors.
+    fn add(&mut self, j: usize, upper: bool, lam0: f64) {
+        let k = self.ws.len();
+        let (ld, nc) = (self.ld, self.nc);
+        let grow = &self.gram[j * nc..(j + 1) * nc];
+        let (head, tail) = self.l.split_at_mut(k * ld);
+        let lk = &mut tail[..k];
+        for (i, &wi) in self.ws.iter().enumerate() {
+            lk[i] = grow[wi];
+        }
+        // Forward substitution L y = g (unit lower triangular).
+        for i in 1..k {
+            let s = dot(&head[i * ld..i * ld + i], &lk[..i]);
+            lk[i] -= s;
+        }
+        let mut dk = grow[j];
+        for (li, &di) in lk.iter_mut().zip(&self.d[..k]) {
+            let yi = *li;
+            *li = yi / di;
+            dk -= yi * *li;
+        }
+        self.ws.push(j);
+        self.lam[k] = lam0;
+        self.active[j] = true;
+        self.upper[j] = upper;
+        if dk.is_nan() || dk < self.settings.sing_tol || k >= self.n {
+            self.d[k] = 0.0;
+            self.sing = Some(k);
+        } else {
+            self.d[k] = dk;
+            self.sing = None;
+        }
+    }
+
+    /// Drops the last row of W without touching the other factors.
+    fn pop_last(&mut self) {
+        if let Some(j) = self.ws.pop() {
+            self.active[j] = false;
+            let k = self.ws.len();
+            self.fwd_valid = self.fwd_valid.min(k);
+            self.sing = None;
+        }
+    }
+
+    /// Removes position `r` of W (downdating the factors).
+    fn remove(&mut self, r: usize) {
+        if let Some(s) = self.sing {
+            // Take the dependent last row out, downdate, and put it back: its row of L is
+            // recomputed against the smaller working set.
+            debug_assert!(r < s);
+            let js = self.ws[s];
+            let (lam_s, up_s) = (self.lam[s], self.upper[js]);
+            self.pop_last();
+            self.remove_regular(r);
+            self.add(js, up_s, lam_s);
+        } else {
+            self.remove_regular(r);
+        }
+    }
+
+    fn remove_regular(&mut self, r: usize) {
+        let k = self.ws.len();
+        let ld = self.ld;
+        let q = k - r - 1;
+        // Take column r out of L and shift rows r+1.. up by one.
+        for i in (r + 1)..k {
+            self.w[i - r - 1] = self.l[i * ld + r];
+            let src = i * ld;
+            let dst = (i - 1) * ld;
+            self.l.copy_within(src..src + r, dst);
+            self.l.copy_within(src + r + 1..src + i, dst + r);
+        }
+        // Rank-one update of the trailing block: L₂D₂L₂ᵀ + α w wᵀ (Gill et al. 1974, C1).
+        let mut alpha = self.d[r];
+        for t in 0..q {
+            let i = r + t;
+            let d_old = self.d[i + 1];
+            let pt = self.w[t];
+            let dbar = d_old + alpha * pt * pt;
+            let beta = pt * alpha / dbar;
+            alpha = d_old * alpha / dbar;
+            self.d[i] = dbar;
+            for s in (t + 1)..q {
+                let idx = (r + s) * ld + i;
+                self.w[s] -= pt * self.l[idx];
+                self.l[idx] += beta * self.w[s];
+            }
+        }
+        let j = self.ws.remove(r);
+        self.active[j] = false;
+        self.lam.copy_within(r + 1..k, r);
+        self.fwd_valid = self.fwd_valid.min(r);
+    }
+
+    // ---------------------------------------------------------------------------------------
+    // Iteration pieces.
+
+    /// λ* of the equality-constrained subproblem on W (nonsingular W).
+    fn compute_csp(&mut self) {
+        let k = self.ws.len();
+        let ld = self.ld;
+        for i in self.fwd_valid..k {
+            let j = self.ws[i];
+            let rhs = self.c0[j] - self.bound_of(j);
+            let s = dot(&self.l[i * ld..i * ld + i], &self.y[..i]);
+            self.y[i] = rhs - s;
+        }
+        self.fwd_valid = k;
+        for i in 0..k {
+            self.lam_star[i] = self.y[i] / self.d[i];
+        }
+        self.back_substitute(k);
+    }
+
+    /// lam_star[..k] ← L⁻ᵀ lam_star[..k].
+    fn back_substitute(&mut self, k: usize) {
+        let ld = self.ld;
+        for t in (1..k).rev() {
+            let v = self.lam_star[t];
+            if v != 0.0 {
+                axpy(-v, &self.l[t * ld..t * ld + t], &mut self.lam_star[..t]);
+            }
+        }
+    }
+
+    /// If λ* is not dual feasible, steps λ towards it, removes the blocking constraint and
+    /// returns true.
+    fn remove_blocking(&mut self) -> bool {
+        let k = self.ws.len();
+        let tol = self.settings.dual_tol;
+        let mut alpha = f64::INFINITY;
+        let mut rm = usize::MAX;
+        for i in 0..k {
+            let j = self.ws[i];
+            if self.is_eq[j] {
+                continue;
+            }
+            let ls = self.lam_star[i];
+            let wrong = if self.upper[j] { ls < -tol } else { ls > tol };
+            if !wrong {
+                continue;
+            }
+            let li = self.lam[i];
+            let a = li / (li - ls);
+            if a < alpha {
+                alpha = a;
+                rm = i;
+            }
+        }
+        if rm == usize::MAX {
+            return false;
+        }
+        let alpha = alpha.max(0.0);
+        for i in 0..k {
+            self.lam[i] += alpha * (self.lam_star[i] - self.lam[i]);
+        }
+        self.lam[rm] = 0.0;
+        self.remove(rm);
+        true
+    }
+
+    /// Null direction of a singular W (in lam_star); steps along it and removes the blocking
+    /// constraint. Returns false if nothing blocks (dual unbounded ⇒ primal infeasible).
+    fn step_singular(&mut self, s: usize) -> bool {
+        for v in &mut self.lam_star[..s] {
+            *v = 0.0;
+        }
+        self.lam_star[s] = 1.0;
+        self.back_substitute(s + 1);
+        if !self.upper[self.ws[s]] {
+            for v in &mut self.lam_star[..=s] {
+                *v = -*v;
+            }
+        }
+        let tol = self.settings.dual_tol;
+        let mut alpha = f64::INFINITY;
+        let mut rm = usize::MAX;
+        for i in 0..s {
+            let j = self.ws[i];
+            if self.is_eq[j] {
+                continue;
+            }
+            let pi = self.lam_star[i];
+            let blocks = if self.upper[j] { pi < -tol } else { pi > tol };
+            if !blocks {
+                continue;
+            }
+            let a = -self.lam[i] / pi;
+            if a < alpha {
+                alpha = a;
+                rm = i;
+            }
+        }
+        if rm == usize::MAX {
+            return false;
+        }
+        let alpha = alpha.max(0.0);
+        for i in 0..=s {
+            self.lam[i] += alpha * self.lam_star[i];
+        }
+        self.lam[rm] = 0.0;
+        self.remove(rm);
+        true
+    }
+
+    /// ĉ = ĉ₀ − Ĝ_{·W} λ.
+    fn update_values(&mut self) {
+        let nc = self.nc;
+        self.c.copy_from_slice(&self.c0);
+        for (i, &j) in self.ws.iter().enumerate() {
+            let li = self.lam[i];
+            if li != 0.0 {
+                axpy(-li, &self.gram[j * nc..(j + 1) * nc], &mut self.c);
+            }
+        }
+    }
+
+    /// Most violated constraint outside W (normalised units), with its side.
+    fn most_violated(&self) -> Option<(usize, bool)> {
+        let mut best = 0.0;
+        let mut found = None;
+        for j in 0..self.nc {
+            if self.active[j] || self.zero_row[j] {
+                continue;
+            }
+            let cj = self.c[j];
+            let up = cj - self.hi[j];
+            if up > self.tol[j] && up > best {
+                best = up;
+                found = Some((j, true));
+            }
+            let dn = self.lo[j] - cj;
+            if dn > self.tol[j] && dn > best {
+                best = dn;
+                found = Some((j, false));
+            }
+        }
+        found
+    }
+
+    /// Adapts the previous optimal working set to new bounds (see module docs).
+    fn warm_fixup(&mut self) {
+        let mut i = self.ws.len();
+        while i > 0 {
+            i -= 1;
+            let j = self.ws[i];
+            if self.zero_row[j] {
+                self.remove(i);
+                continue;
+            }
+            if self.is_eq[j] {
+                continue;
+            }
+            let li = self.lam[i];
+            let up = if li > 0.0 {
+                true
+            } else if li < 0.0 {
+                false
+            } else {
+                self.upper[j]
+            };
+            let finite = if up {
+                self.hi[j].is_finite()
+            } else {
+                self.lo[j].is_finite()
+            };
+            if finite {
+                self.upper[j] = up;
+            } else {
+                self.remove(i);
+            }
+        }
+        self.fwd_valid = 0;
+    }
+
+    fn cold_start(&mut self) {
+        for &j in &self.ws {
+            self.active[j] = false;
+        }
+        self.ws.clear();
+        self.sing = None;
+        self.fwd_valid = 0;
+        // Equalities first (a dependent one is skipped; it re-enters only if violated, and
+        // then proves infeasibility).
+        for j in 0..self.nc {
+            if self.is_eq[j] && !self.zero_row[j] && self.hi[j].is_finite() {
+                self.add(j, true, 0.0);
+                if self.sing.is_some() {
+                    self.pop_last();
+                }
+            }
+        }
+    }
+
+    fn iterate(&mut self) -> (QpStatus, usize) {
+        let mut iter = 0;
+        loop {
+            if iter >= self.settings.max_iter {
+                return (QpStatus::MaxIterations, iter);
+            }
+            iter += 1;
+            if let Some(s) = self.sing {
+                if !self.step_singular(s) {
+                    return (QpStatus::Infeasible, iter);
+                }
+                continue;
+            }
+            self.compute_csp();
+            if self.remove_blocking() {
+                continue;
+            }
+            let k = self.ws.len();
+            self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            self.update_values();
+            match self.most_violated() {
+                None => return (QpStatus::Optimal, iter),
+                Some((j, up)) => self.add(j, up, 0.0),
+            }
+        }
+    }
+
+    /// Largest violation of an active constraint relative to its tolerance (> 1 ⇒ inaccurate).
+    fn active_residual(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for &j in &self.ws {
+            let r = (self.c[j] - self.bound_of(j)).abs();
+            let t = self.tol[j].max(f64::MIN_POSITIVE);
+            worst = worst.max(r / t);
+        }
+        worst
+    }
+
+    fn objective(&self, x: &[f64], f: &[f64]) -> f64 {
+        let n = self.n;
+        let mut q = 0.0;
+        for i in 0..n {
+            let ri = dot(&self.r[i * n + i..(i + 1) * n], &x[i..]);
+            q += ri * ri;
+        }
+        0.5 * q + dot(f, x)
+    }
+}
+
+impl QpSolver for ActiveSetSolver {
+    type Settings = ActiveSetSettings;
+
+    fn setup(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
+        Self::build(problem, settings)
+    }
+
+    fn solve(
+        &mut self,
+        f: &DVector<f64>,
+        lb: &DVector<f64>,
+        ub: &DVector<f64>,
+        bl: &DVector<f64>,
+        bu: &DVector<f64>,
+    ) -> Result<QpSolution, QpError> {
+        let start = Instant::now();
+        validate_data(self.n, self.m, f, lb, ub, bl, bu)?;
+        let consistent = self.load_bounds(lb, ub, bl, bu);
+        self.load_linear_term(f);
+
+        let (status, iterations) = if !consistent {
+            self.cold_start();
+            (QpStatus::Infeasible, 0)
+        } else {
+            if self.settings.warm_start && self.warm_valid {
+                self.warm_fixup();
+            } else {
+                self.cold_start();
+            }
+            self.iterate()
+        };
+        let mut status = status;
+        match status {
+            QpStatus::Optimal => {
+                if self.active_residual() > 10.0 {
+                    status = QpStatus::Inaccurate;
+                }
+                self.warm_valid = true;
+            }
+            _ => {
+                self.update_values();
+                self.warm_valid = false;
+            }
+        }
+
+        let n = self.n;
+        let x = DVector::from_fn(n, |i, _| self.sigma[i] * self.c[i]);
+        let mut y_bounds = DVector::zeros(n);
+        let mut y_rows = DVector::zeros(self.m);
+        for (i, &j) in self.ws.iter().enumerate() {
+            let y = self.lam[i] * self.inv_sigma[j];
+            if j < n {
+                y_bounds[j] = y;
+            } else {
+                y_rows[j - n] = y;
+            }
+        }
+        let objective = self.objective(x.as_slice(), f.as_slice());
+        Ok(QpSolution {
+            x,
+            y_bounds,
+            y_rows,
+            objective,
+            status,
+            iterations,
+            solve_time: start.elapsed(),
+        })
+    }
+
+    fn reset_warm_start(&mut self) {
+        self.warm_valid = false;
+    }
+
+    fn name(&self) -> &'static str {
+        "active-set"
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Kernels (written so that the compiler vectorises them).
+
+/// Dot product with four independent accumulators.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
+}
+
+/// y += a x.
+#[inline]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
