@@ -1,0 +1,715 @@
+//! QP back-ends: the active-set solver against Clarabel on random strictly convex QPs, KKT
+//! conditions, warm versus cold starts, infeasibility, bad input and second-order cones.
+
+use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+use geokeep_controllers::qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpError, QpProblem,
+    QpSolution, QpSolver, QpStatus, SocConstraint,
+};
+use nalgebra::{DMatrix, DVector};
+
+const INF: f64 = f64::INFINITY;
+
+/// What a random QP stresses.
+#[derive(Debug, Clone, Copy)]
+enum Flavour {
+    /// Mild linear term: few active constraints.
+    Interior,
+    /// Large linear term: the unconstrained minimiser is far outside, many constraints active.
+    ManyActive,
+    /// Duplicated and scaled rows, equality rows (some duplicated), one-sided rows.
+    Degenerate,
+    /// Tight box and narrow rows, ±1e30 used for "no bound".
+    Tight,
+}
+
+/// A random strictly convex QP that is feasible by construction (it contains `x_feas`).
+fn random_qp(rng: &mut SplitMix64, n: usize, m: usize, flavour: Flavour) -> QpProblem {
+    let g = rng.normal_matrix(n, n);
+    let delta = rng.range(0.05, 1.0);
+    let h = (g.transpose() * &g) / n as f64 + DMatrix::identity(n, n) * delta;
+    let h = (&h + h.transpose()) * 0.5;
+
+    let no_bound = |rng: &mut SplitMix64| if rng.chance(0.5) { INF } else { 1e30 };
+    let (p_free, half_width) = match flavour {
+        Flavour::Tight => (0.1, 0.3),
+        _ => (0.2, 1.5),
+    };
+    let mut lb = DVector::zeros(n);
+    let mut ub = DVector::zeros(n);
+    let mut x_feas = DVector::zeros(n);
+    for i in 0..n {
+        let lo = -rng.range(0.2, half_width);
+        let hi = rng.range(0.2, half_width);
+        lb[i] = if rng.chance(p_free) {
+            -no_bound(rng)
+        } else {
+            lo
+        };
+        ub[i] = if rng.chance(p_free) {
+            no_bound(rng)
+        } else {
+            hi
+        };
+        x_feas[i] = rng.range(lo, hi) * 0.5;
+    }
+
+    let mut rows: Vec<(DVector<f64>, f64, f64)> = Vec::with_capacity(m);
+    let n_eq_max = n / 3;
+    let mut n_eq = 0;
+    while rows.len() < m {
+        let dup = matches!(flavour, Flavour::Degenerate) && !rows.is_empty() && rng.chance(0.3);
+        if dup {
+            let k = rng.int(0, rows.len() - 1);
+            let (r, l, u) = rows[k].clone();
+            if rng.chance(0.5) {
+                rows.push((r, l, u));
+            } else {
+                let s = rng.range(0.5, 3.0);
+                let scale = |b: f64| if b.abs() >= 1e30 { b } else { b * s };
+                rows.push((r * s, scale(l), scale(u)));
+            }
+            continue;
+        }
+        let r = DVector::from_fn(n, |_, _| rng.normal());
+        let ax = r.dot(&x_feas);
+        let width = match flavour {
+            Flavour::Tight => rng.range(0.01, 0.3),
+            _ => rng.range(0.1, 2.0),
+        };
+        let want_eq = matches!(flavour, Flavour::Degenerate) && rng.chance(0.2);
+        if want_eq && n_eq < n_eq_max {
+            n_eq += 1;
+            rows.push((r, ax, ax));
+            continue;
+        }
+        let mut l = ax - width * rng.uniform();
+        let mut u = ax + width * rng.uniform();
+        if rng.chance(0.15) {
+            l = -no_bound(rng);
+        } else if rng.chance(0.15) {
+            u = no_bound(rng);
+        }
+        rows.push((r, l, u));
+    }
+    let a = DMatrix::from_fn(m, n, |i, j| rows[i].0[j]);
+    let bl = DVector::from_fn(m, |i, _| rows[i].1);
+    let bu = DVector::from_fn(m, |i, _| rows[i].2);
+
+    let f_scale = match flavour {
+        Flavour::Interior => 0.3,
+        Flavour::ManyActive => rng.range(5.0, 50.0),
+        Flavour::Degenerate => rng.range(1.0, 10.0),
+        Flavour::Tight => rng.range(1.0, 5.0),
+    };
+    let f = DVector::from_fn(n, |_, _| f_scale * rng.normal());
+    QpProblem {
+        h,
+        f,
+        lb,
+        ub,
+        a,
+        bl,
+        bu,
+        socs: Vec::new(),
+    }
+}
+
+fn inf_norm(v: &DVector<f64>) -> f64 {
+    v.amax()
+}
+
+/// KKT residuals of a solution with multipliers (y > 0 at an upper side, < 0 at a lower side).
+#[derive(Debug, Default, Clone, Copy)]
+struct Kkt {
+    stationarity: f64,
+    primal: f64,
+    complementarity: f64,
+}
+
+fn kkt(p: &QpProblem, s: &QpSolution) -> Kkt {
+    let x = &s.x;
+    let grad = &p.h * x + &p.f + &s.y_bounds + p.a.transpose() * &s.y_rows;
+    let gscale = 1.0 + inf_norm(&p.f) + inf_norm(&(&p.h * x));
+    let mut k = Kkt {
+        stationarity: inf_norm(&grad) / gscale,
+        ..Kkt::default()
+    };
+    let ax = &p.a * x;
+    let mut check = |v: f64, lo: f64, hi: f64, y: f64| {
+        let lo_fin = lo > -1e30;
+        let hi_fin = hi < 1e30;
+        let viol = (if lo_fin { lo - v } else { 0.0 })
+            .max(if hi_fin { v - hi } else { 0.0 })
+            .max(0.0);
+        k.primal = k.primal.max(viol / (1.0 + v.abs()));
+        // A multiplier may only be nonzero at a finite bound, with the right sign, and then
+        // the constraint must be tight.
+        let c = if y > 0.0 {
+            if hi_fin {
+                y * (hi - v).abs()
+            } else {
+                y.abs() * 1e6
+            }
+        } else if y < 0.0 {
+            if lo_fin {
+                -y * (v - lo).abs()
+            } else {
+                y.abs() * 1e6
+            }
+        } else {
+            0.0
+        };
+        k.complementarity = k.complementarity.max(c / gscale);
+    };
+    for i in 0..p.n() {
+        check(x[i], p.lb[i], p.ub[i], s.y_bounds[i]);
+    }
+    for j in 0..p.m() {
+        check(ax[j], p.bl[j], p.bu[j], s.y_rows[j]);
+    }
+    k
+}
+
+fn active_set(p: &QpProblem) -> ActiveSetSolver {
+    ActiveSetSolver::setup(p, ActiveSetSettings::default()).expect("active-set setup")
+}
+
+fn clarabel(p: &QpProblem) -> ClarabelSolver {
+    ClarabelSolver::setup(p, ClarabelSettings::default()).expect("clarabel setup")
+}
+
+fn count_active(p: &QpProblem, x: &DVector<f64>) -> usize {
+    let tol = 1e-7;
+    let ax = &p.a * x;
+    let near = |v: f64, b: f64| b.abs() < 1e30 && (v - b).abs() <= tol * (1.0 + b.abs());
+    (0..p.n())
+        .filter(|&i| near(x[i], p.lb[i]) || near(x[i], p.ub[i]))
+        .count()
+        + (0..p.m())
+            .filter(|&j| near(ax[j], p.bl[j]) || near(ax[j], p.bu[j]))
+            .count()
+}
+
+#[test]
+fn backends_agree_on_random_qps() {
+    let mut rng = SplitMix64::new(0x5EED_0001);
+    let flavours = [
+        Flavour::Interior,
+        Flavour::ManyActive,
+        Flavour::Degenerate,
+        Flavour::Tight,
+    ];
+    let count = 320;
+    let mut worst_obj: (f64, usize) = (0.0, 0);
+    let mut worst_x: (f64, usize) = (0.0, 0);
+    let mut worst_kkt = Kkt::default();
+    let mut total_active = 0;
+    let mut many_active = 0;
+    let mut failures = Vec::new();
+    let mut clarabel_inaccurate = 0;
+    for t in 0..count {
+        let flavour = flavours[t % flavours.len()];
+        let n = rng.int(5, 150);
+        let m = match rng.int(0, 4) {
+            0 => 0,
+            1 => rng.int(1, n / 4 + 1),
+            _ => rng.int(1, n + n / 2),
+        };
+        let p = random_qp(&mut rng, n, m, flavour);
+        let sa = active_set(&p).solve_problem(&p).unwrap();
+        let sc = clarabel(&p).solve_problem(&p).unwrap();
+        let what = format!("QP {t} ({flavour:?}, n={n}, m={m})");
+        if sa.status != QpStatus::Optimal {
+            failures.push(format!(
+                "{what}: active-set {:?} after {} iterations",
+                sa.status, sa.iterations
+            ));
+            continue;
+        }
+        if !matches!(sc.status, QpStatus::Optimal | QpStatus::Inaccurate) {
+            failures.push(format!("{what}: Clarabel {:?}", sc.status));
+            continue;
+        }
+        if sc.status == QpStatus::Inaccurate {
+            clarabel_inaccurate += 1;
+        }
+        let obj_err = (sa.objective - sc.objective).abs() / sa.objective.abs().max(1.0);
+        let scale = inf_norm(&sc.x).max(1.0);
+        let x_err = inf_norm(&(&sa.x - &sc.x)) / scale;
+        let k = kkt(&p, &sa);
+        if obj_err > 1e-6 || x_err > 1e-6 {
+            failures.push(format!(
+                "{what}: objective {} vs {} (rel {obj_err:.1e}), x differs by {x_err:.1e} × scale; \
+                 KKT active-set {k:?}, Clarabel ({:?}) {:?}",
+                sa.objective, sc.objective, sc.status, kkt(&p, &sc)
+            ));
+        }
+        if !(k.stationarity <= 1e-9 && k.primal <= 1e-8 && k.complementarity <= 1e-8) {
+            failures.push(format!("{what}: active-set KKT residuals {k:?}"));
+        }
+        if obj_err > worst_obj.0 {
+            worst_obj = (obj_err, t);
+        }
+        if x_err > worst_x.0 {
+            worst_x = (x_err, t);
+        }
+        worst_kkt.stationarity = worst_kkt.stationarity.max(k.stationarity);
+        worst_kkt.primal = worst_kkt.primal.max(k.primal);
+        worst_kkt.complementarity = worst_kkt.complementarity.max(k.complementarity);
+        let act = count_active(&p, &sa.x);
+        total_active += act;
+        if act >= n / 2 {
+            many_active += 1;
+        }
+    }
+    println!(
+        "{count} random QPs: worst objective rel. diff {:.2e} (QP {}), worst x diff {:.2e} × scale \
+         (QP {}), worst active-set KKT {worst_kkt:?}; mean active constraints {:.1}, \
+         {many_active} QPs with ≥ n/2 active; Clarabel AlmostSolved on {clarabel_inaccurate}",
+        worst_obj.0,
+        worst_obj.1,
+        worst_x.0,
+        worst_x.1,
+        total_active as f64 / count as f64
+    );
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    assert!(
+        many_active >= count / 5,
+        "too few QPs with many active constraints"
+    );
+}
+
+/// Solves `problems` (same H and A) in order with one solver; returns the solutions.
+fn solve_sequence<S: QpSolver>(
+    solver: &mut S,
+    problems: &[QpProblem],
+    cold: bool,
+) -> Vec<QpSolution> {
+    problems
+        .iter()
+        .map(|p| {
+            if cold {
+                solver.reset_warm_start();
+            }
+            solver.solve_problem(p).unwrap()
+        })
+        .collect()
+}
+
+fn compare_warm_cold(problems: &[QpProblem], label: &str) {
+    let mut warm_solver = active_set(&problems[0]);
+    let mut cold_solver = active_set(&problems[0]);
+    let warm = solve_sequence(&mut warm_solver, problems, false);
+    let cold = solve_sequence(&mut cold_solver, problems, true);
+    let mut worst: f64 = 0.0;
+    for (t, (w, c)) in warm.iter().zip(&cold).enumerate() {
+        assert_eq!(w.status, QpStatus::Optimal, "{label} step {t}: warm status");
+        assert_eq!(c.status, QpStatus::Optimal, "{label} step {t}: cold status");
+        let d = inf_norm(&(&w.x - &c.x)) / inf_norm(&c.x).max(1.0);
+        worst = worst.max(d);
+        assert!(d <= 1e-8, "{label} step {t}: warm and cold differ by {d:e}");
+        assert!((w.objective - c.objective).abs() <= 1e-9 * c.objective.abs().max(1.0));
+    }
+    let mean =
+        |s: &[QpSolution]| s.iter().map(|s| s.iterations as f64).sum::<f64>() / s.len() as f64;
+    let (mw, mc) = (mean(&warm[1..]), mean(&cold[1..]));
+    println!(
+        "{label}: mean iterations warm {mw:.2}, cold {mc:.2}; worst warm/cold x diff {worst:.1e}"
+    );
+    assert!(
+        mw < mc,
+        "{label}: warm start needs {mw} iterations on average, cold {mc}"
+    );
+}
+
+#[test]
+fn warm_and_cold_agree_on_mpc_sequence() {
+    let cfg = MpcLikeConfig {
+        steps: 120,
+        ..MpcLikeConfig::default()
+    };
+    let problems = mpc_like_sequence(&cfg);
+    compare_warm_cold(&problems, "MPC-like sequence");
+
+    // The reference agrees along the way.
+    let mut solver = active_set(&problems[0]);
+    let mut reference = clarabel(&problems[0]);
+    for (t, p) in problems.iter().enumerate().step_by(10) {
+        let sa = solver.solve_problem(p).unwrap();
+        let sc = reference.solve_problem(p).unwrap();
+        let scale = inf_norm(&sc.x).max(1.0);
+        assert!(
+            inf_norm(&(&sa.x - &sc.x)) <= 1e-6 * scale,
+            "MPC step {t}: back-ends differ by {:e}; KKT {:?} {:?} {:?} obj {} {}",
+            inf_norm(&(&sa.x - &sc.x)),
+            kkt(p, &sa),
+            kkt(p, &sc),
+            sc.status,
+            sa.objective,
+            sc.objective
+        );
+        assert!((sa.objective - sc.objective).abs() <= 1e-6 * sc.objective.abs().max(1.0));
+    }
+}
+
+#[test]
+fn warm_and_cold_agree_on_drifting_random_qps() {
+    let mut rng = SplitMix64::new(77);
+    for (n, m, flavour) in [
+        (40, 30, Flavour::ManyActive),
+        (120, 80, Flavour::Tight),
+        (90, 60, Flavour::Degenerate),
+    ] {
+        let base = random_qp(&mut rng, n, m, flavour);
+        let df = DVector::from_fn(n, |_, _| rng.normal());
+        let dg = DVector::from_fn(n, |_, _| rng.normal());
+        let amp = inf_norm(&base.f).max(1.0);
+        let problems: Vec<QpProblem> = (0..60)
+            .map(|t| {
+                let th = t as f64 * 0.05;
+                let mut p = base.clone();
+                p.f = &base.f + (&df * th.sin() + &dg * (1.0 - th.cos())) * (0.3 * amp);
+                // Slowly moving row bounds as well (equality rows stay consistent).
+                let shift = 0.02 * th.sin();
+                for j in 0..m {
+                    if p.bl[j] != p.bu[j] {
+                        p.bl[j] += shift;
+                        p.bu[j] += shift;
+                    }
+                }
+                p
+            })
+            .collect();
+        compare_warm_cold(&problems, &format!("{flavour:?} n={n} m={m}"));
+    }
+}
+
+#[test]
+fn infeasible_qps_are_reported_by_both() {
+    let mut rng = SplitMix64::new(99);
+    for t in 0..20 {
+        let n = rng.int(5, 60);
+        let m = rng.int(1, n);
+        let mut p = random_qp(&mut rng, n, m, Flavour::Interior);
+        // Finite box, then one row asking for more than the box can give.
+        for i in 0..n {
+            p.lb[i] = -1.0;
+            p.ub[i] = 1.0;
+        }
+        let j = rng.int(0, m - 1);
+        let reach: f64 = p.a.row(j).iter().map(|v| v.abs()).sum();
+        p.bl[j] = reach + 0.5;
+        p.bu[j] = if t % 2 == 0 { reach + 1.0 } else { INF };
+        let sa = active_set(&p).solve_problem(&p).unwrap();
+        let sc = clarabel(&p).solve_problem(&p).unwrap();
+        assert_eq!(sa.status, QpStatus::Infeasible, "QP {t}: active-set");
+        assert_eq!(sc.status, QpStatus::Infeasible, "QP {t}: Clarabel");
+    }
+
+    // Two contradicting equality rows (the same row asking for two values).
+    let mut p = random_qp(&mut rng, 20, 5, Flavour::Interior);
+    let row = p.a.row(0).clone_owned();
+    p.a = DMatrix::from_fn(6, 20, |i, j| if i < 5 { p.a[(i, j)] } else { row[j] });
+    p.bl = DVector::from_fn(6, |i, _| if i < 5 { p.bl[i] } else { 0.0 });
+    p.bu = DVector::from_fn(6, |i, _| if i < 5 { p.bu[i] } else { 0.0 });
+    p.bl[0] = 1.0;
+    p.bu[0] = 1.0;
+    let mut solver = active_set(&p);
+    assert_eq!(
+        solver.solve_problem(&p).unwrap().status,
+        QpStatus::Infeasible
+    );
+    assert_eq!(
+        clarabel(&p).solve_problem(&p).unwrap().status,
+        QpStatus::Infeasible
+    );
+    // The same solver recovers when the data become feasible again.
+    p.bl[5] = 1.0;
+    p.bu[5] = 1.0;
+    let s = solver.solve_problem(&p).unwrap();
+    assert_eq!(s.status, QpStatus::Optimal);
+    let sc = clarabel(&p).solve_problem(&p).unwrap();
+    assert!(inf_norm(&(&s.x - &sc.x)) <= 1e-6 * inf_norm(&sc.x).max(1.0));
+}
+
+fn small_problem() -> QpProblem {
+    let h = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0]);
+    let mut p = QpProblem::unconstrained(h, DVector::from_vec(vec![1.0, -2.0, 0.5]));
+    p.lb = DVector::from_element(3, -1.0);
+    p.ub = DVector::from_element(3, 1.0);
+    p.a = DMatrix::from_row_slice(1, 3, &[1.0, 1.0, 1.0]);
+    p.bl = DVector::from_vec(vec![-0.5]);
+    p.bu = DVector::from_vec(vec![0.5]);
+    p
+}
+
+#[test]
+fn bad_input_is_a_named_error() {
+    let good = small_problem();
+    for setup in [
+        |p: &QpProblem| ActiveSetSolver::setup(p, Default::default()).map(|_| ()),
+        |p: &QpProblem| ClarabelSolver::setup(p, Default::default()).map(|_| ()),
+    ] {
+        setup(&good).unwrap();
+
+        let mut p = good.clone();
+        p.h[(2, 2)] = -1.0;
+        let e = setup(&p).unwrap_err();
+        assert!(
+            matches!(e, QpError::NotPositiveDefinite { pivot: 2, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("H is not positive definite"), "{e}");
+
+        let mut p = good.clone();
+        p.h[(0, 1)] = 5.0;
+        let e = setup(&p).unwrap_err();
+        assert!(matches!(e, QpError::NotSymmetric { .. }), "{e}");
+
+        let mut p = good.clone();
+        p.f = DVector::zeros(4);
+        let e = setup(&p).unwrap_err();
+        assert_eq!(
+            e,
+            QpError::DimensionMismatch {
+                field: "H",
+                what: "rows",
+                expected: 4,
+                found: 3
+            }
+        );
+
+        let mut p = good.clone();
+        p.bu = DVector::zeros(2);
+        let e = setup(&p).unwrap_err();
+        assert!(
+            e.to_string().contains("bu has 2 entries, expected 1"),
+            "{e}"
+        );
+
+        let mut p = good.clone();
+        p.lb[1] = 2.0;
+        let e = setup(&p).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                QpError::InconsistentBounds {
+                    lower: "lb",
+                    index: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), "lb[1] = 2 exceeds ub[1] = 1");
+
+        let mut p = good.clone();
+        p.f[2] = f64::NAN;
+        let e = setup(&p).unwrap_err();
+        assert!(e.to_string().starts_with("f[2] = NaN"), "{e}");
+
+        let mut p = good.clone();
+        p.a[(0, 1)] = f64::NAN;
+        let e = setup(&p).unwrap_err();
+        assert!(e.to_string().starts_with("A[0, 1] = NaN"), "{e}");
+
+        let mut p = good.clone();
+        p.bl[0] = f64::NAN;
+        let e = setup(&p).unwrap_err();
+        assert!(e.to_string().starts_with("bl[0] = NaN"), "{e}");
+    }
+
+    // The same checks guard every solve.
+    let mut s = active_set(&good);
+    let mut lb = good.lb.clone();
+    lb[0] = 3.0;
+    let e = s
+        .solve(&good.f, &lb, &good.ub, &good.bl, &good.bu)
+        .unwrap_err();
+    assert!(matches!(
+        e,
+        QpError::InconsistentBounds {
+            lower: "lb",
+            index: 0,
+            ..
+        }
+    ));
+    let e = s
+        .solve(&DVector::zeros(2), &good.lb, &good.ub, &good.bl, &good.bu)
+        .unwrap_err();
+    assert!(matches!(e, QpError::DimensionMismatch { field: "f", .. }));
+
+    // Cones are for Clarabel only.
+    let mut p = good.clone();
+    p.socs.push(SocConstraint {
+        g: DMatrix::identity(3, 3),
+        h: DVector::zeros(3),
+    });
+    let e = ActiveSetSolver::setup(&p, Default::default()).unwrap_err();
+    assert!(
+        matches!(e, QpError::ConesNotSupported { count: 1, .. }),
+        "{e}"
+    );
+    ClarabelSolver::setup(&p, Default::default()).unwrap();
+}
+
+#[test]
+fn second_order_cone_on_clarabel() {
+    // min ½‖x − (3, 4)‖² s.t. ‖x‖₂ ≤ 1  →  x = (0.6, 0.8).
+    let mut p =
+        QpProblem::unconstrained(DMatrix::identity(2, 2), DVector::from_vec(vec![-3.0, -4.0]));
+    p.socs.push(SocConstraint {
+        g: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 1.0]),
+        h: DVector::from_vec(vec![1.0, 0.0, 0.0]),
+    });
+    let mut s = clarabel(&p);
+    let sol = s.solve_problem(&p).unwrap();
+    assert_eq!(sol.status, QpStatus::Optimal);
+    assert!(
+        (sol.x[0] - 0.6).abs() < 1e-7 && (sol.x[1] - 0.8).abs() < 1e-7,
+        "{}",
+        sol.x
+    );
+    assert!((sol.objective + 4.5).abs() < 1e-7, "{}", sol.objective);
+
+    // With an added bound x₀ ≤ 0.3: x = (0.3, √0.91).
+    p.ub[0] = 0.3;
+    let sol = s.solve_problem(&p).unwrap();
+    assert_eq!(sol.status, QpStatus::Optimal);
+    assert!((sol.x[0] - 0.3).abs() < 1e-7, "{}", sol.x);
+    assert!((sol.x[1] - 0.91f64.sqrt()).abs() < 1e-7, "{}", sol.x);
+    let expected = 0.5 * ((0.3f64 - 3.0).powi(2) + (0.91f64.sqrt() - 4.0).powi(2)) - 12.5;
+    assert!(
+        (sol.objective - expected).abs() < 1e-7,
+        "{} vs {expected}",
+        sol.objective
+    );
+
+    // The MPC use: ‖u_i‖₂ ≤ f_max on two 2-vectors of a 4-variable problem.
+    let f_max = 0.1;
+    let mut p = QpProblem::unconstrained(
+        DMatrix::identity(4, 4),
+        DVector::from_vec(vec![-1.0, 0.0, 0.0, -0.05]),
+    );
+    for i in 0..2 {
+        let mut g = DMatrix::zeros(3, 4);
+        g[(1, 2 * i)] = 1.0;
+        g[(2, 2 * i + 1)] = 1.0;
+        p.socs.push(SocConstraint {
+            g,
+            h: DVector::from_vec(vec![f_max, 0.0, 0.0]),
+        });
+    }
+    let sol = clarabel(&p).solve_problem(&p).unwrap();
+    assert_eq!(sol.status, QpStatus::Optimal);
+    let expect = [0.1, 0.0, 0.0, 0.05];
+    for (xi, ei) in sol.x.iter().zip(expect) {
+        assert!((xi - ei).abs() < 1e-7, "{}", sol.x);
+    }
+}
+
+#[test]
+fn problem_json_round_trips() {
+    let mut p = small_problem();
+    p.ub[2] = 1e30;
+    p.lb[0] = -1e30;
+    let json = serde_json::to_string(&p).unwrap();
+    assert!(
+        json.starts_with("{\"H\":[[4.0,1.0,0.0],[1.0,3.0,0.5]"),
+        "{json}"
+    );
+    assert!(
+        json.contains("\"A\":[[1.0,1.0,1.0]]") && !json.contains("socs"),
+        "{json}"
+    );
+    let back: QpProblem = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, p);
+
+    // ±∞ is written as ±1e30 (JSON has no infinity) and means the same.
+    let mut q = p.clone();
+    q.ub[2] = INF;
+    let back: QpProblem = serde_json::from_str(&serde_json::to_string(&q).unwrap()).unwrap();
+    assert_eq!(back.ub[2], 1e30);
+
+    // No general rows; ragged rows are a named error.
+    let mut r =
+        QpProblem::unconstrained(DMatrix::identity(2, 2), DVector::from_vec(vec![1.0, 2.0]));
+    r.socs.push(SocConstraint {
+        g: DMatrix::identity(2, 2),
+        h: DVector::from_vec(vec![1.0, 0.0]),
+    });
+    let back: QpProblem = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+    assert_eq!(back.a.shape(), (0, 2));
+    assert_eq!(back.socs, r.socs);
+    let bad = r#"{"H":[[1,0],[0]],"f":[1,2],"lb":[0,0],"ub":[1,1],"A":[],"bl":[],"bu":[]}"#;
+    let e = serde_json::from_str::<QpProblem>(bad).unwrap_err();
+    assert!(
+        e.to_string().contains("H row 1 has 1 entries, expected 2"),
+        "{e}"
+    );
+}
+
+#[test]
+fn backends_are_interchangeable_trait_objects() {
+    let p = small_problem();
+    let mut solvers: Vec<Box<dyn QpSolver>> =
+        vec![Box::new(active_set(&p)), Box::new(clarabel(&p))];
+    let sols: Vec<QpSolution> = solvers
+        .iter_mut()
+        .map(|s| s.solve_problem(&p).unwrap())
+        .collect();
+    assert_eq!(solvers[0].name(), "active-set");
+    assert_eq!(solvers[1].name(), "clarabel");
+    assert!(inf_norm(&(&sols[0].x - &sols[1].x)) < 1e-7);
+    for s in &sols {
+        let k = kkt(&p, s);
+        assert!(
+            k.stationarity < 1e-7 && k.primal < 1e-8 && k.complementarity < 1e-7,
+            "{k:?}"
+        );
+    }
+}
+
+#[test]
+fn clarabel_follows_changes_in_which_bounds_exist() {
+    let mut rng = SplitMix64::new(5);
+    let p = random_qp(&mut rng, 30, 20, Flavour::Tight);
+    let mut sa = active_set(&p);
+    let mut sc = clarabel(&p);
+    let mut q = p.clone();
+    let mut last = DVector::zeros(30);
+    for step in 0..6 {
+        // Each change keeps the previous solution feasible.
+        match step {
+            1 => q.ub[3] = INF,
+            2 => q.bl[4] = -1e30,
+            3 => {
+                let v = (&q.a * &last)[5];
+                q.bl[5] = v;
+                q.bu[5] = v;
+            }
+            4 => {
+                q.lb[7] = last[7];
+                q.ub[7] = last[7];
+            }
+            5 => q = p.clone(),
+            _ => {}
+        }
+        let a = sa.solve_problem(&q).unwrap();
+        let c = sc.solve_problem(&q).unwrap();
+        assert_eq!(a.status, QpStatus::Optimal, "step {step}");
+        assert_eq!(c.status, QpStatus::Optimal, "step {step}");
+        assert!(
+            inf_norm(&(&a.x - &c.x)) <= 1e-6 * inf_norm(&c.x).max(1.0),
+            "step {step}: {:e}",
+            inf_norm(&(&a.x - &c.x))
+        );
+        last = a.x;
+    }
+}
