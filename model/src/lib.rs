@@ -10,6 +10,7 @@ pub mod constants;
 pub mod ephemeris;
 pub mod error;
 pub mod forces;
+pub mod linear;
 pub mod precession;
 pub mod rotation;
 pub mod spacecraft;
