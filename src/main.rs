@@ -1,1 +1,197 @@
-fn main() {}
+//! `geokeep` — thrust scheduling of GEO satellites with on-off electric thrusters.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use geokeep_experiments::config::Config;
+use geokeep_experiments::propagate::propagate_csv;
+use geokeep_experiments::scenario::Scenario;
+use geokeep_model::constants::DAY_S;
+use geokeep_model::ephemeris::sun_moon_j2000;
+use geokeep_model::time::{format_utc, parse_utc};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "geokeep",
+    version,
+    about = "Thrust scheduling of GEO satellites with on-off electric thrusters"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Inspect configurations.
+    Config {
+        #[command(subcommand)]
+        action: ConfigAction,
+    },
+    /// Propagate the truth with thrusters off and the attitude loop on; write a CSV.
+    Propagate(PropagateArgs),
+    /// Print the analytic Sun and Moon positions (geocentric, J2000) as JSON.
+    Ephemeris {
+        /// Epoch in UTC, ISO 8601 (e.g. 2017-01-01T00:00:00Z).
+        #[arg(long)]
+        epoch: String,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum ConfigAction {
+    /// Print the resolved configuration as TOML.
+    Show(ConfigSource),
+}
+
+#[derive(Args, Debug, Clone)]
+struct ConfigSource {
+    /// Built-in scenario: paper or realistic.
+    #[arg(long, conflicts_with = "config")]
+    scenario: Option<String>,
+    /// A TOML file on top of the scenario it names (`[scenario] name = ...`, default paper).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ConfigSource {
+    fn load(&self) -> Result<Config> {
+        let cfg = match (&self.scenario, &self.config) {
+            (_, Some(path)) => Config::from_file(path)?,
+            (Some(name), None) => Config::builtin(name)?,
+            (None, None) => Config::builtin("paper")?,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[derive(Args, Debug)]
+struct PropagateArgs {
+    #[command(flatten)]
+    source: ConfigSource,
+    /// Override the scenario epoch (UTC, ISO 8601).
+    #[arg(long)]
+    epoch: Option<String>,
+    /// Days to propagate.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    days: f64,
+    /// Output sample spacing (s).
+    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
+    out_step: f64,
+    /// Output CSV file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Config {
+            action: ConfigAction::Show(src),
+        } => {
+            print!("{}", src.load()?.to_toml());
+            Ok(())
+        }
+        Command::Propagate(args) => propagate(args),
+        Command::Ephemeris { epoch } => {
+            let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
+            let (sun, moon) = sun_moon_j2000(&e);
+            let v = serde_json::json!({
+                "epoch_utc": format_utc(&e),
+                "frame": "J2000",
+                "sun_m": [sun.x, sun.y, sun.z],
+                "moon_m": [moon.x, moon.y, moon.z],
+            });
+            println!("{}", serde_json::to_string(&v)?);
+            Ok(())
+        }
+    }
+}
+
+fn require_positive_arg(name: &str, v: f64) -> Result<()> {
+    if !v.is_finite() || v <= 0.0 {
+        bail!("{name} = {v}: must be a finite number > 0");
+    }
+    Ok(())
+}
+
+fn propagate(args: PropagateArgs) -> Result<()> {
+    let mut cfg = args.source.load()?;
+    if let Some(epoch) = &args.epoch {
+        cfg.scenario.epoch_utc = epoch.clone();
+        cfg.validate().context("--epoch")?;
+    }
+    require_positive_arg("--days", args.days)?;
+    require_positive_arg("--out-step", args.out_step)?;
+    let sc = Scenario::new(&cfg, args.days * DAY_S);
+    let pb = progress_bar(1000, "propagate");
+    write_atomically(&args.out, |w| {
+        propagate_csv(&sc, args.days, args.out_step, w, |f| {
+            pb.set_position((f * 1000.0) as u64)
+        })?;
+        Ok(())
+    })?;
+    pb.finish_and_clear();
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+fn progress_bar(len: u64, msg: &'static str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {percent:>3}% eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(msg);
+    pb
+}
+
+/// Writes `path` through a temporary file in the same directory and renames it into place, so
+/// a failed or interrupted run leaves no partial file.
+fn write_atomically(
+    path: &Path,
+    body: impl FnOnce(&mut BufWriter<std::fs::File>) -> Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: not a file path", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let f =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut w = BufWriter::new(f);
+        body(&mut w)?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

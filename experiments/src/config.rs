@@ -5,7 +5,7 @@
 //! the base (default `paper`), and every other key overrides the base value.
 
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::error::{require_finite, ConfigError};
+use geokeep_model::error::{require_finite, require_positive, ConfigError};
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
@@ -40,6 +40,53 @@ impl Default for ScenarioConfig {
     }
 }
 
+/// The station-keeping and pointing windows (paper §III-D), used by the controllers' state
+/// bounds and by the metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindowConfig {
+    /// Half-width of the longitude window λ1 (deg).
+    pub longitude_deg: f64,
+    /// Half-width of the latitude window λ2 (deg).
+    pub latitude_deg: f64,
+    /// Half-width of the attitude-error window about p1, p2, p3 (deg).
+    pub attitude_deg: [f64; 3],
+}
+
+impl Default for WindowConfig {
+    fn default() -> Self {
+        Self {
+            longitude_deg: 0.01,
+            latitude_deg: 0.01,
+            attitude_deg: [0.02; 3],
+        }
+    }
+}
+
+impl WindowConfig {
+    /// Checks every field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        require_positive(&format!("{prefix}.longitude_deg"), self.longitude_deg)?;
+        require_positive(&format!("{prefix}.latitude_deg"), self.latitude_deg)?;
+        for (i, a) in self.attitude_deg.iter().enumerate() {
+            require_positive(&format!("{prefix}.attitude_deg[{i}]"), *a)?;
+        }
+        for (name, v) in [
+            ("longitude_deg", self.longitude_deg),
+            ("latitude_deg", self.latitude_deg),
+        ] {
+            if v >= 10.0 {
+                return Err(ConfigError::invalid(
+                    format!("{prefix}.{name}"),
+                    v,
+                    "must be < 10°",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The whole configuration. `Default` is the paper's scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -56,6 +103,8 @@ pub struct Config {
     pub integrator: IntegratorConfig,
     /// Initial deviation from the nominal state.
     pub initial: InitialStateConfig,
+    /// Station-keeping and attitude windows.
+    pub windows: WindowConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -166,6 +215,7 @@ impl Config {
         self.attitude_loop.validate("attitude_loop")?;
         self.integrator.validate("integrator")?;
         self.initial.validate("initial")?;
+        self.windows.validate("windows")?;
         Ok(())
     }
 }

@@ -129,6 +129,23 @@ pub fn third_body(r: &Vector3<f64>, s: &Vector3<f64>, mu: f64) -> Vector3<f64> {
 /// Fraction of the solar disc visible from `r` (1 sunlit, 0 umbra): conical shadow with the
 /// Earth as a sphere of radius R_E (Montenbruck & Gill §3.4.2).
 pub fn sunlit_fraction(r: &Vector3<f64>, sun: &Vector3<f64>) -> f64 {
+    // Cheap exits before the trigonometry: on the sunward side, or far enough from the shadow
+    // axis that even the penumbra (half-angle < 0.3°, so < 0.006 r beyond R_E) cannot reach.
+    let s_hat = sun.normalize();
+    let along = r.dot(&s_hat);
+    if along >= 0.0 {
+        return 1.0;
+    }
+    let perp2 = r.norm_squared() - along * along;
+    let reach = R_EARTH + 0.006 * r.norm();
+    if perp2 > reach * reach {
+        return 1.0;
+    }
+    conical_fraction(r, sun)
+}
+
+/// The conical shadow function without shortcuts.
+fn conical_fraction(r: &Vector3<f64>, sun: &Vector3<f64>) -> f64 {
     let d = sun - r;
     let dn = d.norm();
     let rn = r.norm();
@@ -313,6 +330,24 @@ mod tests {
             }
         }
         assert!(seen_partial);
+    }
+
+    #[test]
+    fn shortcuts_agree_with_the_full_shadow_function() {
+        let sun = Vector3::new(0.3 * AU, -0.9 * AU, 0.2 * AU);
+        let s = sun.normalize();
+        let e1 = s.cross(&Vector3::z()).normalize();
+        let e2 = s.cross(&e1);
+        for i in 0..400 {
+            for k in 0..40 {
+                let ang = i as f64 / 400.0 * std::f64::consts::TAU;
+                let rr = 4.2e7 * (0.5 + 0.03 * k as f64);
+                // Sweep through and around the shadow cone.
+                let off = (ang.cos() * 1.3) * R_EARTH;
+                let r = -s * rr * ang.sin().abs() + e1 * off + e2 * (0.2 * R_EARTH * ang.sin());
+                assert_eq!(sunlit_fraction(&r, &sun), conical_fraction(&r, &sun));
+            }
+        }
     }
 
     #[test]
