@@ -12,6 +12,7 @@ pub mod error;
 pub mod forces;
 pub mod linear;
 pub mod precession;
+pub mod riccati;
 pub mod rotation;
 pub mod spacecraft;
 pub mod time;
