@@ -1,3 +1,6 @@
 //! geokeep-controllers: controllers and the QP solver back-ends they run on.
 
+pub mod controller;
+pub mod lqr;
 pub mod qp;
+pub mod weights;

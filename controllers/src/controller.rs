@@ -1,0 +1,201 @@
+//! The controller interface (DESIGN §6), in the spirit of argmin's `Solver`: a controller is
+//! set up once ([`Controller::init`]) and then asked for one command per control period
+//! ([`Controller::step`]).
+//!
+//! Controllers see the plant only through the shared, read-only linear model
+//! (`Arc<geokeep_model::linear::LinearModel>`, paper eq. 7) they are built with, and through the
+//! [`StepContext`] of each period: the measured linear state and the forecast forcing over the
+//! horizon. A solver that fails to find a solution is an *outcome* ([`SolveStatus`]), reported
+//! in the [`Command`]; [`ControllerError`] is reserved for bugs and bad configuration.
+
+use geokeep_model::error::ConfigError;
+use geokeep_model::linear::{InputVector, StateVector};
+use geokeep_model::riccati::RiccatiError;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+use thiserror::Error;
+
+/// What a controller is given each control period.
+#[derive(Debug, Clone, Copy)]
+pub struct StepContext<'a> {
+    /// Time of the period's start (s after the epoch).
+    pub t: f64,
+    /// The measured linear state x(t) (21).
+    pub x: &'a StateVector,
+    /// Forecast forcing of the next periods, `f_k = ∫₀^Δt e^{A(Δt−s)} B_w ŵ(t + kΔt + s) ds`,
+    /// one entry per step, at least [`Controller::horizon`] long.
+    pub forcing: &'a [StateVector],
+}
+
+impl StepContext<'_> {
+    /// Checks that the state is finite and the forecast covers `horizon` steps.
+    pub fn check(&self, horizon: usize) -> Result<(), ControllerError> {
+        if !self.t.is_finite() {
+            return Err(ControllerError::NonFinite("t"));
+        }
+        if self.x.iter().any(|v| !v.is_finite()) {
+            return Err(ControllerError::NonFinite("x"));
+        }
+        if self.forcing.len() < horizon {
+            return Err(ControllerError::ShortForecast {
+                needed: horizon,
+                got: self.forcing.len(),
+            });
+        }
+        if self.forcing[..horizon]
+            .iter()
+            .any(|f| f.iter().any(|v| !v.is_finite()))
+        {
+            return Err(ControllerError::NonFinite("forcing"));
+        }
+        Ok(())
+    }
+}
+
+/// How a step's solve ended. Everything but `Optimal` is still a usable command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// Solved to the requested tolerance (or a closed-form law such as the LQR).
+    Optimal,
+    /// Solved to a reduced accuracy.
+    Inaccurate,
+    /// The problem was infeasible; the command is the controller's safe choice.
+    Infeasible,
+    /// The solver hit its time or iteration limit; the command is its best iterate.
+    TimeLimit,
+    /// The solver failed and the controller fell back (e.g. to the shifted previous plan).
+    Fallback,
+}
+
+impl SolveStatus {
+    /// The name used in outputs (`"optimal"`, `"time_limit"`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolveStatus::Optimal => "optimal",
+            SolveStatus::Inaccurate => "inaccurate",
+            SolveStatus::Infeasible => "infeasible",
+            SolveStatus::TimeLimit => "time_limit",
+            SolveStatus::Fallback => "fallback",
+        }
+    }
+}
+
+/// Solver statistics of one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveStats {
+    /// Solver iterations (0 for closed-form laws).
+    pub iterations: usize,
+    /// Wall-clock time of the step.
+    pub solve_time: Duration,
+}
+
+/// A controller's output for one period: the input u (8; `u_i = [sin γ_i f_i, cos γ_i f_i]`,
+/// held over the period) with its status and statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// The commanded input (N).
+    pub u: InputVector,
+    /// How the solve ended.
+    pub status: SolveStatus,
+    /// Statistics.
+    pub stats: SolveStats,
+}
+
+/// Bugs and bad configuration (not solver outcomes).
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum ControllerError {
+    /// A rejected configuration value.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The DARE behind a gain or terminal cost could not be solved.
+    #[error("Riccati equation: {0}")]
+    Riccati(#[from] RiccatiError),
+    /// The forecast is shorter than the horizon.
+    #[error("forecast has {got} steps, the controller needs {needed}")]
+    ShortForecast {
+        /// Steps needed.
+        needed: usize,
+        /// Steps given.
+        got: usize,
+    },
+    /// NaN or infinity in the step context.
+    #[error("non-finite {0} in the step context")]
+    NonFinite(&'static str),
+    /// `step` before `init`.
+    #[error("step called before init")]
+    NotInitialised,
+    /// A back-end reported malformed input (a bug in the problem set-up).
+    #[error("solver back-end: {0}")]
+    Backend(String),
+}
+
+/// A receding-horizon (or static) feedback law on the linear model of eq. 7.
+pub trait Controller {
+    /// Short name for outputs and logs (`"lqr"`, `"qp_mpc"`, …).
+    fn name(&self) -> &str;
+
+    /// Number of forecast steps [`StepContext::forcing`] must hold (0 when the forecast is not
+    /// used).
+    fn horizon(&self) -> usize;
+
+    /// Called once, with the first period's context, before the first [`Controller::step`]:
+    /// build and factor what does not change from step to step.
+    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError>;
+
+    /// The command for the period starting at `ctx.t`.
+    fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError>;
+}
+
+/// Clips `u` component-wise to the box `0 ≤ u ≤ u_max` of eq. 8–9; returns the clipped input
+/// and whether any component was changed.
+pub fn saturate(u: &InputVector, u_max: &InputVector) -> (InputVector, bool) {
+    let mut out = *u;
+    let mut clipped = false;
+    for (v, m) in out.iter_mut().zip(u_max.iter()) {
+        let c = v.clamp(0.0, *m);
+        if c != *v {
+            clipped = true;
+        }
+        *v = c;
+    }
+    (out, clipped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn context_checks() {
+        let x = StateVector::zeros();
+        let f = vec![StateVector::zeros(); 3];
+        let ctx = StepContext {
+            t: 0.0,
+            x: &x,
+            forcing: &f,
+        };
+        ctx.check(3).unwrap();
+        assert_eq!(
+            ctx.check(4).unwrap_err(),
+            ControllerError::ShortForecast { needed: 4, got: 3 }
+        );
+        let mut bad = x;
+        bad[4] = f64::NAN;
+        let ctx = StepContext { x: &bad, ..ctx };
+        assert_eq!(ctx.check(0).unwrap_err(), ControllerError::NonFinite("x"));
+    }
+
+    #[test]
+    fn saturation_and_status_names() {
+        let u = InputVector::from_column_slice(&[-1.0, 0.05, 0.2, 0.0, 0.1, 0.3, -0.0, 0.01]);
+        let (s, c) = saturate(&u, &InputVector::repeat(0.1));
+        assert!(c);
+        assert_eq!(s.as_slice(), &[0.0, 0.05, 0.1, 0.0, 0.1, 0.1, 0.0, 0.01]);
+        assert_eq!(
+            serde_json::to_string(&SolveStatus::TimeLimit).unwrap(),
+            "\"time_limit\""
+        );
+        assert_eq!(SolveStatus::TimeLimit.as_str(), "time_limit");
+    }
+}
