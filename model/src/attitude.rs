@@ -74,6 +74,10 @@ pub struct InnerLoop {
     pub c_d: SMatrix<f64, 3, 6>,
     /// `P_d` (6×6), the Lyapunov solution.
     pub p_d: SMatrix<f64, 6, 6>,
+    /// The identical 2×2 diagonal block `Ā_d` of `A_d` (the vector field uses the blocks).
+    block_a: SMatrix<f64, 2, 2>,
+    /// The identical 2×1 block of `B_d`.
+    block_b: nalgebra::Vector2<f64>,
 }
 
 /// Solves `Aᵀ P + P A = −Q` for a 2×2 block by the Kronecker form.
@@ -120,6 +124,8 @@ impl InnerLoop {
             b_d,
             c_d,
             p_d,
+            block_a: ab,
+            block_b: bb,
         }
     }
 }
@@ -162,7 +168,14 @@ impl InnerLoop {
         let s = -vee_antisym(&c_pd);
         let s_dot = vee_antisym(&(skew(&omega_pd) * c_pd));
         let ud = omega_pd + self.k1 * s;
-        let xd_dot = self.a_d * xd + self.b_d * ud;
+        // x̂̇_d = A_d x̂_d + B_d u_d, one 2×2 block per axis (A_d, B_d are block diagonal).
+        let (a, b) = (&self.block_a, &self.block_b);
+        let mut xd_dot = SVector::<f64, 6>::zeros();
+        for k in 0..3 {
+            let (x1, x2) = (xd[2 * k], xd[2 * k + 1]);
+            xd_dot[2 * k] = a[(0, 0)] * x1 + a[(0, 1)] * x2 + b[0] * ud[k];
+            xd_dot[2 * k + 1] = a[(1, 0)] * x1 + a[(1, 1)] * x2 + b[1] * ud[k];
+        }
         if !self.enabled {
             return InnerLoopOutput {
                 eta: Vector3::zeros(),
@@ -171,7 +184,8 @@ impl InnerLoop {
                 omega_pd,
             };
         }
-        let tau_hat = self.c_d * xd;
+        // τ̂ = C_d x̂_d picks the first state of each block.
+        let tau_hat = Vector3::new(xd[0], xd[2], xd[4]);
         let h = inertia * omega + js * wheel;
         let nu1 = omega.cross(&h) - inertia * (self.k1 * s_dot + omega_pd.cross(omega));
         let nu2 = -tau_hat;
@@ -187,10 +201,23 @@ impl InnerLoop {
 
 /// Quaternion `[ε1, ε2, ε3, η]` (vector part first, Hughes) of a passive DCM `C_ba`:
 /// `C = (η² − εᵀε) I + 2 ε εᵀ − 2 η ε^×`.
+#[inline]
 pub fn dcm_from_quat(q: &[f64; 4]) -> Matrix3<f64> {
-    let e = Vector3::new(q[0], q[1], q[2]);
-    let n = q[3];
-    Matrix3::identity() * (n * n - e.dot(&e)) + 2.0 * e * e.transpose() - 2.0 * n * skew(&e)
+    let [e1, e2, e3, n] = *q;
+    let (e11, e22, e33, nn) = (e1 * e1, e2 * e2, e3 * e3, n * n);
+    let (e12, e13, e23) = (e1 * e2, e1 * e3, e2 * e3);
+    let (ne1, ne2, ne3) = (n * e1, n * e2, n * e3);
+    Matrix3::new(
+        nn + e11 - e22 - e33,
+        2.0 * (e12 + ne3),
+        2.0 * (e13 - ne2),
+        2.0 * (e12 - ne3),
+        nn - e11 + e22 - e33,
+        2.0 * (e23 + ne1),
+        2.0 * (e13 + ne2),
+        2.0 * (e23 - ne1),
+        nn - e11 - e22 + e33,
+    )
 }
 
 /// The inverse of [`dcm_from_quat`] (Shepperd's method), with η ≥ 0.
@@ -248,6 +275,41 @@ pub fn quat_rate(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
 mod tests {
     use super::*;
     use crate::rotation::{c1, c2, c3};
+
+    #[test]
+    fn dcm_from_quat_is_the_hughes_formula() {
+        let q = quat_from_dcm(&(c1(0.7) * c2(0.2) * c3(-1.9)));
+        let e = Vector3::new(q[0], q[1], q[2]);
+        let n = q[3];
+        let hughes = Matrix3::identity() * (n * n - e.dot(&e)) + 2.0 * e * e.transpose()
+            - 2.0 * n * skew(&e);
+        assert!((dcm_from_quat(&q) - hughes).norm() < 1e-15);
+    }
+
+    #[test]
+    fn block_observer_equals_the_full_matrices() {
+        let l = InnerLoop::new(&AttitudeLoopConfig::default());
+        let c_pg = c1(1e-3) * c2(-2e-3) * c3(0.5);
+        let c_dg = c3(0.5);
+        let w = Vector3::new(1e-4, -2e-4, 7.3e-5);
+        let xd = SVector::<f64, 6>::from_fn(|i, _| (i as f64 - 2.5) * 1e-5);
+        let out = l.eval(
+            &c_pg,
+            &w,
+            &Vector3::zeros(),
+            &xd,
+            &c_dg,
+            &Vector3::new(0.0, 0.0, 7.29e-5),
+            &Matrix3::from_diagonal(&Vector3::new(7700.0, 7700.0, 4100.0)),
+            5.625,
+        );
+        let s = -vee_antisym(&out.c_pd);
+        let ud = out.omega_pd + l.k1 * s;
+        let full = l.a_d * xd + l.b_d * ud;
+        assert!((out.xd_dot - full).norm() < 1e-15 * (1.0 + full.norm()));
+        let tau_hat = l.c_d * xd;
+        assert_eq!(tau_hat, Vector3::new(xd[0], xd[2], xd[4]));
+    }
 
     #[test]
     fn quaternion_round_trip_and_kinematics() {

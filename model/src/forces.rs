@@ -102,6 +102,12 @@ pub fn j2_accel(r: &Vector3<f64>) -> Vector3<f64> {
 #[inline]
 pub fn j22_accel(r: &Vector3<f64>, theta_g: f64) -> Vector3<f64> {
     let (s, c) = theta_g.sin_cos();
+    j22_accel_sc(r, s, c)
+}
+
+/// [`j22_accel`] with `sin θ_g`, `cos θ_g` given.
+#[inline]
+pub fn j22_accel_sc(r: &Vector3<f64>, s: f64, c: f64) -> Vector3<f64> {
     // Earth-fixed position.
     let x = c * r.x + s * r.y;
     let y = -s * r.x + c * r.y;
@@ -236,13 +242,31 @@ impl OrbitPerturbations {
         sun: &Vector3<f64>,
         moon: &Vector3<f64>,
     ) -> PerturbationOutput {
+        let greenwich = if self.config.j22 {
+            self.greenwich_angle(t).sin_cos()
+        } else {
+            (0.0, 1.0)
+        };
+        self.eval_with(greenwich, r, sun, moon)
+    }
+
+    /// As [`OrbitPerturbations::eval`], with `(sin θ_g, cos θ_g)` of the Greenwich angle given
+    /// (the integrator computes it once per stage time).
+    #[inline]
+    pub fn eval_with(
+        &self,
+        greenwich_sin_cos: (f64, f64),
+        r: &Vector3<f64>,
+        sun: &Vector3<f64>,
+        moon: &Vector3<f64>,
+    ) -> PerturbationOutput {
         let c = &self.config;
         let mut a = Vector3::zeros();
         if c.j2 {
             a += j2_accel(r);
         }
         if c.j22 {
-            a += j22_accel(r, self.greenwich_angle(t));
+            a += j22_accel_sc(r, greenwich_sin_cos.0, greenwich_sin_cos.1);
         }
         if c.sun {
             a += third_body(r, sun, MU_SUN);

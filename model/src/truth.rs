@@ -177,6 +177,22 @@ pub struct ThrustInput {
     pub torque_p: Vector3<f64>,
 }
 
+/// Everything in the vector field that depends on time only: evaluated once per distinct stage
+/// time (RK4 shares the midpoint between two stages and the end point with the next step).
+#[derive(Debug, Clone, Copy)]
+pub struct TimeContext {
+    /// Time (s since the epoch).
+    pub t: f64,
+    /// Geocentric Sun (m, inertial).
+    pub sun: Vector3<f64>,
+    /// Geocentric Moon (m, inertial).
+    pub moon: Vector3<f64>,
+    /// Desired attitude `C_dg(t)`.
+    pub c_dg: Matrix3<f64>,
+    /// `(sin θ_g, cos θ_g)` of the Greenwich angle.
+    pub greenwich: (f64, f64),
+}
+
 /// Named view of a truth state.
 #[derive(Debug, Clone, Copy)]
 pub struct TruthState(pub StateVec);
@@ -373,9 +389,33 @@ impl TruthModel {
         }
     }
 
+    /// The time-only part of the vector field at `t`.
+    #[inline]
+    pub fn time_context(&self, t: f64) -> TimeContext {
+        let (sun, moon) = self.ephemeris.sun_moon(t);
+        let greenwich = if self.perturbations.config.j22 {
+            self.perturbations.greenwich_angle(t).sin_cos()
+        } else {
+            (0.0, 1.0)
+        };
+        TimeContext {
+            t,
+            sun,
+            moon,
+            c_dg: self.nominal.c_dg(t),
+            greenwich,
+        }
+    }
+
     /// The closed-loop vector field ẋ = F(t, x) for a constant thrust input.
     #[inline]
     pub fn derivative(&self, t: f64, x: &StateVec, u: &ThrustInput) -> StateVec {
+        self.derivative_at(&self.time_context(t), x, u)
+    }
+
+    /// [`TruthModel::derivative`] with the time-only quantities precomputed.
+    #[inline]
+    pub fn derivative_at(&self, tc: &TimeContext, x: &StateVec, u: &ThrustInput) -> StateVec {
         let r: Vector3<f64> = x.fixed_rows::<3>(0).into();
         let v: Vector3<f64> = x.fixed_rows::<3>(3).into();
         let q = [x[6], x[7], x[8], x[9]];
@@ -384,9 +424,9 @@ impl TruthModel {
         let xd: SVector<f64, 6> = x.fixed_rows::<6>(16).into();
         let c_pg = dcm_from_quat(&q);
 
-        let sun = self.ephemeris.sun(t);
-        let moon = self.ephemeris.moon(t);
-        let pert = self.perturbations.eval(t, &r, &sun, &moon);
+        let pert = self
+            .perturbations
+            .eval_with(tc.greenwich, &r, &tc.sun, &tc.moon);
         let acc = two_body(&r) + pert.accel + c_pg.transpose() * u.force_p / self.mass;
 
         let tau = self.disturbance_torque(&r, &c_pg, &pert.srp_force) + u.torque_p;
@@ -395,7 +435,7 @@ impl TruthModel {
             &w,
             &wheels,
             &xd,
-            &self.nominal.c_dg(t),
+            &tc.c_dg,
             &self.nominal.omega_d(),
             &self.inertia,
             self.js,
@@ -419,13 +459,30 @@ impl TruthModel {
     /// One classical RK4 step of length `h` from `t`, with the quaternion renormalised.
     #[inline]
     pub fn rk4_step(&self, t: f64, x: &mut StateVec, h: f64, u: &ThrustInput) {
-        let k1 = self.derivative(t, x, u);
-        let k2 = self.derivative(t + 0.5 * h, &(*x + 0.5 * h * k1), u);
-        let k3 = self.derivative(t + 0.5 * h, &(*x + 0.5 * h * k2), u);
-        let k4 = self.derivative(t + h, &(*x + h * k3), u);
+        let tc0 = self.time_context(t);
+        self.rk4_step_from(&tc0, x, h, u);
+    }
+
+    /// [`TruthModel::rk4_step`] from a precomputed start context; returns the end context so
+    /// that the next step can reuse it.
+    #[inline]
+    fn rk4_step_from(
+        &self,
+        tc0: &TimeContext,
+        x: &mut StateVec,
+        h: f64,
+        u: &ThrustInput,
+    ) -> TimeContext {
+        let tch = self.time_context(tc0.t + 0.5 * h);
+        let tc1 = self.time_context(tc0.t + h);
+        let k1 = self.derivative_at(tc0, x, u);
+        let k2 = self.derivative_at(&tch, &(*x + 0.5 * h * k1), u);
+        let k3 = self.derivative_at(&tch, &(*x + 0.5 * h * k2), u);
+        let k4 = self.derivative_at(&tc1, &(*x + h * k3), u);
         *x += (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4);
         let n = x.fixed_rows::<4>(6).norm();
         x.fixed_rows_mut::<4>(6).unscale_mut(n);
+        tc1
     }
 
     /// Integrates from `t0` to `t1` with the given firings (absolute times; intervals outside
@@ -462,10 +519,16 @@ impl TruthModel {
             let u = self.thrust_at(firings, 0.5 * (a + b));
             let n = (len / self.step - 1e-9).ceil().max(1.0) as usize;
             let h = len / n as f64;
+            let mut tc = self.time_context(a);
             for k in 0..n {
-                let t = a + k as f64 * h;
-                self.rk4_step(t, &mut x.0, h, &u);
-                observe(if k + 1 == n { b } else { t + h }, x);
+                let t_end = if k + 1 == n {
+                    b
+                } else {
+                    a + (k + 1) as f64 * h
+                };
+                // Steps of equal length; the end context carries over to the next step.
+                tc = self.rk4_step_from(&tc, &mut x.0, t_end - tc.t, &u);
+                observe(t_end, x);
             }
         }
     }
