@@ -25,8 +25,8 @@
 //! `min ½‖u‖² s.t. lo ≤ M u ≤ hi` in u = R x + R⁻ᵀ f, where the rows of M are the general
 //! rows `A R⁻¹` and, for the simple bounds, the rows of `R⁻¹`. Every row j (bounds first, then
 //! general rows) is normalised by σ_j = ‖M_j‖, so the Gram matrix Ĝ = M̂ M̂ᵀ (equivalently
-//! `D⁻¹ [I; A] H⁻¹ [I; A]ᵀ D⁻¹`) has a unit diagonal. Ĝ and `P = D⁻¹ [I; A] H⁻¹` are
-//! precomputed at setup; a solve then costs one product `ĉ₀ = −P f` (the normalised
+//! `D⁻¹ [I; A] H⁻¹ [I; A]ᵀ D⁻¹`) has a unit diagonal. Ĝ is precomputed at setup; a solve
+//! then costs one product `ĉ₀ = −D⁻¹[I; A]H⁻¹ f = −Ĝ[·, ..n] (σ ⊙ f)` (the normalised
 //! constraint values of the unconstrained minimiser) plus the iterations. With multipliers λ
 //! on the working set W the constraint values are `ĉ = ĉ₀ − Ĝ_{·W} λ` and x is read off the
 //! bound rows (`x_i = σ_i ĉ_i`), so u itself is never formed.
@@ -58,14 +58,17 @@
 //!
 //! # Cost
 //!
-//! Setup is O((n+m)² n) time and (n+m)(n + n + m) doubles of memory (P, Ĝ). A solve is
-//! O((n+m) n) for ĉ₀ plus O((n+m)|W|) per iteration; `solve` allocates nothing except the
-//! returned [`QpSolution`].
+//! Setup is O((n+m)² n) time and (n+m)² + (n+1)² doubles of memory (Ĝ and the LDLᵀ factor;
+//! 1.3 MB for n = 195, m = 150). A solve is O((n+m) n) for ĉ₀ plus O((n+m)|W| + |W|²) per
+//! iteration; `solve` allocates nothing except the returned [`QpSolution`].
 
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
+use super::kernels::{
+    axpy, axpy4, backward_unit_lower_t, dot, dot4, forward_unit_lower, Arith, Plain,
+};
 use super::{
     cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem, QpSolution, QpSolver,
     QpStatus,
@@ -112,10 +115,6 @@ pub struct ActiveSetSolver {
     nc: usize,
 
     // ---- fixed at setup (row-major flat storage) ----
-    /// Upper-triangular Cholesky factor of H, n×n.
-    r: Vec<f64>,
-    /// nc×n, row j = (C_j H⁻¹)/σ_j with C = [I; A].
-    p: Vec<f64>,
     /// nc×nc normalised Gram matrix.
     gram: Vec<f64>,
     /// σ_j and 1/σ_j (1/σ_j = 0 for an all-zero general row).
@@ -127,6 +126,8 @@ pub struct ActiveSetSolver {
     // ---- per solve ----
     /// Normalised constraint values of the unconstrained minimiser.
     c0: Vec<f64>,
+    /// σ ⊙ f (bound rows), scratch of `load_linear_term`.
+    sf: Vec<f64>,
     /// Normalised constraint values at the current multipliers.
     c: Vec<f64>,
     /// Normalised bounds (±∞ for none).
@@ -156,6 +157,8 @@ pub struct ActiveSetSolver {
     w: Vec<f64>,
     /// The working set is the optimum of the previous solve.
     warm_valid: bool,
+    /// The CPU has AVX2 and FMA (checked once at setup).
+    use_fma: bool,
 }
 
 impl ActiveSetSolver {
@@ -231,18 +234,6 @@ impl ActiveSetSolver {
                 gram[j * nc + j] = 1.0;
             }
         }
-        // P = D⁻¹ [I; A] H⁻¹: bound rows are rows of H⁻¹, general rows are rows of A H⁻¹.
-        let mut p = vec![0.0; nc * n];
-        for i in 0..nc {
-            for k in 0..n {
-                let v = if i < n {
-                    hinv[(i, k)]
-                } else {
-                    hinv_at[(k, i - n)]
-                };
-                p[i * n + k] = v * inv_sigma[i];
-            }
-        }
 
         let ld = n + 1;
         Ok(ActiveSetSolver {
@@ -250,13 +241,12 @@ impl ActiveSetSolver {
             n,
             m,
             nc,
-            r,
-            p,
             gram,
             sigma,
             inv_sigma,
             zero_row,
             c0: vec![0.0; nc],
+            sf: vec![0.0; n],
             c: vec![0.0; nc],
             lo: vec![0.0; nc],
             hi: vec![0.0; nc],
@@ -275,6 +265,7 @@ impl ActiveSetSolver {
             sing: None,
             w: vec![0.0; ld],
             warm_valid: false,
+            use_fma: cpu_has_fma(),
         })
     }
 
@@ -326,12 +317,28 @@ impl ActiveSetSolver {
         consistent
     }
 
-    /// ĉ₀ = −P f.
-    fn load_linear_term(&mut self, f: &DVector<f64>) {
+    /// ĉ₀ = −P f with P = D⁻¹[I; A]H⁻¹. P is not stored: P[j, k] = Ĝ[j, k] σ_k for k < n, so
+    /// ĉ₀ = −Ĝ[·, ..n] (σ ⊙ f), which also keeps the data of a solve in one matrix.
+    #[inline(always)]
+    fn load_linear_term<K: Arith>(&mut self, f: &[f64]) {
         let n = self.n;
-        let f = f.as_slice();
-        for (j, c0) in self.c0.iter_mut().enumerate() {
-            *c0 = -dot(&self.p[j * n..(j + 1) * n], f);
+        let nc = self.nc;
+        for ((g, &fi), &si) in self.sf.iter_mut().zip(f).zip(&self.sigma[..n]) {
+            *g = fi * si;
+        }
+        let sf = &self.sf[..];
+        let row = |j: usize| &self.gram[j * nc..j * nc + n];
+        let mut j = 0;
+        while j + 4 <= nc {
+            let d = dot4::<K>([row(j), row(j + 1), row(j + 2), row(j + 3)], sf);
+            for (c, dr) in self.c0[j..j + 4].iter_mut().zip(d) {
+                *c = -dr;
+            }
+            j += 4;
+        }
+        while j < nc {
+            self.c0[j] = -dot::<K>(row(j), sf);
+            j += 1;
         }
     }
 
@@ -348,7 +355,8 @@ impl ActiveSetSolver {
     }
 
     /// Appends constraint `j` to W with multiplier `lam0` and extends the LDLᵀ factors.
-    fn add(&mut self, j: usize, upper: bool, lam0: f64) {
+    #[inline(always)]
+    fn add<K: Arith>(&mut self, j: usize, upper: bool, lam0: f64) {
         let k = self.ws.len();
         let (ld, nc) = (self.ld, self.nc);
         let grow = &self.gram[j * nc..(j + 1) * nc];
@@ -358,10 +366,7 @@ impl ActiveSetSolver {
             lk[i] = grow[wi];
         }
         // Forward substitution L y = g (unit lower triangular).
-        for i in 1..k {
-            let s = dot(&head[i * ld..i * ld + i], &lk[..i]);
-            lk[i] -= s;
-        }
+        forward_unit_lower::<K>(head, ld, 0, k, lk);
         let mut dk = grow[j];
         for (li, &di) in lk.iter_mut().zip(&self.d[..k]) {
             let yi = *li;
@@ -392,7 +397,8 @@ impl ActiveSetSolver {
     }
 
     /// Removes position `r` of W (downdating the factors).
-    fn remove(&mut self, r: usize) {
+    #[inline(always)]
+    fn remove<K: Arith>(&mut self, r: usize) {
         if let Some(s) = self.sing {
             // Take the dependent last row out, downdate, and put it back: its row of L is
             // recomputed against the smaller working set.
@@ -401,12 +407,13 @@ impl ActiveSetSolver {
             let (lam_s, up_s) = (self.lam[s], self.upper[js]);
             self.pop_last();
             self.remove_regular(r);
-            self.add(js, up_s, lam_s);
+            self.add::<K>(js, up_s, lam_s);
         } else {
             self.remove_regular(r);
         }
     }
 
+    #[inline(always)]
     fn remove_regular(&mut self, r: usize) {
         let k = self.ws.len();
         let ld = self.ld;
@@ -445,36 +452,32 @@ impl ActiveSetSolver {
     // Iteration pieces.
 
     /// λ* of the equality-constrained subproblem on W (nonsingular W).
-    fn compute_csp(&mut self) {
+    #[inline(always)]
+    fn compute_csp<K: Arith>(&mut self) {
         let k = self.ws.len();
         let ld = self.ld;
         for i in self.fwd_valid..k {
             let j = self.ws[i];
-            let rhs = self.c0[j] - self.bound_of(j);
-            let s = dot(&self.l[i * ld..i * ld + i], &self.y[..i]);
-            self.y[i] = rhs - s;
+            self.y[i] = self.c0[j] - self.bound_of(j);
         }
+        forward_unit_lower::<K>(&self.l, ld, self.fwd_valid, k, &mut self.y);
         self.fwd_valid = k;
         for i in 0..k {
             self.lam_star[i] = self.y[i] / self.d[i];
         }
-        self.back_substitute(k);
+        self.back_substitute::<K>(k);
     }
 
     /// lam_star[..k] ← L⁻ᵀ lam_star[..k].
-    fn back_substitute(&mut self, k: usize) {
-        let ld = self.ld;
-        for t in (1..k).rev() {
-            let v = self.lam_star[t];
-            if v != 0.0 {
-                axpy(-v, &self.l[t * ld..t * ld + t], &mut self.lam_star[..t]);
-            }
-        }
+    #[inline(always)]
+    fn back_substitute<K: Arith>(&mut self, k: usize) {
+        backward_unit_lower_t::<K>(&self.l, self.ld, k, &mut self.lam_star);
     }
 
     /// If λ* is not dual feasible, steps λ towards it, removes the blocking constraint and
     /// returns true.
-    fn remove_blocking(&mut self) -> bool {
+    #[inline(always)]
+    fn remove_blocking<K: Arith>(&mut self) -> bool {
         let k = self.ws.len();
         let tol = self.settings.dual_tol;
         let mut alpha = f64::INFINITY;
@@ -504,18 +507,19 @@ impl ActiveSetSolver {
             self.lam[i] += alpha * (self.lam_star[i] - self.lam[i]);
         }
         self.lam[rm] = 0.0;
-        self.remove(rm);
+        self.remove::<K>(rm);
         true
     }
 
     /// Null direction of a singular W (in lam_star); steps along it and removes the blocking
     /// constraint. Returns false if nothing blocks (dual unbounded ⇒ primal infeasible).
-    fn step_singular(&mut self, s: usize) -> bool {
+    #[inline(always)]
+    fn step_singular<K: Arith>(&mut self, s: usize) -> bool {
         for v in &mut self.lam_star[..s] {
             *v = 0.0;
         }
         self.lam_star[s] = 1.0;
-        self.back_substitute(s + 1);
+        self.back_substitute::<K>(s + 1);
         if !self.upper[self.ws[s]] {
             for v in &mut self.lam_star[..=s] {
                 *v = -*v;
@@ -548,23 +552,36 @@ impl ActiveSetSolver {
             self.lam[i] += alpha * self.lam_star[i];
         }
         self.lam[rm] = 0.0;
-        self.remove(rm);
+        self.remove::<K>(rm);
         true
     }
 
     /// ĉ = ĉ₀ − Ĝ_{·W} λ.
-    fn update_values(&mut self) {
+    #[inline(always)]
+    fn update_values<K: Arith>(&mut self) {
         let nc = self.nc;
+        let k = self.ws.len();
         self.c.copy_from_slice(&self.c0);
-        for (i, &j) in self.ws.iter().enumerate() {
-            let li = self.lam[i];
-            if li != 0.0 {
-                axpy(-li, &self.gram[j * nc..(j + 1) * nc], &mut self.c);
-            }
+        let row = |j: usize| &self.gram[j * nc..(j + 1) * nc];
+        let mut i = 0;
+        while i + 4 <= k {
+            let w = &self.ws[i..i + 4];
+            let l = &self.lam[i..i + 4];
+            axpy4::<K>(
+                [-l[0], -l[1], -l[2], -l[3]],
+                [row(w[0]), row(w[1]), row(w[2]), row(w[3])],
+                &mut self.c,
+            );
+            i += 4;
+        }
+        while i < k {
+            axpy::<K>(-self.lam[i], row(self.ws[i]), &mut self.c);
+            i += 1;
         }
     }
 
     /// Most violated constraint outside W (normalised units), with its side.
+    #[inline(always)]
     fn most_violated(&self) -> Option<(usize, bool)> {
         let mut best = 0.0;
         let mut found = None;
@@ -588,13 +605,14 @@ impl ActiveSetSolver {
     }
 
     /// Adapts the previous optimal working set to new bounds (see module docs).
-    fn warm_fixup(&mut self) {
+    #[inline(always)]
+    fn warm_fixup<K: Arith>(&mut self) {
         let mut i = self.ws.len();
         while i > 0 {
             i -= 1;
             let j = self.ws[i];
             if self.zero_row[j] {
-                self.remove(i);
+                self.remove::<K>(i);
                 continue;
             }
             if self.is_eq[j] {
@@ -616,13 +634,14 @@ impl ActiveSetSolver {
             if finite {
                 self.upper[j] = up;
             } else {
-                self.remove(i);
+                self.remove::<K>(i);
             }
         }
         self.fwd_valid = 0;
     }
 
-    fn cold_start(&mut self) {
+    #[inline(always)]
+    fn cold_start<K: Arith>(&mut self) {
         for &j in &self.ws {
             self.active[j] = false;
         }
@@ -633,7 +652,7 @@ impl ActiveSetSolver {
         // then proves infeasibility).
         for j in 0..self.nc {
             if self.is_eq[j] && !self.zero_row[j] && self.hi[j].is_finite() {
-                self.add(j, true, 0.0);
+                self.add::<K>(j, true, 0.0);
                 if self.sing.is_some() {
                     self.pop_last();
                 }
@@ -641,7 +660,8 @@ impl ActiveSetSolver {
         }
     }
 
-    fn iterate(&mut self) -> (QpStatus, usize) {
+    #[inline(always)]
+    fn iterate<K: Arith>(&mut self) -> (QpStatus, usize) {
         let mut iter = 0;
         loop {
             if iter >= self.settings.max_iter {
@@ -649,21 +669,21 @@ impl ActiveSetSolver {
             }
             iter += 1;
             if let Some(s) = self.sing {
-                if !self.step_singular(s) {
+                if !self.step_singular::<K>(s) {
                     return (QpStatus::Infeasible, iter);
                 }
                 continue;
             }
-            self.compute_csp();
-            if self.remove_blocking() {
+            self.compute_csp::<K>();
+            if self.remove_blocking::<K>() {
                 continue;
             }
             let k = self.ws.len();
             self.lam[..k].copy_from_slice(&self.lam_star[..k]);
-            self.update_values();
+            self.update_values::<K>();
             match self.most_violated() {
                 None => return (QpStatus::Optimal, iter),
-                Some((j, up)) => self.add(j, up, 0.0),
+                Some((j, up)) => self.add::<K>(j, up, 0.0),
             }
         }
     }
@@ -679,14 +699,67 @@ impl ActiveSetSolver {
         worst
     }
 
+    /// ½ xᵀHx + fᵀx at x = x(λ). Since H x + f + Ĉ_Wᵀ λ = 0 holds by construction,
+    /// ½ xᵀHx = −½ fᵀx − ½ λᵀ ĉ_W, so the objective costs O(n + |W|) instead of O(n²).
     fn objective(&self, x: &[f64], f: &[f64]) -> f64 {
-        let n = self.n;
-        let mut q = 0.0;
-        for i in 0..n {
-            let ri = dot(&self.r[i * n + i..(i + 1) * n], &x[i..]);
-            q += ri * ri;
+        let lc: f64 = self
+            .ws
+            .iter()
+            .zip(&self.lam)
+            .map(|(&j, &l)| l * self.c[j])
+            .sum();
+        0.5 * dot::<Plain>(f, x) - 0.5 * lc
+    }
+
+    /// Everything after the bounds are loaded: linear term, start, iterations.
+    #[inline(always)]
+    fn run<K: Arith>(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
+        self.load_linear_term::<K>(f);
+        let (status, iterations) = if !consistent {
+            self.cold_start::<K>();
+            (QpStatus::Infeasible, 0)
+        } else {
+            if self.settings.warm_start && self.warm_valid {
+                self.warm_fixup::<K>();
+            } else {
+                self.cold_start::<K>();
+            }
+            self.iterate::<K>()
+        };
+        if status != QpStatus::Optimal {
+            self.update_values::<K>();
         }
-        0.5 * q + dot(f, x)
+        (status, iterations)
+    }
+
+    /// [`Self::run`] compiled for AVX2 + FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn run_fma(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
+        self.run::<super::kernels::Fused>(f, consistent)
+    }
+
+    fn run_dispatch(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_fma {
+            // SAFETY: use_fma is set only after run-time detection of AVX2 and FMA.
+            return unsafe { self.run_fma(f, consistent) };
+        }
+        self.run::<Plain>(f, consistent)
+    }
+}
+
+fn cpu_has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -708,31 +781,14 @@ impl QpSolver for ActiveSetSolver {
         let start = Instant::now();
         validate_data(self.n, self.m, f, lb, ub, bl, bu)?;
         let consistent = self.load_bounds(lb, ub, bl, bu);
-        self.load_linear_term(f);
-
-        let (status, iterations) = if !consistent {
-            self.cold_start();
-            (QpStatus::Infeasible, 0)
+        let (mut status, iterations) = self.run_dispatch(f.as_slice(), consistent);
+        if status == QpStatus::Optimal {
+            if self.active_residual() > 10.0 {
+                status = QpStatus::Inaccurate;
+            }
+            self.warm_valid = true;
         } else {
-            if self.settings.warm_start && self.warm_valid {
-                self.warm_fixup();
-            } else {
-                self.cold_start();
-            }
-            self.iterate()
-        };
-        let mut status = status;
-        match status {
-            QpStatus::Optimal => {
-                if self.active_residual() > 10.0 {
-                    status = QpStatus::Inaccurate;
-                }
-                self.warm_valid = true;
-            }
-            _ => {
-                self.update_values();
-                self.warm_valid = false;
-            }
+            self.warm_valid = false;
         }
 
         let n = self.n;
@@ -765,38 +821,5 @@ impl QpSolver for ActiveSetSolver {
 
     fn name(&self) -> &'static str {
         "active-set"
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Kernels (written so that the compiler vectorises them).
-
-/// Dot product with four independent accumulators.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut s = [0.0f64; 4];
-    let ca = a.chunks_exact(4);
-    let cb = b.chunks_exact(4);
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        s[0] += x[0] * y[0];
-        s[1] += x[1] * y[1];
-        s[2] += x[2] * y[2];
-        s[3] += x[3] * y[3];
-    }
-    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        t += x * y;
-    }
-    t
-}
-
-/// y += a x.
-#[inline]
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
     }
 }

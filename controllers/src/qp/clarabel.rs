@@ -26,8 +26,10 @@ use super::{
 /// Settings of [`ClarabelSolver`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClarabelSettings {
-    /// Absolute and relative tolerance on the duality gap and feasibility. Default 1e-9 (tight,
-    /// so that the back-end can serve as the reference).
+    /// Absolute and relative tolerance on the duality gap, feasibility and infeasibility
+    /// certificates. Default 1e-12: an interior-point x is only accurate to about the square
+    /// root of the gap on weakly active constraints, and the reference must match the
+    /// active-set solution to 1e-6; at 1e-9 some QPs differ by 5e-6.
     pub tol: f64,
     /// Interior-point iteration cap. Default 200.
     pub max_iter: u32,

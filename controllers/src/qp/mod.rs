@@ -29,6 +29,7 @@ use thiserror::Error;
 
 pub mod active_set;
 pub mod clarabel;
+mod kernels;
 #[doc(hidden)]
 pub mod testing;
 
