@@ -1,0 +1,151 @@
+//! QP back-end benches on an MPC-like sequence: active-set warm, active-set cold, Clarabel.
+//!
+//! The sequence is the synthetic condensed MPC of `qp::testing::mpc_like_sequence` (21 states,
+//! 8 inputs, horizon 15: 120 inputs in [0, 0.1] plus 75 output slacks, 150 soft rows) unless
+//! `GEOKEEP_QP_SEQUENCE` names a JSON file holding an array of `QpProblem`s with the same H and A
+//! (for example QPs recorded from the MPC). Solves run in ping-pong order (0, 1, …, N−1, N−1, …,
+//! 0, …) so consecutive QPs are always neighbours of the sequence, as in closed loop.
+//!
+//! Besides criterion's estimates (time per solve), a first pass times every solve of the
+//! sequence once and prints the median, p90, p99 and max per back-end.
+
+mod common;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig};
+use geokeep_controllers::qp::{
+    ActiveSetSolver, ClarabelSolver, QpProblem, QpSolution, QpSolver, QpStatus,
+};
+
+/// The QPs to benchmark (same H and A throughout).
+fn sequence() -> Vec<QpProblem> {
+    match std::env::var("GEOKEEP_QP_SEQUENCE") {
+        Ok(path) => {
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("GEOKEEP_QP_SEQUENCE={path}: {e}"));
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+        }
+        Err(_) => mpc_like_sequence(&MpcLikeConfig::default()),
+    }
+}
+
+/// 0, 1, …, N−1, N−2, …, 1 (then repeats).
+fn ping_pong(n: usize) -> Vec<usize> {
+    (0..n).chain((1..n.saturating_sub(1)).rev()).collect()
+}
+
+#[derive(Clone, Copy)]
+enum Mode {
+    Warm,
+    Cold,
+}
+
+/// Solves the next QP of `order` (cycling); `Cold` forgets the warm start first.
+struct Runner<'a, S> {
+    solver: S,
+    problems: &'a [QpProblem],
+    order: Vec<usize>,
+    next: usize,
+    mode: Mode,
+}
+
+impl<'a, S: QpSolver> Runner<'a, S> {
+    fn new(solver: S, problems: &'a [QpProblem], mode: Mode) -> Self {
+        Runner {
+            solver,
+            problems,
+            order: ping_pong(problems.len()),
+            next: 0,
+            mode,
+        }
+    }
+
+    fn step(&mut self) -> QpSolution {
+        let p = &self.problems[self.order[self.next]];
+        self.next = (self.next + 1) % self.order.len();
+        if let Mode::Cold = self.mode {
+            self.solver.reset_warm_start();
+        }
+        self.solver.solve_problem(p).expect("valid QP")
+    }
+}
+
+fn percentile(sorted: &[Duration], q: f64) -> Duration {
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i]
+}
+
+/// Times each solve of one pass (after one untimed pass to warm caches and the working set).
+fn per_solve_stats<S: QpSolver>(label: &str, runner: &mut Runner<'_, S>) {
+    let passes = runner.order.len();
+    for _ in 0..passes {
+        runner.step();
+    }
+    let mut times = Vec::with_capacity(passes);
+    let mut iters = 0usize;
+    let mut not_optimal = 0usize;
+    for _ in 0..passes {
+        let s = runner.step();
+        times.push(s.solve_time);
+        iters += s.iterations;
+        if s.status != QpStatus::Optimal {
+            not_optimal += 1;
+        }
+    }
+    times.sort();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    println!(
+        "{label:<18} median {:>9.1} µs  p90 {:>9.1} µs  p99 {:>9.1} µs  max {:>9.1} µs  \
+         mean iterations {:>6.1}  not optimal {not_optimal}/{passes}",
+        us(percentile(&times, 0.5)),
+        us(percentile(&times, 0.9)),
+        us(percentile(&times, 0.99)),
+        us(*times.last().unwrap()),
+        iters as f64 / passes as f64,
+    );
+}
+
+fn qp_backends(c: &mut Criterion) {
+    let problems = sequence();
+    let first = &problems[0];
+    let (n, m) = (first.n(), first.m());
+    let setup_as = || ActiveSetSolver::setup(first, Default::default()).expect("active-set setup");
+    let setup_cl = || ClarabelSolver::setup(first, Default::default()).expect("clarabel setup");
+
+    println!(
+        "QP sequence: {} problems, n = {n}, m = {m} (solve_time per solve, one pass)",
+        problems.len()
+    );
+    per_solve_stats(
+        "active-set warm",
+        &mut Runner::new(setup_as(), &problems, Mode::Warm),
+    );
+    per_solve_stats(
+        "active-set cold",
+        &mut Runner::new(setup_as(), &problems, Mode::Cold),
+    );
+    per_solve_stats(
+        "clarabel",
+        &mut Runner::new(setup_cl(), &problems, Mode::Warm),
+    );
+
+    let mut group = c.benchmark_group(format!("qp/mpc_n{n}_m{m}"));
+    let mut warm = Runner::new(setup_as(), &problems, Mode::Warm);
+    group.bench_function("active_set_warm", |b| b.iter(|| black_box(warm.step())));
+    let mut cold = Runner::new(setup_as(), &problems, Mode::Cold);
+    group.bench_function("active_set_cold", |b| b.iter(|| black_box(cold.step())));
+    let mut cl = Runner::new(setup_cl(), &problems, Mode::Warm);
+    group.bench_function("clarabel", |b| b.iter(|| black_box(cl.step())));
+    group.bench_function("active_set_setup", |b| b.iter(|| black_box(setup_as())));
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = common::criterion();
+    targets = qp_backends
+}
+criterion_main!(benches);
