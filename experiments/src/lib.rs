@@ -4,5 +4,6 @@
 //! and reports.
 
 pub mod config;
+pub mod export;
 pub mod propagate;
 pub mod scenario;
