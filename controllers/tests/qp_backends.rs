@@ -713,3 +713,53 @@ fn clarabel_follows_changes_in_which_bounds_exist() {
         last = a.x;
     }
 }
+
+#[test]
+fn iteration_cap_and_bad_settings() {
+    let mut rng = SplitMix64::new(11);
+    let p = random_qp(&mut rng, 60, 40, Flavour::ManyActive);
+    let capped = ActiveSetSettings {
+        max_iter: 3,
+        ..ActiveSetSettings::default()
+    };
+    let s = ActiveSetSolver::setup(&p, capped)
+        .unwrap()
+        .solve_problem(&p)
+        .unwrap();
+    assert_eq!(s.status, QpStatus::MaxIterations);
+    assert_eq!(s.iterations, 3);
+    let capped = ClarabelSettings {
+        max_iter: 2,
+        ..ClarabelSettings::default()
+    };
+    let s = ClarabelSolver::setup(&p, capped)
+        .unwrap()
+        .solve_problem(&p)
+        .unwrap();
+    assert_eq!(s.status, QpStatus::MaxIterations);
+
+    let bad = ActiveSetSettings {
+        primal_tol: -1.0,
+        ..ActiveSetSettings::default()
+    };
+    let e = ActiveSetSolver::setup(&p, bad).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "setting primal_tol = -1 is invalid: must be finite and positive"
+    );
+    let bad = ClarabelSettings {
+        tol: f64::NAN,
+        ..ClarabelSettings::default()
+    };
+    let e = ClarabelSolver::setup(&p, bad).unwrap_err();
+    assert!(
+        matches!(e, QpError::InvalidSetting { field: "tol", .. }),
+        "{e}"
+    );
+
+    // Settings read from configuration files reject unknown fields.
+    let s: ActiveSetSettings = serde_json::from_str(r#"{"primal_tol": 1e-8}"#).unwrap();
+    assert_eq!(s.primal_tol, 1e-8);
+    assert_eq!(s.max_iter, ActiveSetSettings::default().max_iter);
+    assert!(serde_json::from_str::<ActiveSetSettings>(r#"{"primal_tl": 1e-8}"#).is_err());
+}

@@ -65,17 +65,19 @@
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
 
 use super::kernels::{
     axpy, axpy4, backward_unit_lower_t, dot, dot4, forward_unit_lower, Arith, Plain,
 };
 use super::{
-    cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem, QpSolution, QpSolver,
-    QpStatus,
+    check_positive, cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem,
+    QpSolution, QpSolver, QpStatus,
 };
 
 /// Settings of [`ActiveSetSolver`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ActiveSetSettings {
     /// A constraint counts as violated when it exceeds its bound by more than
     /// `primal_tol · (1 + |bound|)` in its own units. Default 1e-9.
@@ -91,6 +93,30 @@ pub struct ActiveSetSettings {
     pub max_iter: usize,
     /// Start from the previous optimal working set. Default true.
     pub warm_start: bool,
+}
+
+impl ActiveSetSettings {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), QpError> {
+        check_positive("primal_tol", self.primal_tol)?;
+        check_positive("dual_tol", self.dual_tol)?;
+        check_positive("sing_tol", self.sing_tol)?;
+        if self.sing_tol >= 1.0 {
+            return Err(QpError::InvalidSetting {
+                field: "sing_tol",
+                value: self.sing_tol,
+                reason: "must be below 1 (pivots of a unit-diagonal matrix)",
+            });
+        }
+        if self.max_iter == 0 {
+            return Err(QpError::InvalidSetting {
+                field: "max_iter",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for ActiveSetSettings {
@@ -174,6 +200,7 @@ impl ActiveSetSolver {
     }
 
     fn build(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
+        settings.validate()?;
         problem.validate()?;
         if !problem.socs.is_empty() {
             return Err(QpError::ConesNotSupported {

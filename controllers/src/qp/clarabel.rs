@@ -17,14 +17,16 @@ use std::time::{Duration, Instant};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
 
 use super::{
-    cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem, QpSolution, QpSolver,
-    QpStatus, SocConstraint,
+    check_positive, cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem,
+    QpSolution, QpSolver, QpStatus, SocConstraint,
 };
 
 /// Settings of [`ClarabelSolver`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ClarabelSettings {
     /// Absolute and relative tolerance on the duality gap, feasibility and infeasibility
     /// certificates. Default 1e-12: an interior-point x is only accurate to about the square
@@ -37,6 +39,24 @@ pub struct ClarabelSettings {
     pub time_limit: Option<Duration>,
     /// Print Clarabel's iteration log. Default false.
     pub verbose: bool,
+}
+
+impl ClarabelSettings {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), QpError> {
+        check_positive("tol", self.tol)?;
+        if self.max_iter == 0 {
+            return Err(QpError::InvalidSetting {
+                field: "max_iter",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if let Some(t) = self.time_limit {
+            check_positive("time_limit", t.as_secs_f64())?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for ClarabelSettings {
@@ -235,6 +255,7 @@ impl QpSolver for ClarabelSolver {
     type Settings = ClarabelSettings;
 
     fn setup(problem: &QpProblem, settings: ClarabelSettings) -> Result<Self, QpError> {
+        settings.validate()?;
         problem.validate()?;
         // Same problem class as the active-set back-end: reject a non-PD H by name.
         cholesky_upper(&problem.h)?;

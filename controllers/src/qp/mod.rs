@@ -282,6 +282,13 @@ pub enum QpError {
         expected: usize,
         found: usize,
     },
+    /// A solver setting is out of range.
+    #[error("setting {field} = {value} is invalid: {reason}")]
+    InvalidSetting {
+        field: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
     /// The back-end library refused the data.
     #[error("{backend} rejected the problem: {message}")]
     Backend {
@@ -443,6 +450,19 @@ fn check_bound_pair(
         }
     }
     Ok(())
+}
+
+/// Checks that a tolerance-like setting is finite and positive.
+pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), QpError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(QpError::InvalidSetting {
+            field,
+            value,
+            reason: "must be finite and positive",
+        })
+    }
 }
 
 /// Checks the data that change between solves (O(n + m), no allocation).
