@@ -337,6 +337,47 @@ fn warm_and_cold_agree_on_mpc_sequence() {
     let problems = mpc_like_sequence(&cfg);
     compare_warm_cold(&problems, "MPC-like sequence");
 
+    // Rare changes of the simple bounds: from step 40 the box shrinks, from step 80 two
+    // inputs are pinned to zero (lb = ub, equalities), and at step 100 the box is restored.
+    let mut changed = problems.clone();
+    for (t, p) in changed.iter_mut().enumerate() {
+        if (40..100).contains(&t) {
+            for i in 0..120 {
+                p.ub[i] = 0.06;
+            }
+        }
+        if (80..100).contains(&t) {
+            for i in [3, 11] {
+                p.ub[i] = 0.0;
+            }
+        }
+    }
+    compare_warm_cold(&changed, "MPC-like sequence with bound changes");
+
+    // Scaling H and f, or a row and its bounds, changes nothing.
+    let p = &problems[7];
+    let mut q = p.clone();
+    q.h *= 1e4;
+    q.f *= 1e4;
+    for j in 0..q.m() {
+        let s = 10f64.powi((j % 7) as i32 - 3);
+        q.a.row_mut(j).scale_mut(s);
+        for b in [&mut q.bl[j], &mut q.bu[j]] {
+            if b.abs() < 1e30 {
+                *b *= s;
+            }
+        }
+    }
+    let x = active_set(p).solve_problem(p).unwrap();
+    let y = active_set(&q).solve_problem(&q).unwrap();
+    assert_eq!(y.status, QpStatus::Optimal);
+    assert!(
+        inf_norm(&(&x.x - &y.x)) <= 1e-9,
+        "{:e}",
+        inf_norm(&(&x.x - &y.x))
+    );
+    assert!((y.objective - 1e4 * x.objective).abs() <= 1e-9 * y.objective.abs());
+
     // The reference agrees along the way.
     let mut solver = active_set(&problems[0]);
     let mut reference = clarabel(&problems[0]);
