@@ -148,6 +148,12 @@ pub struct ActiveSetSolver {
     inv_sigma: Vec<f64>,
     /// General rows that are identically zero (never enter W).
     zero_row: Vec<bool>,
+    zero_rows: Vec<usize>,
+    /// Rows of Ĝ with many exact zeros (block-diagonal H, e.g. slack variables) are used
+    /// through their nonzero segments: `segs[seg_ptr[j]..seg_ptr[j + 1]]` as (start, end).
+    sparse_row: Vec<bool>,
+    seg_ptr: Vec<usize>,
+    segs: Vec<(usize, usize)>,
 
     // ---- per solve ----
     /// Normalised constraint values of the unconstrained minimiser.
@@ -165,6 +171,8 @@ pub struct ActiveSetSolver {
 
     // ---- working set ----
     active: Vec<bool>,
+    /// +∞ for rows in W and all-zero rows, 0 otherwise (masks the violation search).
+    skip: Vec<f64>,
     upper: Vec<bool>,
     /// Constraint indices in W, in factorisation order.
     ws: Vec<usize>,
@@ -262,6 +270,8 @@ impl ActiveSetSolver {
             }
         }
 
+        let (sparse_row, seg_ptr, segs) = row_segments(&gram, nc);
+
         let ld = n + 1;
         Ok(ActiveSetSolver {
             settings,
@@ -271,7 +281,15 @@ impl ActiveSetSolver {
             gram,
             sigma,
             inv_sigma,
+            zero_rows: (0..nc).filter(|&j| zero_row[j]).collect(),
+            skip: zero_row
+                .iter()
+                .map(|&z| if z { f64::INFINITY } else { 0.0 })
+                .collect(),
             zero_row,
+            sparse_row,
+            seg_ptr,
+            segs,
             c0: vec![0.0; nc],
             sf: vec![0.0; n],
             c: vec![0.0; nc],
@@ -309,37 +327,41 @@ impl ActiveSetSolver {
     ) -> bool {
         let n = self.n;
         let tol = self.settings.primal_tol;
-        let mut consistent = true;
-        for j in 0..self.nc {
-            let (l, u) = if j < n {
-                (lb[j], ub[j])
-            } else {
-                (bl[j - n], bu[j - n])
-            };
-            let l = if no_lower(l) { f64::NEG_INFINITY } else { l };
-            let u = if no_upper(u) { f64::INFINITY } else { u };
-            if self.zero_row[j] {
-                // 0 must lie in [l, u].
-                if l > tol * (1.0 + l.abs()) || u < -tol * (1.0 + u.abs()) {
-                    consistent = false;
-                }
-                self.lo[j] = f64::NEG_INFINITY;
-                self.hi[j] = f64::INFINITY;
-                self.is_eq[j] = false;
-                self.tol[j] = 0.0;
-                continue;
+        let parts = [
+            (0..n, lb.as_slice(), ub.as_slice()),
+            (n..self.nc, bl.as_slice(), bu.as_slice()),
+        ];
+        for (range, l_in, u_in) in parts {
+            let lo = &mut self.lo[range.clone()];
+            let hi = &mut self.hi[range.clone()];
+            let tl = &mut self.tol[range.clone()];
+            let eq = &mut self.is_eq[range.clone()];
+            let is = &self.inv_sigma[range];
+            for i in 0..l_in.len() {
+                let (l, u, s) = (l_in[i], u_in[i], is[i]);
+                let l_fin = !no_lower(l);
+                let u_fin = !no_upper(u);
+                lo[i] = if l_fin { l * s } else { f64::NEG_INFINITY };
+                hi[i] = if u_fin { u * s } else { f64::INFINITY };
+                eq[i] = l == u;
+                let mag =
+                    (if l_fin { l.abs() } else { 0.0 }).max(if u_fin { u.abs() } else { 0.0 });
+                tl[i] = tol * (1.0 + mag) * s;
             }
-            let s = self.inv_sigma[j];
-            self.lo[j] = l * s;
-            self.hi[j] = u * s;
-            self.is_eq[j] = l == u;
-            let mag = match (l.is_finite(), u.is_finite()) {
-                (true, true) => l.abs().max(u.abs()),
-                (true, false) => l.abs(),
-                (false, true) => u.abs(),
-                (false, false) => 0.0,
-            };
-            self.tol[j] = tol * (1.0 + mag) * s;
+        }
+        // All-zero general rows: 0 must lie in [bl, bu]; they never enter W.
+        let mut consistent = true;
+        for &j in &self.zero_rows {
+            let (l, u) = (bl[j - n], bu[j - n]);
+            if (!no_lower(l) && l > tol * (1.0 + l.abs()))
+                || (!no_upper(u) && u < -tol * (1.0 + u.abs()))
+            {
+                consistent = false;
+            }
+            self.lo[j] = f64::NEG_INFINITY;
+            self.hi[j] = f64::INFINITY;
+            self.is_eq[j] = false;
+            self.tol[j] = 0.0;
         }
         consistent
     }
@@ -354,18 +376,37 @@ impl ActiveSetSolver {
             *g = fi * si;
         }
         let sf = &self.sf[..];
-        let row = |j: usize| &self.gram[j * nc..j * nc + n];
-        let mut j = 0;
-        while j + 4 <= nc {
-            let d = dot4::<K>([row(j), row(j + 1), row(j + 2), row(j + 3)], sf);
-            for (c, dr) in self.c0[j..j + 4].iter_mut().zip(d) {
-                *c = -dr;
+        let gram = &self.gram[..];
+        let row = |j: usize| &gram[j * nc..j * nc + n];
+        let mut group = [0usize; 4];
+        let mut g = 0;
+        for j in 0..nc {
+            if self.sparse_row[j] {
+                let mut t = 0.0;
+                for &(a, b) in &self.segs[self.seg_ptr[j]..self.seg_ptr[j + 1]] {
+                    if a < n {
+                        let b = b.min(n);
+                        t += dot::<K>(&gram[j * nc + a..j * nc + b], &sf[a..b]);
+                    }
+                }
+                self.c0[j] = -t;
+                continue;
             }
-            j += 4;
+            group[g] = j;
+            g += 1;
+            if g == 4 {
+                let d = dot4::<K>(
+                    [row(group[0]), row(group[1]), row(group[2]), row(group[3])],
+                    sf,
+                );
+                for r in 0..4 {
+                    self.c0[group[r]] = -d[r];
+                }
+                g = 0;
+            }
         }
-        while j < nc {
+        for &j in &group[..g] {
             self.c0[j] = -dot::<K>(row(j), sf);
-            j += 1;
         }
     }
 
@@ -403,6 +444,7 @@ impl ActiveSetSolver {
         self.ws.push(j);
         self.lam[k] = lam0;
         self.active[j] = true;
+        self.skip[j] = f64::INFINITY;
         self.upper[j] = upper;
         if dk.is_nan() || dk < self.settings.sing_tol || k >= self.n {
             self.d[k] = 0.0;
@@ -417,6 +459,7 @@ impl ActiveSetSolver {
     fn pop_last(&mut self) {
         if let Some(j) = self.ws.pop() {
             self.active[j] = false;
+            self.skip[j] = 0.0;
             let k = self.ws.len();
             self.fwd_valid = self.fwd_valid.min(k);
             self.sing = None;
@@ -471,6 +514,7 @@ impl ActiveSetSolver {
         }
         let j = self.ws.remove(r);
         self.active[j] = false;
+        self.skip[j] = 0.0;
         self.lam.copy_within(r + 1..k, r);
         self.fwd_valid = self.fwd_valid.min(r);
     }
@@ -587,48 +631,55 @@ impl ActiveSetSolver {
     #[inline(always)]
     fn update_values<K: Arith>(&mut self) {
         let nc = self.nc;
-        let k = self.ws.len();
         self.c.copy_from_slice(&self.c0);
-        let row = |j: usize| &self.gram[j * nc..(j + 1) * nc];
-        let mut i = 0;
-        while i + 4 <= k {
-            let w = &self.ws[i..i + 4];
-            let l = &self.lam[i..i + 4];
-            axpy4::<K>(
-                [-l[0], -l[1], -l[2], -l[3]],
-                [row(w[0]), row(w[1]), row(w[2]), row(w[3])],
-                &mut self.c,
-            );
-            i += 4;
+        let gram = &self.gram[..];
+        let row = |j: usize| &gram[j * nc..(j + 1) * nc];
+        // Dense rows four at a time, sparse rows segment by segment.
+        let mut group = [0usize; 4];
+        let mut coef = [0.0f64; 4];
+        let mut g = 0;
+        for (&j, &l) in self.ws.iter().zip(&self.lam) {
+            if l == 0.0 {
+                continue;
+            }
+            if self.sparse_row[j] {
+                for &(a, b) in &self.segs[self.seg_ptr[j]..self.seg_ptr[j + 1]] {
+                    axpy::<K>(-l, &gram[j * nc + a..j * nc + b], &mut self.c[a..b]);
+                }
+                continue;
+            }
+            group[g] = j;
+            coef[g] = -l;
+            g += 1;
+            if g == 4 {
+                let x = [row(group[0]), row(group[1]), row(group[2]), row(group[3])];
+                axpy4::<K>(coef, x, &mut self.c);
+                g = 0;
+            }
         }
-        while i < k {
-            axpy::<K>(-self.lam[i], row(self.ws[i]), &mut self.c);
-            i += 1;
+        for r in 0..g {
+            axpy::<K>(coef[r], row(group[r]), &mut self.c);
         }
     }
 
     /// Most violated constraint outside W (normalised units), with its side.
     #[inline(always)]
     fn most_violated(&self) -> Option<(usize, bool)> {
+        // Branch-free scan: rows in W (and all-zero rows) are masked by skip = +∞.
         let mut best = 0.0;
-        let mut found = None;
-        for j in 0..self.nc {
-            if self.active[j] || self.zero_row[j] {
-                continue;
-            }
-            let cj = self.c[j];
-            let up = cj - self.hi[j];
-            if up > self.tol[j] && up > best {
-                best = up;
-                found = Some((j, true));
-            }
-            let dn = self.lo[j] - cj;
-            if dn > self.tol[j] && dn > best {
-                best = dn;
-                found = Some((j, false));
+        let mut arg = usize::MAX;
+        let nc = self.nc;
+        let (c, lo, hi) = (&self.c[..nc], &self.lo[..nc], &self.hi[..nc]);
+        let (skip, tol) = (&self.skip[..nc], &self.tol[..nc]);
+        for j in 0..nc {
+            let v = (c[j] - hi[j]).max(lo[j] - c[j]) - skip[j];
+            let v = if v > tol[j] { v } else { 0.0 };
+            if v > best {
+                best = v;
+                arg = j;
             }
         }
-        found
+        (arg != usize::MAX).then(|| (arg, c[arg] - hi[arg] > lo[arg] - c[arg]))
     }
 
     /// Adapts the previous optimal working set to new bounds (see module docs).
@@ -671,6 +722,7 @@ impl ActiveSetSolver {
     fn cold_start<K: Arith>(&mut self) {
         for &j in &self.ws {
             self.active[j] = false;
+            self.skip[j] = 0.0;
         }
         self.ws.clear();
         self.sing = None;
@@ -777,6 +829,39 @@ impl ActiveSetSolver {
         }
         self.run::<Plain>(f, consistent)
     }
+}
+
+/// Nonzero segments of the rows of the nc×nc matrix `gram`. Runs of nonzeros separated by
+/// fewer than `GAP` zeros are merged (short segments do not vectorise). Only rows whose
+/// segments cover less than half of them are used sparsely: dense rows are processed four at
+/// a time, which more than pays for some zeros.
+fn row_segments(gram: &[f64], nc: usize) -> (Vec<bool>, Vec<usize>, Vec<(usize, usize)>) {
+    const GAP: usize = 8;
+    let mut sparse = vec![false; nc];
+    let mut ptr = Vec::with_capacity(nc + 1);
+    let mut segs = Vec::new();
+    let mut row_segs: Vec<(usize, usize)> = Vec::new();
+    ptr.push(0);
+    for j in 0..nc {
+        row_segs.clear();
+        let row = &gram[j * nc..(j + 1) * nc];
+        for (k, &v) in row.iter().enumerate() {
+            if v == 0.0 {
+                continue;
+            }
+            match row_segs.last_mut() {
+                Some(last) if k - last.1 < GAP => last.1 = k + 1,
+                _ => row_segs.push((k, k + 1)),
+            }
+        }
+        let covered: usize = row_segs.iter().map(|(a, b)| b - a).sum();
+        if 2 * covered < nc {
+            sparse[j] = true;
+            segs.extend_from_slice(&row_segs);
+        }
+        ptr.push(segs.len());
+    }
+    (sparse, ptr, segs)
 }
 
 fn cpu_has_fma() -> bool {

@@ -480,6 +480,16 @@ pub(crate) fn validate_data(
     check_dim("ub", "entries", n, ub.len())?;
     check_dim("bl", "entries", m, bl.len())?;
     check_dim("bu", "entries", m, bu.len())?;
+    // Fast path (one branch-light pass); the detailed checks name the culprit.
+    let pair_ok = |lo: &DVector<f64>, hi: &DVector<f64>| {
+        lo.iter().zip(hi.iter()).fold(true, |ok, (&l, &u)| {
+            ok & (l <= u) & (l < INFINITY) & (u > -INFINITY)
+        })
+    };
+    let f_ok = f.iter().fold(true, |ok, v| ok & v.is_finite());
+    if f_ok && pair_ok(lb, ub) && pair_ok(bl, bu) {
+        return Ok(());
+    }
     check_vector_finite("f", f)?;
     check_bound_pair("lb", "ub", lb, ub)?;
     check_bound_pair("bl", "bu", bl, bu)?;
