@@ -199,6 +199,149 @@ impl InnerLoop {
     }
 }
 
+/// The closed-loop attitude rates: body angular acceleration, wheel acceleration command and
+/// observer derivative.
+#[derive(Debug, Clone, Copy)]
+pub struct ClosedLoopRates {
+    /// `ω̇_p^{pg}` (rad/s²).
+    pub omega_dot: [f64; 3],
+    /// Wheel acceleration η (rad/s²).
+    pub eta: [f64; 3],
+    /// Observer state derivative.
+    pub xd_dot: [f64; 6],
+}
+
+impl InnerLoop {
+    /// [`InnerLoop::eval`] followed by the rigid-body equation
+    /// `J ω̇ = −ω × (J ω + J_s γ̇) − J_s η + τ`, specialised to the truth's case: diagonal `J`
+    /// (`inertia`, with inverse `inertia_inv`), desired attitude `C_dg = C3(φ)` given by
+    /// `(sin φ, cos φ)` turning at `rate_d` about `d3`. `c_pg` is row-major, `tau` the external
+    /// torque in `F_p`.
+    ///
+    /// With the loop closed the gyroscopic term cancels: `−ω×h − J_s η = −J (K1 Ṡ + ω_pd × ω)
+    /// + ν2 + ν3`, so `ω̇ = −(K1 Ṡ + ω_pd × ω) + J⁻¹ (τ − τ̂ − Kν u_d − Kp S)`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn closed_loop_rates(
+        &self,
+        c_pg: &[[f64; 3]; 3],
+        dg_sin_cos: (f64, f64),
+        rate_d: f64,
+        omega: &[f64; 3],
+        wheel: &[f64; 3],
+        xd: &[f64; 6],
+        inertia: &[f64; 3],
+        inertia_inv: &[f64; 3],
+        js: f64,
+        tau: &[f64; 3],
+    ) -> ClosedLoopRates {
+        let (sf, cf) = dg_sin_cos;
+        let c = c_pg;
+        // C_pd = C_pg C3(φ)ᵀ.
+        let mut p = [[0.0; 3]; 3];
+        for i in 0..3 {
+            p[i][0] = c[i][0] * cf + c[i][1] * sf;
+            p[i][1] = c[i][1] * cf - c[i][0] * sf;
+            p[i][2] = c[i][2];
+        }
+        // ω_pd = ω − C_pd ω_d with ω_d = rate_d d3.
+        let w = [
+            omega[0] - rate_d * p[0][2],
+            omega[1] - rate_d * p[1][2],
+            omega[2] - rate_d * p[2][2],
+        ];
+        // S = −P_a(C_pd)^∨.
+        let s = [
+            -0.5 * (p[2][1] - p[1][2]),
+            -0.5 * (p[0][2] - p[2][0]),
+            -0.5 * (p[1][0] - p[0][1]),
+        ];
+        // Ṡ = P_a(ω_pd^× C_pd)^∨ from the six off-diagonal entries of ω_pd^× C_pd.
+        let m21 = w[0] * p[1][1] - w[1] * p[0][1];
+        let m12 = w[2] * p[0][2] - w[0] * p[2][2];
+        let m02 = w[1] * p[2][2] - w[2] * p[1][2];
+        let m20 = w[0] * p[1][0] - w[1] * p[0][0];
+        let m10 = w[2] * p[0][0] - w[0] * p[2][0];
+        let m01 = w[1] * p[2][1] - w[2] * p[1][1];
+        let s_dot = [0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)];
+        let k1 = self.k1;
+        let ud = [w[0] + k1 * s[0], w[1] + k1 * s[1], w[2] + k1 * s[2]];
+        let (a, b) = (&self.block_a, &self.block_b);
+        let mut xd_dot = [0.0; 6];
+        for k in 0..3 {
+            let (x1, x2) = (xd[2 * k], xd[2 * k + 1]);
+            xd_dot[2 * k] = a[(0, 0)] * x1 + a[(0, 1)] * x2 + b[0] * ud[k];
+            xd_dot[2 * k + 1] = a[(1, 0)] * x1 + a[(1, 1)] * x2 + b[1] * ud[k];
+        }
+        if !self.enabled {
+            // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ.
+            let h = [
+                inertia[0] * omega[0] + js * wheel[0],
+                inertia[1] * omega[1] + js * wheel[1],
+                inertia[2] * omega[2] + js * wheel[2],
+            ];
+            let wxh = cross(omega, &h);
+            return ClosedLoopRates {
+                omega_dot: [
+                    inertia_inv[0] * (tau[0] - wxh[0]),
+                    inertia_inv[1] * (tau[1] - wxh[1]),
+                    inertia_inv[2] * (tau[2] - wxh[2]),
+                ],
+                eta: [0.0; 3],
+                xd_dot,
+            };
+        }
+        let h = [
+            inertia[0] * omega[0] + js * wheel[0],
+            inertia[1] * omega[1] + js * wheel[1],
+            inertia[2] * omega[2] + js * wheel[2],
+        ];
+        let wxh = cross(omega, &h);
+        let wpd_x_w = cross(&w, omega);
+        let tau_hat = [xd[0], xd[2], xd[4]];
+        let (kp, kn) = (self.kp, self.k_nu);
+        let inv_js = 1.0 / js;
+        let mut omega_dot = [0.0; 3];
+        let mut eta = [0.0; 3];
+        for i in 0..3 {
+            // J (K1 Ṡ + ω_pd × ω) and ν2 + ν3.
+            let jr = k1 * s_dot[i] + wpd_x_w[i];
+            let n23 = -tau_hat[i] - kn * ud[i] - kp * s[i];
+            let nu = wxh[i] - inertia[i] * jr + n23;
+            eta[i] = -nu * inv_js;
+            omega_dot[i] = inertia_inv[i] * (tau[i] + n23) - jr;
+        }
+        ClosedLoopRates {
+            omega_dot,
+            eta,
+            xd_dot,
+        }
+    }
+}
+
+#[inline(always)]
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `C_pg` of [`dcm_from_quat`] as row-major arrays.
+#[inline(always)]
+pub fn dcm_rows_from_quat(q: &[f64; 4]) -> [[f64; 3]; 3] {
+    let [e1, e2, e3, n] = *q;
+    let (e11, e22, e33, nn) = (e1 * e1, e2 * e2, e3 * e3, n * n);
+    let (e12, e13, e23) = (e1 * e2, e1 * e3, e2 * e3);
+    let (ne1, ne2, ne3) = (n * e1, n * e2, n * e3);
+    [
+        [nn + e11 - e22 - e33, 2.0 * (e12 + ne3), 2.0 * (e13 - ne2)],
+        [2.0 * (e12 - ne3), nn - e11 + e22 - e33, 2.0 * (e23 + ne1)],
+        [2.0 * (e13 + ne2), 2.0 * (e23 - ne1), nn - e11 - e22 + e33],
+    ]
+}
+
 /// Quaternion `[ε1, ε2, ε3, η]` (vector part first, Hughes) of a passive DCM `C_ba`:
 /// `C = (η² − εᵀε) I + 2 ε εᵀ − 2 η ε^×`.
 #[inline]

@@ -287,6 +287,132 @@ impl OrbitPerturbations {
     }
 }
 
+/// The time-only part of [`OrbitPerturbations::eval_with`] at one time: the Sun and Moon
+/// positions with the indirect (Earth-centre) third-body terms, computed once per distinct
+/// integrator stage time.
+#[derive(Debug, Clone, Copy)]
+pub struct PerturbationTimeTerms {
+    /// Geocentric Sun (m).
+    pub sun: Vector3<f64>,
+    /// Geocentric Moon (m).
+    pub moon: Vector3<f64>,
+    /// `μ_S s / |s|³`, the Sun's attraction on the Earth (m/s²).
+    pub sun_indirect: Vector3<f64>,
+    /// `μ_M m / |m|³` (m/s²).
+    pub moon_indirect: Vector3<f64>,
+    /// `(sin θ_g, cos θ_g)` (only used with J2,2).
+    pub greenwich: (f64, f64),
+}
+
+/// The vector from a position to a body and the inverse cube of its length, shared by the
+/// solar third-body term and the SRP force.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyOffset {
+    /// Spacecraft → body (m).
+    pub d: Vector3<f64>,
+    /// `1 / |d|³` (1/m³).
+    pub inv_d3: f64,
+}
+
+impl BodyOffset {
+    /// From position `r` to the body at `s`.
+    #[inline(always)]
+    pub fn new(r: &Vector3<f64>, s: &Vector3<f64>) -> Self {
+        let d = Vector3::new(s.x - r.x, s.y - r.y, s.z - r.z);
+        let d2 = d.x * d.x + d.y * d.y + d.z * d.z;
+        Self {
+            d,
+            inv_d3: 1.0 / (d2 * d2.sqrt()),
+        }
+    }
+}
+
+impl OrbitPerturbations {
+    /// The time-only terms with the Sun and Moon at `sun`, `moon` and the Greenwich angle's
+    /// `(sin, cos)`.
+    #[inline]
+    pub fn time_terms(
+        &self,
+        greenwich_sin_cos: (f64, f64),
+        sun: &Vector3<f64>,
+        moon: &Vector3<f64>,
+    ) -> PerturbationTimeTerms {
+        let indirect = |b: &Vector3<f64>, mu: f64| {
+            let b2 = b.norm_squared();
+            b * (mu / (b2 * b2.sqrt()))
+        };
+        PerturbationTimeTerms {
+            sun: *sun,
+            moon: *moon,
+            sun_indirect: indirect(sun, MU_SUN),
+            moon_indirect: indirect(moon, MU_MOON),
+            greenwich: greenwich_sin_cos,
+        }
+    }
+
+    /// The SRP force in `g` (N) at `r` with the Sun at `sun` and `sg = BodyOffset::new(r, sun)`:
+    /// the same as [`SrpModel::force`] (the shadow function is only entered on the night side).
+    #[inline(always)]
+    pub fn srp_force_at(
+        &self,
+        r: &Vector3<f64>,
+        sun: &Vector3<f64>,
+        sg: &BodyOffset,
+    ) -> Vector3<f64> {
+        let nu = if self.srp.shadow && r.x * sun.x + r.y * sun.y + r.z * sun.z < 0.0 {
+            sunlit_fraction(r, sun)
+        } else {
+            1.0
+        };
+        // Directed Sun → spacecraft, i.e. along −d.
+        sg.d * (-nu * self.srp.force_at_1au * AU * AU * sg.inv_d3)
+    }
+
+    /// Two-body plus every configured perturbation (the orbital acceleration without thrust,
+    /// m/s²) and the SRP force (N), both in `g`: [`two_body`] + [`OrbitPerturbations::eval_with`]
+    /// with the shared powers of `|r|` and `|s − r|` computed once.
+    #[inline(always)]
+    pub fn gravity_and_srp(
+        &self,
+        tt: &PerturbationTimeTerms,
+        r: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let c = &self.config;
+        let r2 = r.x * r.x + r.y * r.y + r.z * r.z;
+        let inv_r = 1.0 / r2.sqrt();
+        let inv_r2 = inv_r * inv_r;
+        let inv_r3 = inv_r2 * inv_r;
+        let mut a = r * (-MU_EARTH * inv_r3);
+        if c.j2 {
+            let k = -1.5 * J2 * MU_EARTH * R_EARTH * R_EARTH * inv_r3 * inv_r2;
+            let zz = 5.0 * r.z * r.z * inv_r2;
+            let kxy = k * (1.0 - zz);
+            a.x += kxy * r.x;
+            a.y += kxy * r.y;
+            a.z += k * (3.0 - zz) * r.z;
+        }
+        if c.j22 {
+            a += j22_accel_sc(r, tt.greenwich.0, tt.greenwich.1);
+        }
+        let mut srp_force = Vector3::zeros();
+        if c.sun || c.srp {
+            let sg = BodyOffset::new(r, &tt.sun);
+            if c.sun {
+                a += sg.d * (MU_SUN * sg.inv_d3) - tt.sun_indirect;
+            }
+            if c.srp {
+                srp_force = self.srp_force_at(r, &tt.sun, &sg);
+                a += srp_force * (1.0 / self.mass);
+            }
+        }
+        if c.moon {
+            let dm = BodyOffset::new(r, &tt.moon);
+            a += dm.d * (MU_MOON * dm.inv_d3) - tt.moon_indirect;
+        }
+        (a, srp_force)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -383,5 +509,46 @@ mod tests {
         let sun = Vector3::new(AU, 0.0, 0.0);
         let f = m.force(&Vector3::zeros(), &sun);
         assert!((f.x + 2.7e-4).abs() < 1e-12 && f.y == 0.0);
+    }
+
+    #[test]
+    fn fused_evaluation_equals_the_separate_terms() {
+        let mut config = PerturbationConfig {
+            j22: true,
+            ..PerturbationConfig::default()
+        };
+        for pass in 0..2 {
+            if pass == 1 {
+                config = PerturbationConfig::default();
+            }
+            let p = OrbitPerturbations {
+                config: config.clone(),
+                srp: SrpModel {
+                    force_at_1au: 2.7e-4,
+                    shadow: true,
+                },
+                mass: 3000.0,
+                gmst0: 0.4,
+            };
+            let sun = Vector3::new(0.2 * AU, -0.97 * AU, 0.1 * AU);
+            let moon = Vector3::new(2.0e8, 3.0e8, -1.0e8);
+            let s_hat = sun.normalize();
+            for k in 0..500 {
+                let ang = k as f64 * 0.0137;
+                let r = Vector3::new(ang.cos(), ang.sin(), 0.01 * (3.0 * ang).sin()) * 4.2164e7
+                    - s_hat * (3.0e7 * (k % 3) as f64);
+                let t = 100.0 * k as f64;
+                let g = p.greenwich_angle(t).sin_cos();
+                let want = p.eval_with(g, &r, &sun, &moon);
+                let tt = p.time_terms(if p.config.j22 { g } else { (0.0, 1.0) }, &sun, &moon);
+                let (a, f) = p.gravity_and_srp(&tt, &r);
+                let a_want = two_body(&r) + want.accel;
+                assert!(
+                    (a - a_want).norm() <= 1e-14 * a_want.norm(),
+                    "{a} vs {a_want}"
+                );
+                assert!((f - want.srp_force).norm() <= 1e-14 * want.srp_force.norm());
+            }
+        }
     }
 }
