@@ -1,14 +1,19 @@
 //! The nonlinear truth (paper eq. 1a–1d, 2–4): orbit in the inertial frame, rigid body with
 //! three wheels, the inner-loop attitude controller and its observer, and a fixed-step RK4
-//! integrator that stops exactly at every thruster switch time.
+//! integrator (multi-rate by default, see [`IntegratorConfig`]) that stops exactly at every
+//! thruster switch time.
 //!
 //! State (22): `r_g (3), v_g (3), q_pg (4, vector part first), ω_p^{pg} (3), γ̇ (3), x̂_d (6)`.
 
-use crate::attitude::{dcm_from_quat, quat_from_dcm, quat_rate, AttitudeLoopConfig, InnerLoop};
+use crate::attitude::{
+    dcm_from_quat, dcm_rows_from_quat, quat_from_dcm, AttitudeLoopConfig, InnerLoop,
+};
 use crate::constants::{geo_radius, MU_EARTH, OMEGA_EARTH};
 use crate::ephemeris::SunMoonTable;
 use crate::error::{require_finite, require_positive, ConfigError};
-use crate::forces::{two_body, OrbitPerturbations, PerturbationConfig, SrpModel};
+use crate::forces::{
+    BodyOffset, OrbitPerturbations, PerturbationConfig, PerturbationTimeTerms, SrpModel,
+};
 use crate::rotation::{c1, c2, c3, small_angles_321};
 use crate::spacecraft::{Geometry, SpacecraftConfig, N_THRUSTERS};
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -22,11 +27,24 @@ pub const TRUTH_DIM: usize = 22;
 pub type StateVec = SVector<f64, TRUTH_DIM>;
 
 /// Integration settings.
+///
+/// By default the integrator is multi-rate: the orbit (r, v; period one day) takes RK4 steps of
+/// at most `orbit_step_s`, and within each of them the attitude, wheels and observer take an
+/// even number of RK4 sub-steps of at most `step_s`. The attitude sees the position through a
+/// quadratic predictor over the orbit step (SRP torque, shadow, gravity gradient); the orbit
+/// sees the attitude (thrust direction) at its stage times from the sub-steps, exactly.
+/// `single_rate = true` integrates the whole state with `step_s` instead.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegratorConfig {
-    /// Maximum RK4 step (s). Steps are shortened to land on every switch time.
+    /// Maximum RK4 step of the attitude loop (s). Steps are shortened to land on every switch
+    /// time.
     pub step_s: f64,
+    /// Maximum RK4 step of the orbit in the multi-rate scheme (s); at least `2 step_s` is
+    /// used.
+    pub orbit_step_s: f64,
+    /// Integrate orbit and attitude together with `step_s` (for validation).
+    pub single_rate: bool,
     /// Node spacing of the interpolated Sun/Moon table (s).
     pub ephemeris_node_s: f64,
 }
@@ -35,6 +53,8 @@ impl Default for IntegratorConfig {
     fn default() -> Self {
         Self {
             step_s: 5.0,
+            orbit_step_s: 60.0,
+            single_rate: false,
             ephemeris_node_s: 3600.0,
         }
     }
@@ -44,12 +64,20 @@ impl IntegratorConfig {
     /// Checks every field.
     pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         require_positive(&format!("{prefix}.step_s"), self.step_s)?;
+        require_positive(&format!("{prefix}.orbit_step_s"), self.orbit_step_s)?;
         require_positive(&format!("{prefix}.ephemeris_node_s"), self.ephemeris_node_s)?;
         if self.step_s > 60.0 {
             return Err(ConfigError::invalid(
                 format!("{prefix}.step_s"),
                 self.step_s,
                 "must be ≤ 60 s (the inner attitude loop has time constants of ~5 s)",
+            ));
+        }
+        if self.orbit_step_s > 600.0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.orbit_step_s"),
+                self.orbit_step_s,
+                "must be ≤ 600 s (RK4 on the one-day orbit)",
             ));
         }
         Ok(())
@@ -183,15 +211,55 @@ pub struct ThrustInput {
 pub struct TimeContext {
     /// Time (s since the epoch).
     pub t: f64,
-    /// Geocentric Sun (m, inertial).
-    pub sun: Vector3<f64>,
-    /// Geocentric Moon (m, inertial).
-    pub moon: Vector3<f64>,
-    /// Desired attitude `C_dg(t)`.
-    pub c_dg: Matrix3<f64>,
-    /// `(sin θ_g, cos θ_g)` of the Greenwich angle.
-    pub greenwich: (f64, f64),
+    /// Sun, Moon, their indirect terms and the Greenwich angle.
+    pub terms: PerturbationTimeTerms,
+    /// `(sin φ, cos φ)` of the desired attitude `C_dg(t) = C3(φ)`, `φ = θ(t) + π`.
+    pub dg_sin_cos: (f64, f64),
 }
+
+impl TimeContext {
+    /// Geocentric Sun (m, inertial).
+    pub fn sun(&self) -> Vector3<f64> {
+        self.terms.sun
+    }
+    /// Geocentric Moon (m, inertial).
+    pub fn moon(&self) -> Vector3<f64> {
+        self.terms.moon
+    }
+    /// Desired attitude `C_dg(t)`.
+    pub fn c_dg(&self) -> Matrix3<f64> {
+        let (s, c) = self.dg_sin_cos;
+        Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+    }
+}
+
+/// A thrust input prepared for the vector field: acceleration instead of force.
+#[derive(Debug, Clone, Copy)]
+struct Drive {
+    /// Thrust acceleration in `F_p` (m/s²).
+    accel_p: [f64; 3],
+    /// Thrust torque in `F_p` (N m).
+    torque_p: [f64; 3],
+    /// Whether any thrust acts.
+    on: bool,
+}
+
+/// What the attitude, wheel and observer rates need besides their own state: the desired
+/// attitude and the position-dependent torque inputs, in `g`.
+#[derive(Debug, Clone, Copy)]
+struct AttitudeContext {
+    /// `(sin φ, cos φ)` of `C_dg = C3(φ)`.
+    dg_sin_cos: (f64, f64),
+    /// SRP force in `g` (N), for the SRP torque (zero when that is off).
+    srp_force: [f64; 3],
+    /// Unit position vector in `g` (gravity gradient only).
+    r_hat: [f64; 3],
+    /// `3 μ / r³` (1/s²; zero when the gravity gradient is off).
+    gg: f64,
+}
+
+/// Dimension of the attitude part of the state, `q, ω, γ̇, x̂_d` (from index 6).
+const ATT_DIM: usize = TRUTH_DIM - 6;
 
 /// Named view of a truth state.
 #[derive(Debug, Clone, Copy)]
@@ -255,8 +323,12 @@ pub struct TruthModel {
     pub nominal: NominalOrbit,
     /// SRP centre of pressure relative to the CoM (m, body).
     pub centre_of_pressure: Vector3<f64>,
-    /// Maximum integration step (s).
+    /// Maximum integration step of the attitude loop (s).
     pub step: f64,
+    /// Maximum orbit step of the multi-rate scheme (s).
+    pub orbit_step: f64,
+    /// Integrate everything with `step` instead of the multi-rate scheme.
+    pub single_rate: bool,
 }
 
 /// Derived quantities of a state at a time, for outputs and metrics.
@@ -303,6 +375,8 @@ impl TruthModel {
             nominal: NominalOrbit::geostationary(gmst0 + station_longitude),
             centre_of_pressure: Vector3::from(sc.srp.centre_of_pressure_m),
             step: integ.step_s,
+            orbit_step: integ.orbit_step_s,
+            single_rate: integ.single_rate,
         }
     }
 
@@ -355,27 +429,6 @@ impl TruthModel {
         out
     }
 
-    /// Disturbance torque on the body (SRP at the centre of pressure, optional gravity gradient).
-    #[inline]
-    fn disturbance_torque(
-        &self,
-        r: &Vector3<f64>,
-        c_pg: &Matrix3<f64>,
-        srp_force_g: &Vector3<f64>,
-    ) -> Vector3<f64> {
-        let c = &self.perturbations.config;
-        let mut tau = Vector3::zeros();
-        if c.srp_torque {
-            tau += self.centre_of_pressure.cross(&(c_pg * srp_force_g));
-        }
-        if c.gravity_gradient {
-            let rn = r.norm();
-            let rp = c_pg * (r / rn);
-            tau += 3.0 * MU_EARTH / (rn * rn * rn) * rp.cross(&(self.inertia * rp));
-        }
-        tau
-    }
-
     /// The truth SRP torque in `F_p` at state `x`, time `t` (for observer checks and outputs).
     pub fn srp_torque(&self, t: f64, x: &TruthState) -> Vector3<f64> {
         let r = x.r();
@@ -392,18 +445,24 @@ impl TruthModel {
     /// The time-only part of the vector field at `t`.
     #[inline]
     pub fn time_context(&self, t: f64) -> TimeContext {
+        self.time_context_with(t, self.nominal.angle(t).sin_cos())
+    }
+
+    /// [`TruthModel::time_context`] with `(sin θ(t), cos θ(t))` of the nominal angle given.
+    #[inline]
+    fn time_context_with(&self, t: f64, theta_sin_cos: (f64, f64)) -> TimeContext {
         let (sun, moon) = self.ephemeris.sun_moon(t);
         let greenwich = if self.perturbations.config.j22 {
             self.perturbations.greenwich_angle(t).sin_cos()
         } else {
             (0.0, 1.0)
         };
+        // C3(θ + π): both sine and cosine change sign.
+        let (s, c) = theta_sin_cos;
         TimeContext {
             t,
-            sun,
-            moon,
-            c_dg: self.nominal.c_dg(t),
-            greenwich,
+            terms: self.perturbations.time_terms(greenwich, &sun, &moon),
+            dg_sin_cos: (-s, -c),
         }
     }
 
@@ -416,78 +475,284 @@ impl TruthModel {
     /// [`TruthModel::derivative`] with the time-only quantities precomputed.
     #[inline]
     pub fn derivative_at(&self, tc: &TimeContext, x: &StateVec, u: &ThrustInput) -> StateVec {
-        let r: Vector3<f64> = x.fixed_rows::<3>(0).into();
-        let v: Vector3<f64> = x.fixed_rows::<3>(3).into();
-        let q = [x[6], x[7], x[8], x[9]];
-        let w: Vector3<f64> = x.fixed_rows::<3>(10).into();
-        let wheels: Vector3<f64> = x.fixed_rows::<3>(13).into();
-        let xd: SVector<f64, 6> = x.fixed_rows::<6>(16).into();
-        let c_pg = dcm_from_quat(&q);
+        StateVec::from(self.field(tc, as_array(x), &self.drive(u)))
+    }
 
-        let pert = self
-            .perturbations
-            .eval_with(tc.greenwich, &r, &tc.sun, &tc.moon);
-        let acc = two_body(&r) + pert.accel + c_pg.transpose() * u.force_p / self.mass;
-
-        let tau = self.disturbance_torque(&r, &c_pg, &pert.srp_force) + u.torque_p;
-        let il = self.inner.eval(
-            &c_pg,
-            &w,
-            &wheels,
-            &xd,
-            &tc.c_dg,
-            &self.nominal.omega_d(),
-            &self.inertia,
-            self.js,
-        );
-        let h = self.inertia * w + self.js * wheels;
-        let wdot = self.inertia_inv * (-w.cross(&h) - self.js * il.eta + tau);
-        let qd = quat_rate(&q, &w);
-
-        let mut d = StateVec::zeros();
-        d.fixed_rows_mut::<3>(0).copy_from(&v);
-        d.fixed_rows_mut::<3>(3).copy_from(&acc);
-        for i in 0..4 {
-            d[6 + i] = qd[i];
+    /// The thrust input as the vector field uses it.
+    fn drive(&self, u: &ThrustInput) -> Drive {
+        let a = u.force_p / self.mass;
+        Drive {
+            accel_p: [a.x, a.y, a.z],
+            torque_p: [u.torque_p.x, u.torque_p.y, u.torque_p.z],
+            on: u.force_p != Vector3::zeros() || u.torque_p != Vector3::zeros(),
         }
-        d.fixed_rows_mut::<3>(10).copy_from(&wdot);
-        d.fixed_rows_mut::<3>(13).copy_from(&il.eta);
-        d.fixed_rows_mut::<6>(16).copy_from(&il.xd_dot);
+    }
+
+    /// The vector field on plain arrays (eq. 1a–1d with the inner loop closed).
+    #[inline(always)]
+    fn field(&self, tc: &TimeContext, x: &[f64; TRUTH_DIM], u: &Drive) -> [f64; TRUTH_DIM] {
+        let r = Vector3::new(x[0], x[1], x[2]);
+        let c = dcm_rows_from_quat(&[x[6], x[7], x[8], x[9]]);
+        let (acc, srp_force) = self.orbit_accel(&tc.terms, &r, &c, u);
+        let ac = self.attitude_context(tc.dg_sin_cos, &r, &srp_force);
+        let y: &[f64; ATT_DIM] = x[6..].try_into().expect("attitude part");
+        let ya = self.attitude_rates(&ac, &c, y, u);
+        let mut d = [0.0; TRUTH_DIM];
+        d[..3].copy_from_slice(&x[3..6]);
+        d[3] = acc.x;
+        d[4] = acc.y;
+        d[5] = acc.z;
+        d[6..].copy_from_slice(&ya);
         d
+    }
+
+    /// Orbital acceleration (eq. 1a: gravity, perturbations and the thrust rotated by the
+    /// actual attitude, `C_pgᵀ a_p`) and the SRP force in `g`.
+    #[inline(always)]
+    fn orbit_accel(
+        &self,
+        terms: &PerturbationTimeTerms,
+        r: &Vector3<f64>,
+        c: &[[f64; 3]; 3],
+        u: &Drive,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut acc, srp_force) = self.perturbations.gravity_and_srp(terms, r);
+        if u.on {
+            let a = &u.accel_p;
+            for i in 0..3 {
+                acc[i] += c[0][i] * a[0] + c[1][i] * a[1] + c[2][i] * a[2];
+            }
+        }
+        (acc, srp_force)
+    }
+
+    /// The attitude context at position `r` with SRP force `srp_force` (both in `g`).
+    #[inline(always)]
+    fn attitude_context(
+        &self,
+        dg_sin_cos: (f64, f64),
+        r: &Vector3<f64>,
+        srp_force: &Vector3<f64>,
+    ) -> AttitudeContext {
+        let cfg = &self.perturbations.config;
+        let mut ac = AttitudeContext {
+            dg_sin_cos,
+            srp_force: [0.0; 3],
+            r_hat: [0.0; 3],
+            gg: 0.0,
+        };
+        if cfg.srp_torque {
+            ac.srp_force = [srp_force.x, srp_force.y, srp_force.z];
+        }
+        if cfg.gravity_gradient {
+            let rn = r.norm();
+            let rh = r / rn;
+            ac.r_hat = [rh.x, rh.y, rh.z];
+            ac.gg = 3.0 * MU_EARTH / (rn * rn * rn);
+        }
+        ac
+    }
+
+    /// The attitude context of the multi-rate scheme at time `t`, position `r`: the SRP force
+    /// is evaluated here (once per distinct time) instead of in the orbit's vector field.
+    #[inline(always)]
+    fn attitude_context_at(
+        &self,
+        t: f64,
+        dg_sin_cos: (f64, f64),
+        r: &Vector3<f64>,
+    ) -> AttitudeContext {
+        let f = if self.perturbations.config.srp_torque {
+            let sun = self.ephemeris.sun(t);
+            let sg = BodyOffset::new(r, &sun);
+            self.perturbations.srp_force_at(r, &sun, &sg)
+        } else {
+            Vector3::zeros()
+        };
+        self.attitude_context(dg_sin_cos, r, &f)
+    }
+
+    /// Rates of the attitude part `q, ω, γ̇, x̂_d` (eq. 1b–1d with the inner loop closed) with
+    /// `C_pg = c` (from `y`'s quaternion).
+    #[inline(always)]
+    fn attitude_rates(
+        &self,
+        ac: &AttitudeContext,
+        c: &[[f64; 3]; 3],
+        y: &[f64; ATT_DIM],
+        u: &Drive,
+    ) -> [f64; ATT_DIM] {
+        let mut tau = if u.on { u.torque_p } else { [0.0; 3] };
+        if self.perturbations.config.srp_torque {
+            // SRP at the centre of pressure: r_cp × C_pg f_g.
+            let g = &ac.srp_force;
+            let f = [
+                c[0][0] * g[0] + c[0][1] * g[1] + c[0][2] * g[2],
+                c[1][0] * g[0] + c[1][1] * g[1] + c[1][2] * g[2],
+                c[2][0] * g[0] + c[2][1] * g[1] + c[2][2] * g[2],
+            ];
+            let p = &self.centre_of_pressure;
+            tau[0] += p.y * f[2] - p.z * f[1];
+            tau[1] += p.z * f[0] - p.x * f[2];
+            tau[2] += p.x * f[1] - p.y * f[0];
+        }
+        let jd = [
+            self.inertia[(0, 0)],
+            self.inertia[(1, 1)],
+            self.inertia[(2, 2)],
+        ];
+        if self.perturbations.config.gravity_gradient {
+            // 3 μ / r³ r_p × J r_p with r_p = C_pg r̂ and diagonal J.
+            let g = &ac.r_hat;
+            let rp = [
+                c[0][0] * g[0] + c[0][1] * g[1] + c[0][2] * g[2],
+                c[1][0] * g[0] + c[1][1] * g[1] + c[1][2] * g[2],
+                c[2][0] * g[0] + c[2][1] * g[1] + c[2][2] * g[2],
+            ];
+            let k = ac.gg;
+            tau[0] += k * (jd[2] - jd[1]) * rp[1] * rp[2];
+            tau[1] += k * (jd[0] - jd[2]) * rp[2] * rp[0];
+            tau[2] += k * (jd[1] - jd[0]) * rp[0] * rp[1];
+        }
+        let jinv = [
+            self.inertia_inv[(0, 0)],
+            self.inertia_inv[(1, 1)],
+            self.inertia_inv[(2, 2)],
+        ];
+        let w = [y[4], y[5], y[6]];
+        let att = self.inner.closed_loop_rates(
+            c,
+            ac.dg_sin_cos,
+            self.nominal.rate,
+            &w,
+            &[y[7], y[8], y[9]],
+            &[y[10], y[11], y[12], y[13], y[14], y[15]],
+            &jd,
+            &jinv,
+            self.js,
+            &tau,
+        );
+        // Quaternion rate for Ċ = −ω^× C: ε̇ = ½ (η ω + ε × ω), η̇ = −½ εᵀ ω.
+        let (e, n) = ([y[0], y[1], y[2]], y[3]);
+        [
+            0.5 * (n * w[0] + e[1] * w[2] - e[2] * w[1]),
+            0.5 * (n * w[1] + e[2] * w[0] - e[0] * w[2]),
+            0.5 * (n * w[2] + e[0] * w[1] - e[1] * w[0]),
+            -0.5 * (e[0] * w[0] + e[1] * w[1] + e[2] * w[2]),
+            att.omega_dot[0],
+            att.omega_dot[1],
+            att.omega_dot[2],
+            att.eta[0],
+            att.eta[1],
+            att.eta[2],
+            att.xd_dot[0],
+            att.xd_dot[1],
+            att.xd_dot[2],
+            att.xd_dot[3],
+            att.xd_dot[4],
+            att.xd_dot[5],
+        ]
+    }
+
+    /// [`TruthModel::attitude_rates`] from the quaternion in `y`.
+    #[inline(always)]
+    fn attitude_field(
+        &self,
+        ac: &AttitudeContext,
+        y: &[f64; ATT_DIM],
+        u: &Drive,
+    ) -> [f64; ATT_DIM] {
+        let c = dcm_rows_from_quat(&[y[0], y[1], y[2], y[3]]);
+        self.attitude_rates(ac, &c, y, u)
     }
 
     /// One classical RK4 step of length `h` from `t`, with the quaternion renormalised.
     #[inline]
     pub fn rk4_step(&self, t: f64, x: &mut StateVec, h: f64, u: &ThrustInput) {
         let tc0 = self.time_context(t);
-        self.rk4_step_from(&tc0, x, h, u);
+        let tch = self.time_context(t + 0.5 * h);
+        let tc1 = self.time_context(t + h);
+        self.rk4_core(&tc0, &tch, &tc1, as_array_mut(x), h, &self.drive(u));
     }
 
-    /// [`TruthModel::rk4_step`] from a precomputed start context; returns the end context so
-    /// that the next step can reuse it.
-    #[inline]
-    fn rk4_step_from(
+    /// One RK4 step over `[tc0.t, tc1.t]` with midpoint context `tch`; the quaternion is
+    /// renormalised.
+    #[inline(always)]
+    fn rk4_core(
         &self,
         tc0: &TimeContext,
-        x: &mut StateVec,
+        tch: &TimeContext,
+        tc1: &TimeContext,
+        x: &mut [f64; TRUTH_DIM],
         h: f64,
-        u: &ThrustInput,
-    ) -> TimeContext {
-        let tch = self.time_context(tc0.t + 0.5 * h);
-        let tc1 = self.time_context(tc0.t + h);
-        let k1 = self.derivative_at(tc0, x, u);
-        let k2 = self.derivative_at(&tch, &(*x + 0.5 * h * k1), u);
-        let k3 = self.derivative_at(&tch, &(*x + 0.5 * h * k2), u);
-        let k4 = self.derivative_at(&tc1, &(*x + h * k3), u);
-        *x += (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4);
-        let n = x.fixed_rows::<4>(6).norm();
-        x.fixed_rows_mut::<4>(6).unscale_mut(n);
-        tc1
+        u: &Drive,
+    ) {
+        let hh = 0.5 * h;
+        let mut y = [0.0; TRUTH_DIM];
+        let mut acc = [0.0; TRUTH_DIM];
+        let k1 = self.field(tc0, x, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + hh * k1[i];
+        }
+        let k2 = self.field(tch, &y, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + hh * k2[i];
+            acc[i] = k1[i] + 2.0 * k2[i];
+        }
+        let k3 = self.field(tch, &y, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + h * k3[i];
+            acc[i] += 2.0 * k3[i];
+        }
+        let k4 = self.field(tc1, &y, u);
+        let h6 = h / 6.0;
+        for i in 0..TRUTH_DIM {
+            x[i] += h6 * (acc[i] + k4[i]);
+        }
+        let n = (x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+        let inv = 1.0 / n;
+        for v in &mut x[6..10] {
+            *v *= inv;
+        }
+    }
+
+    /// One RK4 step of the attitude part over `h` with the attitude contexts at its start,
+    /// midpoint and end; the quaternion is renormalised.
+    #[inline(always)]
+    fn attitude_rk4(&self, ac: [&AttitudeContext; 3], y: &mut [f64; ATT_DIM], h: f64, u: &Drive) {
+        let hh = 0.5 * h;
+        let mut z = [0.0; ATT_DIM];
+        let mut acc = [0.0; ATT_DIM];
+        let k1 = self.attitude_field(ac[0], y, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + hh * k1[i];
+        }
+        let k2 = self.attitude_field(ac[1], &z, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + hh * k2[i];
+            acc[i] = k1[i] + 2.0 * k2[i];
+        }
+        let k3 = self.attitude_field(ac[1], &z, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + h * k3[i];
+            acc[i] += 2.0 * k3[i];
+        }
+        let k4 = self.attitude_field(ac[2], &z, u);
+        let h6 = h / 6.0;
+        for i in 0..ATT_DIM {
+            y[i] += h6 * (acc[i] + k4[i]);
+        }
+        let n = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2] + y[3] * y[3]).sqrt();
+        let inv = 1.0 / n;
+        for v in &mut y[..4] {
+            *v *= inv;
+        }
     }
 
     /// Integrates from `t0` to `t1` with the given firings (absolute times; intervals outside
     /// `[t0, t1]` are ignored). Steps never straddle a switch time. `observe(t, x)` is called
-    /// after every step (not at `t0`).
+    /// after every (attitude) step, not at `t0`; within a multi-rate orbit step the position
+    /// and velocity it sees are the cubic Hermite interpolant of the step's end points.
     pub fn propagate(
         &self,
         x: &mut TruthState,
@@ -510,26 +775,154 @@ impl TruthModel {
         breaks.push(t1);
         breaks.sort_by(|a, b| a.partial_cmp(b).expect("finite switch times"));
         breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let mut buffer = Vec::new();
         for seg in breaks.windows(2) {
             let (a, b) = (seg[0], seg[1]);
-            let len = b - a;
-            if len <= 0.0 {
+            if b - a <= 0.0 {
                 continue;
             }
-            let u = self.thrust_at(firings, 0.5 * (a + b));
-            let n = (len / self.step - 1e-9).ceil().max(1.0) as usize;
-            let h = len / n as f64;
-            let mut tc = self.time_context(a);
-            for k in 0..n {
-                let t_end = if k + 1 == n {
-                    b
-                } else {
-                    a + (k + 1) as f64 * h
-                };
-                // Steps of equal length; the end context carries over to the next step.
-                tc = self.rk4_step_from(&tc, &mut x.0, t_end - tc.t, &u);
-                observe(t_end, x);
+            let u = self.drive(&self.thrust_at(firings, 0.5 * (a + b)));
+            if self.single_rate {
+                self.single_rate_segment(x, a, b, &u, &mut observe);
+            } else {
+                self.multirate_segment(x, a, b, &u, &mut buffer, &mut observe);
             }
+        }
+    }
+
+    /// Single-rate RK4 over `[a, b]` (no switch inside).
+    fn single_rate_segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        let n = ((b - a) / self.step - 1e-9).ceil().max(1.0) as usize;
+        let h = (b - a) / n as f64;
+        // The midpoint's nominal angle by one exact rotation from the step's start; the end
+        // point's from the sine and cosine of its own angle (no accumulation).
+        let half = (0.5 * h * self.nominal.rate).sin_cos();
+        let mut th = self.nominal.angle(a).sin_cos();
+        let mut tc = self.time_context_with(a, th);
+        for k in 0..n {
+            let t_end = if k + 1 == n {
+                b
+            } else {
+                a + (k + 1) as f64 * h
+            };
+            let hk = t_end - tc.t;
+            let th_mid = if k + 1 == n {
+                self.nominal.angle(tc.t + 0.5 * hk).sin_cos()
+            } else {
+                rotate(th, half)
+            };
+            let tch = self.time_context_with(tc.t + 0.5 * hk, th_mid);
+            th = self.nominal.angle(t_end).sin_cos();
+            let tc1 = self.time_context_with(t_end, th);
+            // Steps of equal length; the end context carries over to the next step.
+            self.rk4_core(&tc, &tch, &tc1, as_array_mut(&mut x.0), hk, u);
+            tc = tc1;
+            observe(t_end, x);
+        }
+    }
+
+    /// Multi-rate RK4 over `[a, b]` (no switch inside): orbit steps of at most `orbit_step`,
+    /// each split into an even number of attitude sub-steps of at most `step`.
+    fn multirate_segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        let len = b - a;
+        // At least two attitude steps of `step` per orbit step.
+        let orbit_step = self.orbit_step.max(2.0 * self.step);
+        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
+        let big = len / n_orbit as f64;
+        let mut m = (big / self.step - 1e-9).ceil().max(1.0) as usize;
+        m += m % 2;
+        let h = big / m as f64;
+        // Nominal-angle rotations by j h / 2 (j = 0..=2m) from the start of an orbit step.
+        let rot: Vec<(f64, f64)> = (0..=2 * m)
+            .map(|j| (0.5 * j as f64 * h * self.nominal.rate).sin_cos())
+            .collect();
+        buffer.resize(m, [0.0; ATT_DIM]);
+        let mut tc0 = self.time_context(a);
+        for k in 0..n_orbit {
+            let t0 = tc0.t;
+            let t1 = if k + 1 == n_orbit {
+                b
+            } else {
+                a + (k + 1) as f64 * big
+            };
+            let hb = t1 - t0;
+            let hs = hb / m as f64;
+            let xs = as_array_mut(&mut x.0);
+            let r0 = Vector3::new(xs[0], xs[1], xs[2]);
+            let v0 = Vector3::new(xs[3], xs[4], xs[5]);
+            let mut y: [f64; ATT_DIM] = xs[6..].try_into().expect("attitude part");
+
+            // Orbit stage 1 (also the predictor's acceleration).
+            let c0 = dcm_rows_from_quat(&[y[0], y[1], y[2], y[3]]);
+            let (a0, f0) = self.orbit_accel(&tc0.terms, &r0, &c0, u);
+            let predict = |tau: f64| r0 + v0 * tau + a0 * (0.5 * tau * tau);
+
+            // Attitude sub-steps; the quaternion at the orbit step's midpoint and end.
+            let mut ac0 = self.attitude_context(tc0.dg_sin_cos, &r0, &f0);
+            let mut q_mid = [0.0; 4];
+            for (j, slot) in buffer.iter_mut().enumerate() {
+                let tm = (j as f64 + 0.5) * hs;
+                let te = if j + 1 == m { hb } else { (j + 1) as f64 * hs };
+                let dg_m = rotate(tc0.dg_sin_cos, rot[2 * j + 1]);
+                let dg_e = rotate(tc0.dg_sin_cos, rot[2 * j + 2]);
+                let acm = self.attitude_context_at(t0 + tm, dg_m, &predict(tm));
+                let ace = self.attitude_context_at(t0 + te, dg_e, &predict(te));
+                self.attitude_rk4([&ac0, &acm, &ace], &mut y, hs, u);
+                *slot = y;
+                if 2 * (j + 1) == m {
+                    q_mid = [y[0], y[1], y[2], y[3]];
+                }
+                ac0 = ace;
+            }
+
+            // Orbit stages 2–4 with the attitude at their times.
+            let tch = self.time_context(t0 + 0.5 * hb);
+            let tc1 = self.time_context(t1);
+            let c_mid = dcm_rows_from_quat(&q_mid);
+            let c_end = dcm_rows_from_quat(&[y[0], y[1], y[2], y[3]]);
+            let hh = 0.5 * hb;
+            let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
+            let (a2, _) = self.orbit_accel(&tch.terms, &r2, &c_mid, u);
+            let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
+            let (a3, _) = self.orbit_accel(&tch.terms, &r3, &c_mid, u);
+            let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
+            let (a4, _) = self.orbit_accel(&tc1.terms, &r4, &c_end, u);
+            let h6 = hb / 6.0;
+            let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
+            let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+
+            // Observe every sub-step: position and velocity from the cubic Hermite
+            // interpolant of the orbit step's end points, exact at its end.
+            for (j, slot) in buffer.iter().enumerate() {
+                let (t, r, v) = if j + 1 == m {
+                    (t1, r1, v1)
+                } else {
+                    let s = (j + 1) as f64 / m as f64;
+                    let (r, v) = hermite(&r0, &v0, &r1, &v1, hb, s);
+                    (t0 + (j + 1) as f64 * hs, r, v)
+                };
+                let xs = as_array_mut(&mut x.0);
+                xs[..3].copy_from_slice(r.as_slice());
+                xs[3..6].copy_from_slice(v.as_slice());
+                xs[6..].copy_from_slice(slot);
+                observe(t, x);
+            }
+            tc0 = tc1;
         }
     }
 
@@ -554,6 +947,46 @@ impl TruthModel {
     }
 }
 
+/// `(sin(α + β), cos(α + β))` from `(sin α, cos α)` and `(sin β, cos β)`.
+#[inline(always)]
+fn rotate(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0)
+}
+
+/// Cubic Hermite interpolation over a step of length `h` with end points `(r0, v0)` and
+/// `(r1, v1)`: position and velocity at the fraction `s` of the step.
+#[inline]
+fn hermite(
+    r0: &Vector3<f64>,
+    v0: &Vector3<f64>,
+    r1: &Vector3<f64>,
+    v1: &Vector3<f64>,
+    h: f64,
+    s: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (s2, s3) = (s * s, s * s * s);
+    let r = r0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + v0 * (h * (s3 - 2.0 * s2 + s))
+        + r1 * (3.0 * s2 - 2.0 * s3)
+        + v1 * (h * (s3 - s2));
+    let v = (r1 - r0) * ((6.0 * s - 6.0 * s2) / h)
+        + v0 * (3.0 * s2 - 4.0 * s + 1.0)
+        + v1 * (3.0 * s2 - 2.0 * s);
+    (r, v)
+}
+
+/// The state's components as an array.
+#[inline(always)]
+fn as_array(x: &StateVec) -> &[f64; TRUTH_DIM] {
+    &x.data.0[0]
+}
+
+/// The state's components as a mutable array.
+#[inline(always)]
+fn as_array_mut(x: &mut StateVec) -> &mut [f64; TRUTH_DIM] {
+    &mut x.data.0[0]
+}
+
 /// Specific orbital energy `v²/2 − μ/r` (J/kg).
 pub fn orbital_energy(x: &TruthState) -> f64 {
     0.5 * x.v().norm_squared() - MU_EARTH / x.r().norm()
@@ -562,4 +995,149 @@ pub fn orbital_energy(x: &TruthState) -> f64 {
 /// Specific orbital angular momentum `r × v` (m²/s).
 pub fn orbital_angular_momentum(x: &TruthState) -> Vector3<f64> {
     x.r().cross(&x.v())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::quat_rate;
+    use crate::forces::two_body;
+    use crate::precession::j2000_to_mean_of_epoch;
+    use crate::time::{gmst_rad, parse_utc};
+
+    fn model(pert: PerturbationConfig, att: AttitudeLoopConfig) -> TruthModel {
+        let e = parse_utc("2017-03-20T00:00:00Z").unwrap();
+        let table = SunMoonTable::new(e, 3.0 * 86_400.0, 3600.0, j2000_to_mean_of_epoch(&e));
+        TruthModel::new(
+            &SpacecraftConfig::default(),
+            &pert,
+            &att,
+            &IntegratorConfig::default(),
+            Arc::new(table),
+            gmst_rad(&e),
+            0.3,
+        )
+    }
+
+    /// The vector field written with generic matrix algebra, straight from eq. 1 and the
+    /// public inner-loop evaluation.
+    fn reference(m: &TruthModel, t: f64, x: &StateVec, u: &ThrustInput) -> StateVec {
+        let xs = TruthState(*x);
+        let (r, v, q, w, wheels, xd) = (xs.r(), xs.v(), xs.q(), xs.omega(), xs.wheels(), xs.xd());
+        let c_pg = dcm_from_quat(&q);
+        let sun = m.ephemeris.sun(t);
+        let moon = m.ephemeris.moon(t);
+        let pert = m.perturbations.eval(t, &r, &sun, &moon);
+        let acc = two_body(&r) + pert.accel + c_pg.transpose() * u.force_p / m.mass;
+        let c = &m.perturbations.config;
+        let mut tau = u.torque_p;
+        if c.srp_torque {
+            tau += m.centre_of_pressure.cross(&(c_pg * pert.srp_force));
+        }
+        if c.gravity_gradient {
+            let rn = r.norm();
+            let rp = c_pg * (r / rn);
+            tau += 3.0 * MU_EARTH / (rn * rn * rn) * rp.cross(&(m.inertia * rp));
+        }
+        let il = m.inner.eval(
+            &c_pg,
+            &w,
+            &wheels,
+            &xd,
+            &m.nominal.c_dg(t),
+            &m.nominal.omega_d(),
+            &m.inertia,
+            m.js,
+        );
+        let h = m.inertia * w + m.js * wheels;
+        let wdot = m.inertia_inv * (-w.cross(&h) - m.js * il.eta + tau);
+        let qd = quat_rate(&q, &w);
+        let mut d = StateVec::zeros();
+        d.fixed_rows_mut::<3>(0).copy_from(&v);
+        d.fixed_rows_mut::<3>(3).copy_from(&acc);
+        for i in 0..4 {
+            d[6 + i] = qd[i];
+        }
+        d.fixed_rows_mut::<3>(10).copy_from(&wdot);
+        d.fixed_rows_mut::<3>(13).copy_from(&il.eta);
+        d.fixed_rows_mut::<6>(16).copy_from(&il.xd_dot);
+        d
+    }
+
+    /// A deterministic pseudo-random number in [−1, 1).
+    fn noise(k: &mut u64) -> f64 {
+        *k = k
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((*k >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn vector_field_equals_the_generic_formulation() {
+        let all = PerturbationConfig {
+            j22: true,
+            gravity_gradient: true,
+            ..PerturbationConfig::default()
+        };
+        let off = AttitudeLoopConfig {
+            enabled: false,
+            ..AttitudeLoopConfig::default()
+        };
+        let cases = [
+            (PerturbationConfig::default(), AttitudeLoopConfig::default()),
+            (all.clone(), AttitudeLoopConfig::default()),
+            (all, off),
+            (PerturbationConfig::none(), AttitudeLoopConfig::default()),
+        ];
+        let mut seed = 7;
+        for (pert, att) in cases {
+            let m = model(pert, att);
+            for k in 0..200 {
+                let t = 1000.0 + 1234.5 * k as f64;
+                let init = InitialStateConfig {
+                    position_offset_hill_m: [1e4 * noise(&mut seed), 2e4 * noise(&mut seed), 0.0],
+                    velocity_offset_hill_m_s: [noise(&mut seed), noise(&mut seed), 0.0],
+                    attitude_error_deg: [
+                        noise(&mut seed),
+                        noise(&mut seed),
+                        5.0 * noise(&mut seed),
+                    ],
+                    rate_error_rad_s: [1e-3 * noise(&mut seed), 1e-3 * noise(&mut seed), 0.0],
+                    wheel_speed_rad_s: [10.0 * noise(&mut seed), noise(&mut seed), 0.0],
+                };
+                let mut x = m.initial_state(&init).0;
+                // Put every other sample at the nominal station at time t, which in this eclipse
+                // season passes the umbra and penumbra near local midnight.
+                if k % 2 == 0 {
+                    let sun = m.ephemeris.sun(t);
+                    let r = -sun.normalize() * geo_radius()
+                        + Vector3::new(0.0, 0.0, 6.4e6 * noise(&mut seed));
+                    x.fixed_rows_mut::<3>(0).copy_from(&r);
+                }
+                for i in 0..6 {
+                    x[16 + i] = 1e-5 * noise(&mut seed);
+                }
+                let u = if k % 3 == 0 {
+                    ThrustInput::default()
+                } else {
+                    ThrustInput {
+                        force_p: Vector3::new(0.01, -0.1, 0.05),
+                        torque_p: Vector3::new(1e-3, 2e-4, -5e-4),
+                    }
+                };
+                let fast = m.derivative(t, &x, &u);
+                let slow = reference(&m, t, &x, &u);
+                for (lo, len) in [(0, 3), (3, 3), (6, 4), (10, 3), (13, 3), (16, 6)] {
+                    let a = fast.rows(lo, len);
+                    let b = slow.rows(lo, len);
+                    let err = (a - b).norm();
+                    assert!(
+                        err <= 1e-12 * b.norm() + 1e-300,
+                        "rows {lo}..{}: {a} vs {b} (k = {k})",
+                        lo + len
+                    );
+                }
+            }
+        }
+    }
 }
