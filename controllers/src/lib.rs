@@ -3,4 +3,5 @@
 pub mod controller;
 pub mod lqr;
 pub mod qp;
+pub mod qp_mpc;
 pub mod weights;

@@ -1,0 +1,619 @@
+//! The paper's linear MPC (eq. 10) as a condensed QP.
+//!
+//! ```text
+//! min  x_Nᵀ P x_N + Σ_{k<N} x_kᵀ Q x_k + u_kᵀ R u_k  (+ ρ Σ s + q_s Σ s²)
+//! s.t. x_{k+1} = A_d x_k + B_d u_k + f_k,   x_0 = x(t)                         (eq. 7)
+//!      0 ≤ u_k ≤ f_max                                                        (eq. 8–9)
+//!      |δr_{h,2}| ≤ r̄ tan λ1 + s, |δr_{h,3}| ≤ r̄ tan λ2 + s, |δθ_i| ≤ θ_max + s,  s ≥ 0
+//! ```
+//!
+//! The state bounds are **soft**: one slack per bounded output and step (k = 1 … N), measured in
+//! units of its window half-width, with an exact L1 penalty ρ (plus a small quadratic term that
+//! keeps the Hessian positive definite), so the QP is always feasible and the honest measure of
+//! violations is the truth. The forcing `f_k` is the exact-discretised disturbance forecast
+//! ([`LinearModel::forcing`]); `P` is the DARE solution for the same `Q` and `R`.
+//!
+//! Condensing: with the free response `c_k` (`c_1 = A x_0 + f_0`, `c_{k+1} = A c_k + f_k`) the
+//! predictions are `X = c + Γ U`, so the Hessian `H = 2(Γᵀ Q̄ Γ + R̄)` and the constraint rows
+//! are built once; each step only recomputes `c`, the linear term `2 Γᵀ Q̄ c` and the row bounds.
+//!
+//! Options beyond the paper: the horizon; the exact magnitude limit ‖u_i‖₂ ≤ f_max as a
+//! second-order cone (Clarabel only); absolute gimbal-range limits γ_min ≤ γ_i ≤ γ_max as the
+//! linear rows `u_sin − tan γ_max u_cos ≤ 0 ≤ u_sin − tan γ_min u_cos`.
+
+use crate::controller::{
+    Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
+};
+use crate::qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolution,
+    QpSolver, QpStatus, SocConstraint, INFINITY,
+};
+use crate::weights::MpcWeights;
+use geokeep_model::error::{require_finite, require_positive, ConfigError};
+use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector, NU, NX};
+use geokeep_model::riccati::dare_fixed;
+use geokeep_model::spacecraft::N_THRUSTERS;
+use nalgebra::{DMatrix, DVector, SMatrix};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Which QP back-end the MPC runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum QpBackend {
+    /// The project's warm-started dual active-set solver (fast; no cones).
+    #[default]
+    #[serde(rename = "active-set")]
+    ActiveSet,
+    /// Clarabel's interior-point solver on the sparse form (reference; cones).
+    #[serde(rename = "clarabel")]
+    Clarabel,
+}
+
+impl QpBackend {
+    /// The name used in configuration files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            QpBackend::ActiveSet => "active-set",
+            QpBackend::Clarabel => "clarabel",
+        }
+    }
+}
+
+/// Settings of the QP MPC. `Default` is the paper (N = 15) with soft state bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QpMpcConfig {
+    /// Prediction horizon N (steps of Δt).
+    pub horizon: usize,
+    /// QP back-end.
+    pub backend: QpBackend,
+    /// Exact L1 penalty ρ per unit of slack (a slack of 1 is a full window half-width).
+    pub slack_penalty: f64,
+    /// Quadratic slack weight q_s (keeps the Hessian positive definite).
+    pub slack_quadratic: f64,
+    /// Impose ‖u_i‖₂ ≤ f_max as a second-order cone (Clarabel only).
+    pub magnitude_cone: bool,
+    /// Absolute gimbal range `[γ_min, γ_max]` (deg) for every thruster; none by default.
+    pub gimbal_limits_deg: Option<[f64; 2]>,
+    /// Keep the input box `0 ≤ u ≤ f_max` (eq. 8–9). Off only for validation against the LQR.
+    pub input_bounds: bool,
+    /// Warm-start each solve from the previous one (active-set back-end).
+    pub warm_start: bool,
+}
+
+impl Default for QpMpcConfig {
+    fn default() -> Self {
+        Self {
+            horizon: 15,
+            backend: QpBackend::ActiveSet,
+            // ρ = 1e6 per window half-width: a 1 % violation costs as much as ~100 thruster-hours
+            // at f_max under the paper's R, far above the multipliers of the state bounds with
+            // either length unit, while keeping the QP well scaled (ρ = 1e8 costs the
+            // active-set solver three digits of accuracy on these problems).
+            slack_penalty: 1e6,
+            slack_quadratic: 1e3,
+            magnitude_cone: false,
+            gimbal_limits_deg: None,
+            input_bounds: true,
+            warm_start: true,
+        }
+    }
+}
+
+impl QpMpcConfig {
+    /// Checks every field; `prefix` is the TOML path of this table.
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        if self.horizon == 0 || self.horizon > 200 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.horizon"),
+                self.horizon,
+                "must be in 1..=200",
+            ));
+        }
+        require_positive(&format!("{prefix}.slack_penalty"), self.slack_penalty)?;
+        require_positive(&format!("{prefix}.slack_quadratic"), self.slack_quadratic)?;
+        if self.magnitude_cone && self.backend != QpBackend::Clarabel {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.magnitude_cone"),
+                true,
+                "needs backend = \"clarabel\" (the active-set back-end has no cones)",
+            ));
+        }
+        if let Some(g) = self.gimbal_limits_deg {
+            require_finite(&format!("{prefix}.gimbal_limits_deg"), &g)?;
+            if !(0.0..90.0).contains(&g[0]) || !(0.0..90.0).contains(&g[1]) || g[0] >= g[1] {
+                return Err(ConfigError::invalid(
+                    format!("{prefix}.gimbal_limits_deg"),
+                    format!("{g:?}"),
+                    "must satisfy 0 ≤ γ_min < γ_max < 90°",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Half-widths of the soft state bounds (SI): `|δr_{h,2}| ≤ along_track_m`,
+/// `|δr_{h,3}| ≤ cross_track_m`, `|δθ_i| ≤ attitude_rad[i]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateBounds {
+    /// `r̄ tan λ1` (m).
+    pub along_track_m: f64,
+    /// `r̄ tan λ2` (m).
+    pub cross_track_m: f64,
+    /// Attitude half-widths (rad).
+    pub attitude_rad: [f64; 3],
+}
+
+impl StateBounds {
+    /// From the longitude/latitude windows λ1, λ2 and the attitude windows (deg).
+    pub fn from_windows(r_bar: f64, lon_deg: f64, lat_deg: f64, attitude_deg: [f64; 3]) -> Self {
+        Self {
+            along_track_m: r_bar * lon_deg.to_radians().tan(),
+            cross_track_m: r_bar * lat_deg.to_radians().tan(),
+            attitude_rad: attitude_deg.map(f64::to_radians),
+        }
+    }
+
+    /// The paper's windows: ±0.01° latitude/longitude, ±0.02° attitude.
+    pub fn paper(r_bar: f64) -> Self {
+        Self::from_windows(r_bar, 0.01, 0.01, [0.02; 3])
+    }
+
+    /// `(state index, half-width)` of the five bounded outputs.
+    fn outputs(&self) -> [(usize, f64); 5] {
+        [
+            (idx::DR + 1, self.along_track_m),
+            (idx::DR + 2, self.cross_track_m),
+            (idx::DTHETA, self.attitude_rad[0]),
+            (idx::DTHETA + 1, self.attitude_rad[1]),
+            (idx::DTHETA + 2, self.attitude_rad[2]),
+        ]
+    }
+}
+
+/// Number of bounded outputs per step.
+const NY: usize = 5;
+
+enum Backend {
+    ActiveSet(Box<ActiveSetSolver>),
+    Clarabel(Box<ClarabelSolver>),
+}
+
+impl Backend {
+    fn solve(
+        &mut self,
+        f: &DVector<f64>,
+        lb: &DVector<f64>,
+        ub: &DVector<f64>,
+        bl: &DVector<f64>,
+        bu: &DVector<f64>,
+    ) -> Result<QpSolution, ControllerError> {
+        let r = match self {
+            Backend::ActiveSet(s) => s.solve(f, lb, ub, bl, bu),
+            Backend::Clarabel(s) => s.solve(f, lb, ub, bl, bu),
+        };
+        r.map_err(|e| ControllerError::Backend(e.to_string()))
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Backend::ActiveSet(s) => s.reset_warm_start(),
+            Backend::Clarabel(s) => s.reset_warm_start(),
+        }
+    }
+}
+
+/// The QP MPC of eq. 10 (see the module docs).
+pub struct QpMpc {
+    model: Arc<LinearModel>,
+    config: QpMpcConfig,
+    bounds: StateBounds,
+    n: usize,
+    /// Variables: 8N inputs then 5N slacks.
+    nv: usize,
+    /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
+    gamma: DMatrix<f64>,
+    /// `2 Γᵀ Q̄` (8N × 21N): the linear term is this times the free response.
+    lin: DMatrix<f64>,
+    /// The fixed QP data (H, A, lb, ub; f and row bounds are per step).
+    problem: QpProblem,
+    /// Number of soft-constraint rows (2 per output and step) at the top of A.
+    n_soft_rows: usize,
+    /// Terminal weight P (the DARE solution).
+    p: SMatrix<f64, NX, NX>,
+    backend: Option<Backend>,
+    free: DVector<f64>,
+    last_solution: Option<QpSolution>,
+    plan: Option<DVector<f64>>,
+    plan_age: usize,
+    fallbacks: u64,
+}
+
+impl std::fmt::Debug for QpMpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("QpMpc")
+            .field("config", &self.config)
+            .field("bounds", &self.bounds)
+            .field("variables", &self.nv)
+            .field("rows", &self.problem.m())
+            .finish()
+    }
+}
+
+impl QpMpc {
+    /// Builds the condensed QP for `model` with the given weights, bounds and settings (all
+    /// validated here), and sets up its back-end.
+    pub fn new(
+        model: Arc<LinearModel>,
+        weights: &MpcWeights,
+        bounds: StateBounds,
+        config: &QpMpcConfig,
+    ) -> Result<Self, ControllerError> {
+        weights.validate("controller.weights")?;
+        config.validate("controller.qp_mpc")?;
+        for (i, w) in [bounds.along_track_m, bounds.cross_track_m]
+            .iter()
+            .chain(bounds.attitude_rad.iter())
+            .enumerate()
+        {
+            require_positive(&format!("windows[{i}]"), *w)?;
+        }
+        let n = config.horizon;
+        let q = weights.q_matrix();
+        let r = weights.r_matrix(&model.geometry);
+        let (p, _k) = dare_fixed(&model.a_d, &model.b_d, &q, &r)?;
+        let (a, b) = (&model.a_d, &model.b_d);
+
+        // Γ: block (k, j) = A^{k-j} B for j ≤ k (row block k is x_{k+1}).
+        let mut gamma = DMatrix::<f64>::zeros(NX * n, NU * n);
+        let mut apow_b = vec![*b];
+        for _ in 1..n {
+            let last = *apow_b.last().expect("non-empty");
+            apow_b.push(a * last);
+        }
+        for k in 0..n {
+            for j in 0..=k {
+                gamma
+                    .view_mut((NX * k, NU * j), (NX, NU))
+                    .copy_from(&apow_b[k - j]);
+            }
+        }
+        // Q̄ = blkdiag(Q, …, Q, P) on x_1 … x_N.
+        let mut qbar = DMatrix::<f64>::zeros(NX * n, NX * n);
+        for k in 0..n {
+            let blk: DMatrix<f64> = if k + 1 == n {
+                DMatrix::from_column_slice(NX, NX, p.as_slice())
+            } else {
+                DMatrix::from_column_slice(NX, NX, q.as_slice())
+            };
+            qbar.view_mut((NX * k, NX * k), (NX, NX)).copy_from(&blk);
+        }
+        let gtq = gamma.transpose() * &qbar;
+        let lin = &gtq * 2.0;
+        let nu_all = NU * n;
+        let ns = NY * n;
+        let nv = nu_all + ns;
+        let mut h = DMatrix::<f64>::zeros(nv, nv);
+        let mut huu = &gtq * &gamma;
+        for k in 0..n {
+            let mut blk = huu.view_mut((NU * k, NU * k), (NU, NU));
+            blk += DMatrix::from_column_slice(NU, NU, r.as_slice());
+        }
+        huu *= 2.0;
+        // Symmetrise exactly (round-off in the products).
+        let huu = (&huu + huu.transpose()) * 0.5;
+        h.view_mut((0, 0), (nu_all, nu_all)).copy_from(&huu);
+        for i in 0..ns {
+            h[(nu_all + i, nu_all + i)] = 2.0 * config.slack_quadratic;
+        }
+
+        // Rows: soft bounds (upper then lower for each output and step), then gimbal rows.
+        let outs = bounds.outputs();
+        let n_soft_rows = 2 * ns;
+        let n_gimbal_rows = if config.gimbal_limits_deg.is_some() {
+            2 * N_THRUSTERS * n
+        } else {
+            0
+        };
+        let m = n_soft_rows + n_gimbal_rows;
+        let mut arows = DMatrix::<f64>::zeros(m, nv);
+        let mut bl = DVector::<f64>::from_element(m, -INFINITY);
+        let mut bu = DVector::<f64>::from_element(m, INFINITY);
+        for k in 0..n {
+            for (j, (si, w)) in outs.iter().enumerate() {
+                let row = gamma.row(NX * k + si) / *w;
+                let s_col = nu_all + NY * k + j;
+                let up = 2 * (NY * k + j);
+                let lo = up + 1;
+                arows.view_mut((up, 0), (1, nu_all)).copy_from(&row);
+                arows.view_mut((lo, 0), (1, nu_all)).copy_from(&row);
+                arows[(up, s_col)] = -1.0;
+                arows[(lo, s_col)] = 1.0;
+            }
+        }
+        if let Some([gmin, gmax]) = config.gimbal_limits_deg {
+            let (tmin, tmax) = (gmin.to_radians().tan(), gmax.to_radians().tan());
+            for k in 0..n {
+                for i in 0..N_THRUSTERS {
+                    let base = n_soft_rows + 2 * (N_THRUSTERS * k + i);
+                    let (cs, cc) = (NU * k + 2 * i, NU * k + 2 * i + 1);
+                    arows[(base, cs)] = 1.0;
+                    arows[(base, cc)] = -tmax;
+                    bu[base] = 0.0;
+                    arows[(base + 1, cs)] = 1.0;
+                    arows[(base + 1, cc)] = -tmin;
+                    bl[base + 1] = 0.0;
+                }
+            }
+        }
+        let f_max = model.geometry.f_max;
+        let mut lb = DVector::<f64>::zeros(nv);
+        let mut ub = DVector::<f64>::from_element(nv, INFINITY);
+        for i in 0..nu_all {
+            if config.input_bounds {
+                ub[i] = f_max;
+            } else {
+                lb[i] = -INFINITY;
+            }
+        }
+        let mut f = DVector::<f64>::zeros(nv);
+        for i in nu_all..nv {
+            f[i] = config.slack_penalty;
+        }
+        let mut socs = Vec::new();
+        if config.magnitude_cone {
+            for k in 0..n {
+                for i in 0..N_THRUSTERS {
+                    let mut g = DMatrix::<f64>::zeros(3, nv);
+                    g[(1, NU * k + 2 * i)] = 1.0;
+                    g[(2, NU * k + 2 * i + 1)] = 1.0;
+                    socs.push(SocConstraint {
+                        g,
+                        h: DVector::from_vec(vec![f_max, 0.0, 0.0]),
+                    });
+                }
+            }
+        }
+        let problem = QpProblem {
+            h,
+            f,
+            lb,
+            ub,
+            a: arows,
+            bl,
+            bu,
+            socs,
+        };
+        let backend = match config.backend {
+            QpBackend::ActiveSet => {
+                let settings = ActiveSetSettings {
+                    warm_start: config.warm_start,
+                    ..ActiveSetSettings::default()
+                };
+                Backend::ActiveSet(Box::new(
+                    ActiveSetSolver::setup(&problem, settings)
+                        .map_err(|e| ControllerError::Backend(e.to_string()))?,
+                ))
+            }
+            QpBackend::Clarabel => Backend::Clarabel(Box::new(
+                ClarabelSolver::setup(&problem, ClarabelSettings::default())
+                    .map_err(|e| ControllerError::Backend(e.to_string()))?,
+            )),
+        };
+        Ok(Self {
+            model,
+            config: config.clone(),
+            bounds,
+            n,
+            nv,
+            gamma,
+            lin,
+            problem,
+            n_soft_rows,
+            p,
+            backend: Some(backend),
+            free: DVector::zeros(NX * n),
+            last_solution: None,
+            plan: None,
+            plan_age: 0,
+            fallbacks: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &QpMpcConfig {
+        &self.config
+    }
+
+    /// The terminal weight P (DARE solution).
+    pub fn terminal_weight(&self) -> &SMatrix<f64, NX, NX> {
+        &self.p
+    }
+
+    /// The prediction matrix Γ (21N × 8N).
+    pub fn prediction_matrix(&self) -> &DMatrix<f64> {
+        &self.gamma
+    }
+
+    /// The QP of the most recent step (H, A fixed; f and bounds of that step).
+    pub fn last_problem(&self) -> &QpProblem {
+        &self.problem
+    }
+
+    /// The back-end's solution of the most recent step.
+    pub fn last_solution(&self) -> Option<&QpSolution> {
+        self.last_solution.as_ref()
+    }
+
+    /// Steps that fell back to the previous plan.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+
+    /// Forget warm-start information (the next solve is cold).
+    pub fn reset_warm_start(&mut self) {
+        if let Some(b) = self.backend.as_mut() {
+            b.reset();
+        }
+    }
+
+    /// Updates the per-step data of the QP from the measured state and the forecast.
+    fn update(&mut self, x0: &StateVector, forcing: &[StateVector]) {
+        let a = &self.model.a_d;
+        let mut c = *x0;
+        for (k, f) in forcing.iter().take(self.n).enumerate() {
+            c = a * c + f;
+            self.free.rows_mut(NX * k, NX).copy_from(&c);
+        }
+        let nu_all = NU * self.n;
+        let fu = &self.lin * &self.free;
+        self.problem.f.rows_mut(0, nu_all).copy_from(&fu);
+        for (k, j, (si, w)) in (0..self.n).flat_map(|k| {
+            self.bounds
+                .outputs()
+                .into_iter()
+                .enumerate()
+                .map(move |(j, o)| (k, j, o))
+        }) {
+            let y = self.free[NX * k + si] / w;
+            let up = 2 * (NY * k + j);
+            self.problem.bu[up] = 1.0 - y;
+            self.problem.bl[up + 1] = -1.0 - y;
+        }
+        debug_assert!(self.n_soft_rows == 2 * NY * self.n);
+    }
+
+    /// The predicted states x_1 … x_N of the last solution.
+    pub fn predicted_states(&self) -> Option<Vec<StateVector>> {
+        let sol = self.last_solution.as_ref()?;
+        let u = sol.x.rows(0, NU * self.n);
+        let x = &self.free + &self.gamma * u;
+        Some(
+            (0..self.n)
+                .map(|k| StateVector::from_column_slice(x.rows(NX * k, NX).as_slice()))
+                .collect(),
+        )
+    }
+
+    fn first_move(&self, z: &DVector<f64>, offset: usize) -> InputVector {
+        let mut u = InputVector::from_column_slice(z.rows(NU * offset, NU).as_slice());
+        if self.config.input_bounds {
+            let f_max = self.model.geometry.f_max;
+            u.iter_mut().for_each(|v| *v = v.clamp(0.0, f_max));
+        }
+        u
+    }
+}
+
+impl Controller for QpMpc {
+    fn name(&self) -> &str {
+        "qp-mpc"
+    }
+
+    fn horizon(&self) -> usize {
+        self.n
+    }
+
+    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError> {
+        ctx.check(self.n)
+    }
+
+    fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
+        ctx.check(self.n)?;
+        let start = Instant::now();
+        self.update(ctx.x, ctx.forcing);
+        let backend = self
+            .backend
+            .as_mut()
+            .ok_or(ControllerError::NotInitialised)?;
+        let p = &self.problem;
+        let sol = backend.solve(&p.f, &p.lb, &p.ub, &p.bl, &p.bu)?;
+        let iterations = sol.iterations;
+        let (u, status) = match sol.status {
+            QpStatus::Optimal | QpStatus::Inaccurate => {
+                let st = if sol.status == QpStatus::Optimal {
+                    SolveStatus::Optimal
+                } else {
+                    SolveStatus::Inaccurate
+                };
+                self.plan = Some(sol.x.clone());
+                self.plan_age = 0;
+                (self.first_move(&sol.x, 0), st)
+            }
+            QpStatus::Infeasible | QpStatus::MaxIterations => {
+                // Fall back to the next move of the last good plan, when there is one.
+                self.reset_warm_start();
+                let next = self.plan_age + 1;
+                match self.plan.as_ref() {
+                    Some(plan) if next < self.n => {
+                        self.plan_age = next;
+                        self.fallbacks += 1;
+                        (self.first_move(&plan.clone(), next), SolveStatus::Fallback)
+                    }
+                    _ => {
+                        let st = if sol.status == QpStatus::Infeasible {
+                            SolveStatus::Infeasible
+                        } else {
+                            SolveStatus::TimeLimit
+                        };
+                        (InputVector::zeros(), st)
+                    }
+                }
+            }
+        };
+        self.last_solution = Some(sol);
+        Ok(Command {
+            u,
+            status,
+            stats: SolveStats {
+                iterations,
+                solve_time: start.elapsed(),
+            },
+        })
+    }
+}
+
+/// Number of decision variables of the condensed QP for horizon `n` (inputs and slacks).
+pub fn variable_count(n: usize) -> usize {
+    (NU + NY) * n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_validation_names_fields() {
+        let c = QpMpcConfig {
+            horizon: 0,
+            ..QpMpcConfig::default()
+        };
+        let e = c.validate("controller.qp_mpc").unwrap_err().to_string();
+        assert!(
+            e.contains("controller.qp_mpc.horizon") && e.contains('0'),
+            "{e}"
+        );
+        let c = QpMpcConfig {
+            magnitude_cone: true,
+            ..QpMpcConfig::default()
+        };
+        assert!(c
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("x.magnitude_cone"));
+        let c = QpMpcConfig {
+            gimbal_limits_deg: Some([50.0, 30.0]),
+            ..QpMpcConfig::default()
+        };
+        assert!(c
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("x.gimbal_limits_deg"));
+        QpMpcConfig::default().validate("x").unwrap();
+        assert_eq!(variable_count(15), 195);
+    }
+}
