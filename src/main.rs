@@ -33,6 +33,13 @@ enum Command {
     },
     /// Propagate the truth with thrusters off and the attitude loop on; write a CSV.
     Propagate(PropagateArgs),
+    /// The linear model (eq. 7) and the controller matrices.
+    Model {
+        #[command(subcommand)]
+        action: ModelAction,
+    },
+    /// Run the QP MPC on the discrete linear model and write every QP it solved as JSON.
+    QpSample(QpSampleArgs),
     /// Print the analytic Sun and Moon positions (geocentric, J2000) as JSON.
     Ephemeris {
         /// Epoch in UTC, ISO 8601 (e.g. 2017-01-01T00:00:00Z).
@@ -45,6 +52,30 @@ enum Command {
 enum ConfigAction {
     /// Print the resolved configuration as TOML.
     Show(ConfigSource),
+}
+
+#[derive(Subcommand, Debug)]
+enum ModelAction {
+    /// Write A_c, B_c, Bw_c, A_d, B_d, Bw_d, Q, R, P, K_lqr and the thruster geometry as JSON.
+    Export {
+        #[command(flatten)]
+        source: ConfigSource,
+        /// Output JSON file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+struct QpSampleArgs {
+    #[command(flatten)]
+    source: ConfigSource,
+    /// Number of closed-loop steps (one QP each).
+    #[arg(long)]
+    count: usize,
+    /// Output directory (qp_0000.json, qp_0001.json, …).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -107,6 +138,25 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Propagate(args) => propagate(args),
+        Command::Model {
+            action: ModelAction::Export { source, out },
+        } => {
+            let cfg = source.load()?;
+            let sc = Scenario::new(&cfg, 2.0 * DAY_S);
+            let v = geokeep_experiments::export::try_model_export(
+                &sc,
+                &cfg.controller.weights,
+                cfg.controller.dt_s,
+            )?;
+            write_atomically(&out, |w| {
+                serde_json::to_writer(&mut *w, &v)?;
+                writeln!(w)?;
+                Ok(())
+            })?;
+            eprintln!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::QpSample(args) => qp_sample(args),
         Command::Ephemeris { epoch } => {
             let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
             let (sun, moon) = sun_moon_j2000(&e);
@@ -147,6 +197,33 @@ fn propagate(args: PropagateArgs) -> Result<()> {
     })?;
     pb.finish_and_clear();
     eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+fn qp_sample(args: QpSampleArgs) -> Result<()> {
+    let cfg = args.source.load()?;
+    if args.count == 0 {
+        bail!("--count = 0: must be at least 1");
+    }
+    if cfg.controller.qp_mpc.magnitude_cone {
+        bail!("controller.qp_mpc.magnitude_cone = true: qp-sample writes QPs without cones");
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let pb = progress_bar(args.count as u64, "qp-sample");
+    geokeep_experiments::qp_sample::sample_qps(&cfg, args.count, |k, qp| {
+        let path = args.out.join(format!("qp_{k:04}.json"));
+        write_atomically(&path, |w| {
+            serde_json::to_writer(&mut *w, &qp)?;
+            writeln!(w)?;
+            Ok(())
+        })
+        .map_err(std::io::Error::other)?;
+        pb.inc(1);
+        Ok(())
+    })?;
+    pb.finish_and_clear();
+    eprintln!("wrote {} QPs to {}", args.count, args.out.display());
     Ok(())
 }
 

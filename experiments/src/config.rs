@@ -4,6 +4,8 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
+use geokeep_controllers::qp_mpc::{QpMpcConfig, StateBounds};
+use geokeep_controllers::weights::MpcWeights;
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::{require_finite, require_positive, ConfigError};
 use geokeep_model::forces::PerturbationConfig;
@@ -87,6 +89,83 @@ impl WindowConfig {
     }
 }
 
+/// Which feedback law runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ControllerKind {
+    /// The paper's QP MPC (eq. 10).
+    #[default]
+    #[serde(rename = "qp-mpc")]
+    QpMpc,
+    /// The saturated LQR baseline.
+    #[serde(rename = "lqr")]
+    Lqr,
+}
+
+impl ControllerKind {
+    /// The name used in configuration files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::QpMpc => "qp-mpc",
+            ControllerKind::Lqr => "lqr",
+        }
+    }
+
+    /// Parses a command-line name.
+    pub fn parse(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "qp-mpc" => Ok(ControllerKind::QpMpc),
+            "lqr" => Ok(ControllerKind::Lqr),
+            other => Err(ConfigError::invalid(
+                "controller.kind",
+                format!("\"{other}\""),
+                "unknown controller (known: qp-mpc, lqr)",
+            )),
+        }
+    }
+}
+
+/// The outer-loop controller: its kind, sampling period, weights and MPC settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Which controller runs.
+    pub kind: ControllerKind,
+    /// Control period Δt (s); the paper uses 1 h.
+    pub dt_s: f64,
+    /// Cost weights (shared by the QP MPC, its terminal cost and the LQR).
+    pub weights: MpcWeights,
+    /// QP MPC settings.
+    pub qp_mpc: QpMpcConfig,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::QpMpc,
+            dt_s: 3600.0,
+            weights: MpcWeights::default(),
+            qp_mpc: QpMpcConfig::default(),
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every field.
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        require_positive(&format!("{prefix}.dt_s"), self.dt_s)?;
+        if self.dt_s < 60.0 || self.dt_s > 86_400.0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.dt_s"),
+                self.dt_s,
+                "must be between 60 s and one day",
+            ));
+        }
+        self.weights.validate(&format!("{prefix}.weights"))?;
+        self.qp_mpc.validate(&format!("{prefix}.qp_mpc"))?;
+        Ok(())
+    }
+}
+
 /// The whole configuration. `Default` is the paper's scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -105,6 +184,8 @@ pub struct Config {
     pub initial: InitialStateConfig,
     /// Station-keeping and attitude windows.
     pub windows: WindowConfig,
+    /// The outer-loop controller.
+    pub controller: ControllerConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -216,7 +297,20 @@ impl Config {
         self.integrator.validate("integrator")?;
         self.initial.validate("initial")?;
         self.windows.validate("windows")?;
+        self.controller.validate("controller")?;
         Ok(())
+    }
+}
+
+impl Config {
+    /// The soft state bounds of the MPC from the windows (SI).
+    pub fn state_bounds(&self) -> StateBounds {
+        StateBounds::from_windows(
+            geokeep_model::constants::geo_radius(),
+            self.windows.longitude_deg,
+            self.windows.latitude_deg,
+            self.windows.attitude_deg,
+        )
     }
 }
 

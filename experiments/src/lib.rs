@@ -6,4 +6,5 @@
 pub mod config;
 pub mod export;
 pub mod propagate;
+pub mod qp_sample;
 pub mod scenario;

@@ -1,0 +1,106 @@
+//! `geokeep qp-sample`: the QPs of the MPC in closed loop on the discrete linear model, written
+//! out so that anyone can check them with another solver.
+
+use crate::config::Config;
+use crate::scenario::Scenario;
+use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
+use geokeep_controllers::qp::QpProblem;
+use geokeep_controllers::qp_mpc::QpMpc;
+use geokeep_model::constants::{J2, R_EARTH};
+use geokeep_model::linear::{idx, LinearModel, StateVector};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// One sampled QP with the fast back-end's answer.
+#[derive(Debug, Clone, Serialize)]
+pub struct SampledQp {
+    /// The QP (`H, f, lb, ub, A, bl, bu`; ±1e30 for no bound; slacks included).
+    #[serde(flatten)]
+    pub problem: QpProblem,
+    /// The back-end's solution.
+    pub x_opt: Vec<f64>,
+    /// `½ xᵀHx + fᵀx` at `x_opt`.
+    pub objective: f64,
+    /// Wall time of the solve (µs).
+    pub solve_us: f64,
+    /// Back-end iterations.
+    pub iterations: usize,
+    /// The back-end's status.
+    pub status: String,
+}
+
+/// The J2-corrected geostationary radius offset `r̄((1 + 3/2 J2 (R/r̄)²)^{1/3} − 1)` (≈ 0.52 km).
+pub fn j2_radius_offset(r_bar: f64) -> f64 {
+    r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / r_bar).powi(2)).cbrt() - 1.0)
+}
+
+/// The sampling start: the J2-equilibrium radius, 90 % of the way to the longitude and
+/// latitude bounds, 80 % and 50 % of the attitude bounds, so that bounds are active early.
+pub fn start_near_bounds(cfg: &Config, r_bar: f64) -> StateVector {
+    let b = cfg.state_bounds();
+    let mut x = StateVector::zeros();
+    x[idx::DR] = j2_radius_offset(r_bar);
+    x[idx::DR + 1] = 0.9 * b.along_track_m;
+    x[idx::DR + 2] = -0.9 * b.cross_track_m;
+    x[idx::DTHETA] = 0.8 * b.attitude_rad[0];
+    x[idx::DTHETA + 1] = -0.8 * b.attitude_rad[1];
+    x[idx::DTHETA + 2] = 0.5 * b.attitude_rad[2];
+    x
+}
+
+/// Runs the configured QP MPC for `count` periods on the discrete linear model of `cfg` with
+/// the forecast forcing, from [`start_near_bounds`]; calls `each(k, qp)` for every solved QP.
+pub fn sample_qps(
+    cfg: &Config,
+    count: usize,
+    mut each: impl FnMut(usize, SampledQp) -> std::io::Result<()>,
+) -> Result<(), SampleError> {
+    let c = &cfg.controller;
+    let n = c.qp_mpc.horizon;
+    let span = (count + n + 1) as f64 * c.dt_s;
+    let sc = Scenario::new(cfg, span);
+    let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
+    let mut mpc = QpMpc::new(lin.clone(), &c.weights, cfg.state_bounds(), &c.qp_mpc)?;
+    let mut x = start_near_bounds(cfg, lin.r_bar);
+    for k in 0..count {
+        let t = k as f64 * lin.dt;
+        let forcing = lin.forcing_horizon(&sc.truth, t, n);
+        let ctx = StepContext {
+            t,
+            x: &x,
+            forcing: &forcing,
+        };
+        if k == 0 {
+            mpc.init(&ctx)?;
+        }
+        let cmd = mpc.step(&ctx)?;
+        let sol = mpc.last_solution().expect("a step solves");
+        each(
+            k,
+            SampledQp {
+                problem: mpc.last_problem().clone(),
+                x_opt: sol.x.iter().copied().collect(),
+                objective: sol.objective,
+                solve_us: sol.solve_time.as_secs_f64() * 1e6,
+                iterations: sol.iterations,
+                status: format!("{:?}", sol.status),
+            },
+        )?;
+        x = lin.step(&x, &cmd.u, &forcing[0]);
+    }
+    Ok(())
+}
+
+/// Why sampling stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SampleError {
+    /// Bad configuration.
+    #[error(transparent)]
+    Config(#[from] geokeep_model::error::ConfigError),
+    /// The controller failed.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// Writing failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
