@@ -101,6 +101,7 @@ impl InnerLoop {
         let wd = cfg.omega_d_rad_per_day / crate::constants::DAY_S;
         let z = cfg.observer_damping_per_s;
         let ab = SMatrix::<f64, 2, 2>::new(-z, -wd * wd, 1.0, -z);
+        // closed_loop_rates relies on this structure: equal diagonal, unit lower entry.
         let qb = SMatrix::<f64, 2, 2>::identity() * cfg.q_d;
         let pb = lyapunov_2x2(&ab, &qb);
         let cb = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
@@ -216,7 +217,7 @@ impl InnerLoop {
     /// `J ω̇ = −ω × (J ω + J_s γ̇) − J_s η + τ`, specialised to the truth's case: diagonal `J`
     /// (`inertia`, with inverse `inertia_inv`), desired attitude `C_dg = C3(φ)` given by
     /// `(sin φ, cos φ)` turning at `rate_d` about `d3`. `c_pg` is row-major, `tau` the external
-    /// torque in `F_p`.
+    /// torque in `F_p`; `inv_js = 1 / js`.
     ///
     /// With the loop closed the gyroscopic term cancels: `−ω×h − J_s η = −J (K1 Ṡ + ω_pd × ω)
     /// + ν2 + ν3`, so `ω̇ = −(K1 Ṡ + ω_pd × ω) + J⁻¹ (τ − τ̂ − Kν u_d − Kp S)`.
@@ -233,6 +234,7 @@ impl InnerLoop {
         inertia: &[f64; 3],
         inertia_inv: &[f64; 3],
         js: f64,
+        inv_js: f64,
         tau: &[f64; 3],
     ) -> ClosedLoopRates {
         let (sf, cf) = dg_sin_cos;
@@ -266,12 +268,14 @@ impl InnerLoop {
         let s_dot = [0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)];
         let k1 = self.k1;
         let ud = [w[0] + k1 * s[0], w[1] + k1 * s[1], w[2] + k1 * s[2]];
+        // Ā_d = [[−ζ, −ω_d²], [1, −ζ]] (see `new`): the unit entry needs no product.
         let (a, b) = (&self.block_a, &self.block_b);
+        let (a00, a01) = (a[(0, 0)], a[(0, 1)]);
         let mut xd_dot = [0.0; 6];
         for k in 0..3 {
             let (x1, x2) = (xd[2 * k], xd[2 * k + 1]);
-            xd_dot[2 * k] = a[(0, 0)] * x1 + a[(0, 1)] * x2 + b[0] * ud[k];
-            xd_dot[2 * k + 1] = a[(1, 0)] * x1 + a[(1, 1)] * x2 + b[1] * ud[k];
+            xd_dot[2 * k] = a00 * x1 + a01 * x2 + b[0] * ud[k];
+            xd_dot[2 * k + 1] = x1 + a00 * x2 + b[1] * ud[k];
         }
         if !self.enabled {
             // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ.
@@ -300,7 +304,6 @@ impl InnerLoop {
         let wpd_x_w = cross(&w, omega);
         let tau_hat = [xd[0], xd[2], xd[4]];
         let (kp, kn) = (self.kp, self.k_nu);
-        let inv_js = 1.0 / js;
         let mut omega_dot = [0.0; 3];
         let mut eta = [0.0; 3];
         for i in 0..3 {

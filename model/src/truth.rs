@@ -311,6 +311,8 @@ pub struct TruthModel {
     pub inertia_inv: Matrix3<f64>,
     /// Wheel axial inertia (kg m²); `J_s = js I`.
     pub js: f64,
+    /// `1 / js`.
+    inv_js: f64,
     /// Mass (kg).
     pub mass: f64,
     /// Orbital perturbations.
@@ -363,6 +365,7 @@ impl TruthModel {
             inertia,
             inertia_inv: inertia.try_inverse().expect("positive inertia"),
             js: sc.wheel_axial_inertia(),
+            inv_js: 1.0 / sc.wheel_axial_inertia(),
             mass: sc.mass_kg,
             perturbations: OrbitPerturbations {
                 config: pert.clone(),
@@ -630,6 +633,7 @@ impl TruthModel {
             &jd,
             &jinv,
             self.js,
+            self.inv_js,
             &tau,
         );
         // Quaternion rate for Ċ = −ω^× C: ε̇ = ½ (η ω + ε × ω), η̇ = −½ εᵀ ω.
@@ -782,15 +786,67 @@ impl TruthModel {
                 continue;
             }
             let u = self.drive(&self.thrust_at(firings, 0.5 * (a + b)));
-            if self.single_rate {
-                self.single_rate_segment(x, a, b, &u, &mut observe);
-            } else {
-                self.multirate_segment(x, a, b, &u, &mut buffer, &mut observe);
-            }
+            self.segment(x, a, b, &u, &mut buffer, &mut observe);
+        }
+    }
+
+    /// One segment between switch times, compiled for AVX where the CPU has it. AVX only
+    /// changes the instruction encoding (three-operand forms, wider registers), never the
+    /// arithmetic: no fused multiply-add, no reassociation, so results are bit-identical.
+    fn segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (detected at run time just above).
+            return unsafe { self.segment_avx(x, a, b, u, buffer, observe) };
+        }
+        self.segment_body(x, a, b, u, buffer, observe)
+    }
+
+    /// [`TruthModel::segment_body`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn segment_avx(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        self.segment_body(x, a, b, u, buffer, observe)
+    }
+
+    #[inline(always)]
+    fn segment_body(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        if self.single_rate {
+            self.single_rate_segment(x, a, b, u, observe);
+        } else {
+            self.multirate_segment(x, a, b, u, buffer, observe);
         }
     }
 
     /// Single-rate RK4 over `[a, b]` (no switch inside).
+    #[inline(always)]
     fn single_rate_segment(
         &self,
         x: &mut TruthState,
@@ -830,6 +886,7 @@ impl TruthModel {
 
     /// Multi-rate RK4 over `[a, b]` (no switch inside): orbit steps of at most `orbit_step`,
     /// each split into an even number of attitude sub-steps of at most `step`.
+    #[inline(always)]
     fn multirate_segment(
         &self,
         x: &mut TruthState,
