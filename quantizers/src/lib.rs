@@ -1,1 +1,196 @@
-//! geokeep-quantizers
+//! # geokeep-quantizers
+//!
+//! Quantizers turn a controller's continuous command `u` (8; `u_i = [sin γ_i f_i, cos γ_i f_i]`,
+//! held over one control period) into a [`FiringSchedule`]: per thruster, on-intervals with the
+//! gimbal angle during each (DESIGN §7). Every quantizer keeps its own state explicitly (an
+//! impulse residual, a warm start) and reports what it had to change ([`QuantizerStats`]).
+//!
+//! The schedule is what the truth integrates: thrusters switch exactly at the on/off times and
+//! push with `thrust` newtons at their own gimbal angle.
+
+use geokeep_model::linear::InputVector;
+use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
+use geokeep_model::truth::Firing;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+use thiserror::Error;
+
+/// The on-intervals of one control period, in absolute time (s since the epoch).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FiringSchedule {
+    /// Start of the period (s).
+    pub t0: f64,
+    /// Length of the period (s).
+    pub dt: f64,
+    /// On-intervals, each within `[t0, t0 + dt]`, ordered by switch-on time.
+    pub firings: Vec<Firing>,
+}
+
+impl FiringSchedule {
+    /// An empty schedule (all thrusters off) for the period `[t0, t0 + dt]`.
+    pub fn off(t0: f64, dt: f64) -> Self {
+        Self {
+            t0,
+            dt,
+            firings: Vec::new(),
+        }
+    }
+
+    /// Total on-time of each thruster (s).
+    pub fn on_time(&self) -> [f64; N_THRUSTERS] {
+        let mut t = [0.0; N_THRUSTERS];
+        for f in &self.firings {
+            t[f.thruster] += f.t_off - f.t_on;
+        }
+        t
+    }
+
+    /// Number of pulses (on-intervals) of each thruster.
+    pub fn pulses(&self) -> [usize; N_THRUSTERS] {
+        let mut n = [0; N_THRUSTERS];
+        for f in &self.firings {
+            n[f.thruster] += 1;
+        }
+        n
+    }
+
+    /// The delivered impulse in command coordinates: `Σ thrust·(t_off − t_on)·[sin γ, cos γ]`
+    /// per thruster (N s), comparable with `u · dt`.
+    pub fn impulse(&self) -> InputVector {
+        let mut out = InputVector::zeros();
+        for f in &self.firings {
+            let d = f.thrust * (f.t_off - f.t_on);
+            out[2 * f.thruster] += d * f.gamma.sin();
+            out[2 * f.thruster + 1] += d * f.gamma.cos();
+        }
+        out
+    }
+
+    /// Largest number of thrusters on at the same instant.
+    pub fn max_simultaneous(&self) -> usize {
+        let mut events: Vec<(f64, i32)> = Vec::with_capacity(2 * self.firings.len());
+        for f in &self.firings {
+            if f.t_off > f.t_on {
+                events.push((f.t_on, 1));
+                events.push((f.t_off, -1));
+            }
+        }
+        // Offs before ons at the same instant: back-to-back firings do not overlap.
+        events.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap().then(a.1.cmp(&b.1)));
+        let (mut cur, mut max) = (0i32, 0i32);
+        for (_, d) in events {
+            cur += d;
+            max = max.max(cur);
+        }
+        max as usize
+    }
+}
+
+/// What a quantizer had to do to the command in one period.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct QuantizerStats {
+    /// Thrusters whose commanded magnitude ‖u_i‖ exceeded f_max and was limited.
+    pub magnitude_limited: u32,
+    /// The on-times did not fit the period (or the pulse period) and were scaled or clipped.
+    pub overflowed: bool,
+    /// On-times dropped or rounded because of the minimum on-time.
+    pub below_min_on_time: u32,
+    /// Wall time spent (for the optimising quantizers).
+    pub solve_time: Duration,
+    /// An optimising quantizer did not finish and fell back to a simpler rule.
+    pub fallback: bool,
+}
+
+/// A quantizer's output for one period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantized {
+    /// The firing schedule.
+    pub schedule: FiringSchedule,
+    /// What had to change.
+    pub stats: QuantizerStats,
+}
+
+/// Bad configuration or input (not an outcome).
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum QuantizerError {
+    /// A rejected configuration value.
+    #[error(transparent)]
+    Config(#[from] geokeep_model::error::ConfigError),
+    /// NaN or infinity in the command.
+    #[error("non-finite command u[{index}] = {value}")]
+    NonFinite {
+        /// Component.
+        index: usize,
+        /// Value.
+        value: f64,
+    },
+    /// The period is not positive.
+    #[error("period dt = {0} s: must be > 0")]
+    BadPeriod(f64),
+}
+
+/// Turns a continuous command into on-off firings, one control period at a time.
+pub trait Quantizer: Send {
+    /// Short name for outputs (`"continuous"`, `"pwm"`, `"sigma-delta"`, `"milp-exact"`).
+    fn name(&self) -> &str;
+
+    /// The firings for the period `[t0, t0 + dt]` given the command `u` held over it.
+    fn schedule(&mut self, u: &InputVector, t0: f64, dt: f64) -> Result<Quantized, QuantizerError>;
+}
+
+/// Magnitude `‖u_i‖` and gimbal angle `γ_i = atan2(u_sin, u_cos)` of thruster `i`'s command.
+pub fn magnitude_and_angle(u: &InputVector, i: usize) -> (f64, f64) {
+    let (s, c) = (u[2 * i], u[2 * i + 1]);
+    ((s * s + c * c).sqrt(), s.atan2(c))
+}
+
+/// Checks a command and a period.
+pub fn check_input(u: &InputVector, dt: f64) -> Result<(), QuantizerError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(QuantizerError::BadPeriod(dt));
+    }
+    for (index, &value) in u.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(QuantizerError::NonFinite { index, value });
+        }
+    }
+    Ok(())
+}
+
+/// The gimbal angle used when a thruster's command is zero (no firing happens, but the angle
+/// must be defined): the torque-free nominal angle.
+pub fn idle_angle(geometry: &Geometry, i: usize) -> f64 {
+    geometry.gamma_nominal[i]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn firing(thruster: usize, t_on: f64, t_off: f64) -> Firing {
+        Firing {
+            thruster,
+            t_on,
+            t_off,
+            gamma: 0.7,
+            thrust: 0.1,
+        }
+    }
+
+    #[test]
+    fn schedule_accounting() {
+        let s = FiringSchedule {
+            t0: 0.0,
+            dt: 100.0,
+            firings: vec![firing(0, 0.0, 10.0), firing(1, 10.0, 30.0), firing(0, 50.0, 55.0)],
+        };
+        assert_eq!(s.on_time(), [15.0, 20.0, 0.0, 0.0]);
+        assert_eq!(s.pulses(), [2, 1, 0, 0]);
+        assert_eq!(s.max_simultaneous(), 1);
+        let imp = s.impulse();
+        assert!((imp[0] - 1.5 * 0.7f64.sin()).abs() < 1e-15);
+        let mut s2 = s.clone();
+        s2.firings.push(firing(2, 5.0, 12.0));
+        assert_eq!(s2.max_simultaneous(), 2);
+    }
+}
