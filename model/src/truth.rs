@@ -1197,4 +1197,47 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn avx_and_generic_segments_are_bit_identical() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            for single_rate in [false, true] {
+                let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+                m.single_rate = single_rate;
+                let init = InitialStateConfig {
+                    attitude_error_deg: [0.1, -0.1, 0.2],
+                    ..Default::default()
+                };
+                let u = m.drive(&ThrustInput {
+                    force_p: Vector3::new(0.01, -0.1, 0.05),
+                    torque_p: Vector3::new(1e-3, 2e-4, -5e-4),
+                });
+                let (mut x, mut y) = (m.initial_state(&init), m.initial_state(&init));
+                let (mut bx, mut by) = (Vec::new(), Vec::new());
+                let (mut ox, mut oy) = (Vec::new(), Vec::new());
+                m.segment_body(
+                    &mut x,
+                    0.0,
+                    7_000.3,
+                    &u,
+                    &mut bx,
+                    &mut |_, s: &TruthState| ox.push(s.0),
+                );
+                // SAFETY: AVX was detected above.
+                unsafe {
+                    m.segment_avx(
+                        &mut y,
+                        0.0,
+                        7_000.3,
+                        &u,
+                        &mut by,
+                        &mut |_, s: &TruthState| oy.push(s.0),
+                    )
+                };
+                assert_eq!(ox, oy);
+                assert_eq!(x.0, y.0);
+            }
+        }
+    }
 }
