@@ -1,10 +1,12 @@
-//! QP back-end benches on an MPC-like sequence: active-set warm, active-set cold, Clarabel.
+//! QP back-end benches on a closed-loop MPC sequence: active-set warm, active-set cold, Clarabel.
 //!
-//! The sequence is the synthetic condensed MPC of `qp::testing::mpc_like_sequence` (21 states,
-//! 8 inputs, horizon 15: 120 inputs in [0, 0.1] plus 75 output slacks, 150 soft rows) unless
-//! `GEOKEEP_QP_SEQUENCE` names a JSON file holding an array of `QpProblem`s with the same H and A
-//! (for example QPs recorded from the MPC). Solves run in ping-pong order (0, 1, …, N−1, N−1, …,
-//! 0, …) so consecutive QPs are always neighbours of the sequence, as in closed loop.
+//! By default the sequence is 200 QPs recorded from the paper's MPC (horizon 15: 120 inputs in
+//! [0, 0.1] N plus 75 output slacks, 150 soft rows) run in closed loop on the linear model with
+//! the forecast forcing (`qp_mpc::testing::record_closed_loop`). `GEOKEEP_QP_SEQUENCE=synthetic`
+//! uses the synthetic condensed MPC of `qp::testing::mpc_like_sequence` instead, and any other
+//! value names a JSON file holding an array of `QpProblem`s with the same H and A. Solves run in
+//! ping-pong order (0, 1, …, N−1, N−2, …, 1, …) so consecutive QPs are always neighbours of the
+//! sequence, as in closed loop.
 //!
 //! Besides criterion's estimates (time per solve), a first pass times every solve of the
 //! sequence once and prints the median, p90, p99 and max per back-end.
@@ -19,16 +21,22 @@ use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig};
 use geokeep_controllers::qp::{
     ActiveSetSolver, ClarabelSolver, QpProblem, QpSolution, QpSolver, QpStatus,
 };
+use geokeep_controllers::qp_mpc::testing::record_closed_loop;
+use geokeep_controllers::qp_mpc::QpMpcConfig;
+
+/// Closed-loop periods recorded for the default sequence.
+const RECORDED_STEPS: usize = 200;
 
 /// The QPs to benchmark (same H and A throughout).
 fn sequence() -> Vec<QpProblem> {
     match std::env::var("GEOKEEP_QP_SEQUENCE") {
+        Ok(name) if name == "synthetic" => mpc_like_sequence(&MpcLikeConfig::default()),
         Ok(path) => {
             let text = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("GEOKEEP_QP_SEQUENCE={path}: {e}"));
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
         }
-        Err(_) => mpc_like_sequence(&MpcLikeConfig::default()),
+        Err(_) => record_closed_loop(RECORDED_STEPS, &QpMpcConfig::default()),
     }
 }
 

@@ -617,3 +617,66 @@ mod tests {
         assert_eq!(variable_count(15), 195);
     }
 }
+
+/// Closed-loop QP recordings for benches and tests (not a stable API).
+#[doc(hidden)]
+pub mod testing {
+    use super::{QpMpc, QpMpcConfig, StateBounds};
+    use crate::controller::{Controller, StepContext};
+    use crate::qp::QpProblem;
+    use crate::weights::MpcWeights;
+    use geokeep_model::attitude::AttitudeLoopConfig;
+    use geokeep_model::constants::{J2, R_EARTH};
+    use geokeep_model::ephemeris::SunMoonTable;
+    use geokeep_model::forces::PerturbationConfig;
+    use geokeep_model::linear::{idx, LinearModel, StateVector};
+    use geokeep_model::precession::j2000_to_mean_of_epoch;
+    use geokeep_model::spacecraft::SpacecraftConfig;
+    use geokeep_model::time::{gmst_rad, parse_utc};
+    use geokeep_model::truth::{IntegratorConfig, TruthModel};
+    use std::sync::Arc;
+
+    /// The QPs of `steps` periods of the paper's MPC (default weights, paper windows, `config`)
+    /// in closed loop on the discrete linear model of the paper's truth model (epoch
+    /// 2017-01-01, Δt = 1 h) with the forecast forcing, starting at the J2-equilibrium radius
+    /// offset δr_h1 = r̄((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1). All share H and A.
+    pub fn record_closed_loop(steps: usize, config: &QpMpcConfig) -> Vec<QpProblem> {
+        const DAY: f64 = 86_400.0;
+        let dt = 3600.0;
+        let epoch = parse_utc("2017-01-01T00:00:00Z").expect("valid epoch");
+        let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + DAY;
+        let table = SunMoonTable::new(epoch, span, 3600.0, j2000_to_mean_of_epoch(&epoch));
+        let truth = TruthModel::new(
+            &SpacecraftConfig::default(),
+            &PerturbationConfig::default(),
+            &AttitudeLoopConfig::default(),
+            &IntegratorConfig::default(),
+            Arc::new(table),
+            gmst_rad(&epoch),
+            0.0,
+        );
+        let lin = Arc::new(LinearModel::new(&truth, dt).expect("paper linear model"));
+        let bounds = StateBounds::paper(lin.r_bar);
+        let mut mpc =
+            QpMpc::new(lin.clone(), &MpcWeights::default(), bounds, config).expect("paper MPC");
+        let mut x = StateVector::zeros();
+        x[idx::DR] = lin.r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / lin.r_bar).powi(2)).cbrt() - 1.0);
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let t = k as f64 * lin.dt;
+            let forcing = lin.forcing_horizon(&truth, t, mpc.horizon());
+            let ctx = StepContext {
+                t,
+                x: &x,
+                forcing: &forcing,
+            };
+            if k == 0 {
+                mpc.init(&ctx).expect("init");
+            }
+            let cmd = mpc.step(&ctx).expect("MPC step");
+            out.push(mpc.last_problem().clone());
+            x = lin.step(&x, &cmd.u, &forcing[0]);
+        }
+        out
+    }
+}
