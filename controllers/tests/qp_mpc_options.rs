@@ -1,0 +1,116 @@
+//! Options of the QP MPC beyond the paper: the exact magnitude cone and gimbal-range limits.
+
+use geokeep_controllers::controller::{Controller, SolveStatus, StepContext};
+use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
+use geokeep_controllers::weights::{LengthUnit, MpcWeights};
+// SI position weights make the controller thrust hard, which is what these options bound.
+use geokeep_model::attitude::AttitudeLoopConfig;
+use geokeep_model::ephemeris::SunMoonTable;
+use geokeep_model::forces::PerturbationConfig;
+use geokeep_model::linear::{LinearModel, StateVector};
+use geokeep_model::precession::j2000_to_mean_of_epoch;
+use geokeep_model::spacecraft::SpacecraftConfig;
+use geokeep_model::time::{gmst_rad, parse_utc};
+use geokeep_model::truth::{IntegratorConfig, TruthModel};
+use std::sync::Arc;
+
+fn setup() -> (TruthModel, Arc<LinearModel>) {
+    let e = parse_utc("2017-01-01T00:00:00Z").unwrap();
+    let table = SunMoonTable::new(e, 4.0 * 86_400.0, 3600.0, j2000_to_mean_of_epoch(&e));
+    let truth = TruthModel::new(
+        &SpacecraftConfig::default(),
+        &PerturbationConfig::default(),
+        &AttitudeLoopConfig::default(),
+        &IntegratorConfig::default(),
+        Arc::new(table),
+        gmst_rad(&e),
+        0.0,
+    );
+    let lin = Arc::new(LinearModel::new(&truth, 3600.0).unwrap());
+    (truth, lin)
+}
+
+/// Runs `steps` periods on the linear model; returns every commanded u.
+fn commands(cfg: &QpMpcConfig, steps: usize) -> Vec<geokeep_model::linear::InputVector> {
+    let (truth, lin) = setup();
+    let weights = MpcWeights {
+        position_unit: LengthUnit::Metre,
+        ..MpcWeights::default()
+    };
+    let mut mpc = QpMpc::new(lin.clone(), &weights, StateBounds::paper(lin.r_bar), cfg).unwrap();
+    // Start at r̄, 0.52 km below the J2-equilibrium radius: the drift makes the controller
+    // thrust hard in the first hours.
+    let mut x = StateVector::zeros();
+    let mut out = vec![];
+    for k in 0..steps {
+        let t = k as f64 * lin.dt;
+        let forcing = lin.forcing_horizon(&truth, t, mpc.horizon());
+        let ctx = StepContext {
+            t,
+            x: &x,
+            forcing: &forcing,
+        };
+        if k == 0 {
+            mpc.init(&ctx).unwrap();
+        }
+        let cmd = mpc.step(&ctx).unwrap();
+        assert!(
+            matches!(cmd.status, SolveStatus::Optimal | SolveStatus::Inaccurate),
+            "{cmd:?}"
+        );
+        out.push(cmd.u);
+        x = lin.step(&x, &cmd.u, &forcing[0]);
+    }
+    out
+}
+
+#[test]
+fn the_magnitude_cone_keeps_every_thruster_within_f_max() {
+    let boxed = commands(&QpMpcConfig::default(), 12);
+    let worst_box = boxed
+        .iter()
+        .flat_map(|u| (0..4).map(move |i| u[2 * i].hypot(u[2 * i + 1])))
+        .fold(0.0f64, f64::max);
+    let cfg = QpMpcConfig {
+        backend: QpBackend::Clarabel,
+        magnitude_cone: true,
+        ..QpMpcConfig::default()
+    };
+    let coned = commands(&cfg, 12);
+    let worst_cone = coned
+        .iter()
+        .flat_map(|u| (0..4).map(move |i| u[2 * i].hypot(u[2 * i + 1])))
+        .fold(0.0f64, f64::max);
+    eprintln!("max ‖u_i‖: box {worst_box:.4} N, cone {worst_cone:.4} N");
+    // The paper's box admits up to √2 f_max; the cone admits f_max.
+    assert!(
+        worst_box > 0.1 * 1.05,
+        "the box case should exceed f_max here: {worst_box}"
+    );
+    assert!(worst_cone <= 0.1 * (1.0 + 1e-6), "{worst_cone}");
+}
+
+#[test]
+fn gimbal_limits_bound_the_commanded_angles() {
+    let (lo, hi) = (35.0f64, 45.0f64);
+    let cfg = QpMpcConfig {
+        gimbal_limits_deg: Some([lo, hi]),
+        ..QpMpcConfig::default()
+    };
+    let mut fired = 0;
+    for u in commands(&cfg, 12) {
+        for i in 0..4 {
+            let (s, c) = (u[2 * i], u[2 * i + 1]);
+            if s.hypot(c) > 1e-6 {
+                fired += 1;
+                let g = s.atan2(c).to_degrees();
+                assert!(
+                    g >= lo - 1e-3 && g <= hi + 1e-3,
+                    "thruster {} at {g}°",
+                    i + 1
+                );
+            }
+        }
+    }
+    assert!(fired > 0);
+}
