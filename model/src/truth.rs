@@ -315,6 +315,8 @@ pub struct TruthModel {
     inv_js: f64,
     /// Mass (kg).
     pub mass: f64,
+    /// `1 / mass`.
+    inv_mass: f64,
     /// Orbital perturbations.
     pub perturbations: OrbitPerturbations,
     /// Interpolated Sun and Moon in `g`.
@@ -367,6 +369,7 @@ impl TruthModel {
             js: sc.wheel_axial_inertia(),
             inv_js: 1.0 / sc.wheel_axial_inertia(),
             mass: sc.mass_kg,
+            inv_mass: 1.0 / sc.mass_kg,
             perturbations: OrbitPerturbations {
                 config: pert.clone(),
                 srp,
@@ -483,11 +486,17 @@ impl TruthModel {
 
     /// The thrust input as the vector field uses it.
     fn drive(&self, u: &ThrustInput) -> Drive {
-        let a = u.force_p / self.mass;
+        let (f, t) = (&u.force_p, &u.torque_p);
+        let k = self.inv_mass;
         Drive {
-            accel_p: [a.x, a.y, a.z],
-            torque_p: [u.torque_p.x, u.torque_p.y, u.torque_p.z],
-            on: u.force_p != Vector3::zeros() || u.torque_p != Vector3::zeros(),
+            accel_p: [f.x * k, f.y * k, f.z * k],
+            torque_p: [t.x, t.y, t.z],
+            on: (f.x != 0.0)
+                | (f.y != 0.0)
+                | (f.z != 0.0)
+                | (t.x != 0.0)
+                | (t.y != 0.0)
+                | (t.z != 0.0),
         }
     }
 
