@@ -4,8 +4,11 @@
 # Idempotent: does nothing when everything is present.
 set -euo pipefail
 
+# bindgen loads libclang.so / libclang-N.so (package libclang1-N); libclang-cpp is another
+# library and does not count.
 have_libclang() {
-  ls /usr/lib/llvm-*/lib/libclang*.so* /usr/lib/*/libclang*.so* 2>/dev/null | grep -q .
+  ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/llvm-*/lib/libclang-[0-9]*.so* \
+     /usr/lib/*/libclang.so* /usr/lib/*/libclang-[0-9]*.so* 2>/dev/null | grep -q .
 }
 
 missing=()
