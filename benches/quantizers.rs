@@ -75,7 +75,9 @@ fn bench(c: &mut Criterion) {
         group.bench_function(kind.as_str(), |b| {
             b.iter(|| {
                 let u = &cmds[k % N_COMMANDS];
-                let out = q.schedule(black_box(u), k as f64 * DT, DT).expect("valid command");
+                let out = q
+                    .schedule(black_box(u), k as f64 * DT, DT)
+                    .expect("valid command");
                 k += 1;
                 black_box(out)
             })
