@@ -804,3 +804,104 @@ fn iteration_cap_and_bad_settings() {
     assert_eq!(s.max_iter, ActiveSetSettings::default().max_iter);
     assert!(serde_json::from_str::<ActiveSetSettings>(r#"{"primal_tl": 1e-8}"#).is_err());
 }
+
+/// An MPC-like QP built to be badly conditioned: input Hessian eigenvalues log-spaced over
+/// eight decades (a stiff terminal weight), inputs in [0, 0.1], a few slack variables with a
+/// large exact-penalty linear term ρ, and soft rows `a·u ∓ s ≤/≥ ±1` with large entries.
+fn ill_conditioned_mpc_like(rng: &mut SplitMix64, rho: f64) -> QpProblem {
+    let (nu, ns) = (48, 12);
+    let n = nu + ns;
+    let q = rng.normal_matrix(nu, nu).qr().q();
+    let eig = DVector::from_fn(nu, |i, _| 1e1 * 1e8f64.powf(i as f64 / (nu - 1) as f64));
+    let huu = &q * DMatrix::from_diagonal(&eig) * q.transpose();
+    let huu = (&huu + huu.transpose()) * 0.5;
+    let mut h = DMatrix::zeros(n, n);
+    h.view_mut((0, 0), (nu, nu)).copy_from(&huu);
+    for i in nu..n {
+        h[(i, i)] = 2e3;
+    }
+    // The unconstrained minimiser of the inputs lies well outside the box.
+    let z = DVector::from_fn(nu, |_, _| 0.15 * rng.normal());
+    let mut f = DVector::from_element(n, rho);
+    f.rows_mut(0, nu).copy_from(&(-(&huu * z)));
+    let mut a = DMatrix::zeros(2 * ns, n);
+    let (mut bl, mut bu) = (
+        DVector::from_element(2 * ns, -INF),
+        DVector::from_element(2 * ns, INF),
+    );
+    for j in 0..ns {
+        let row = DVector::from_fn(nu, |_, _| 30.0 * rng.normal());
+        for (r, side) in [(2 * j, -1.0), (2 * j + 1, 1.0)] {
+            a.view_mut((r, 0), (1, nu)).copy_from(&row.transpose());
+            a[(r, nu + j)] = side;
+        }
+        // Windows of half-width 1 around an offset that puts some rows near their bounds.
+        let y = rng.range(-1.5, 1.5);
+        bu[2 * j] = 1.0 - y;
+        bl[2 * j + 1] = -1.0 - y;
+    }
+    let mut ub = DVector::from_element(n, INF);
+    ub.rows_mut(0, nu).fill(0.1);
+    QpProblem {
+        h,
+        f,
+        lb: DVector::zeros(n),
+        ub,
+        a,
+        bl,
+        bu,
+        socs: Vec::new(),
+    }
+}
+
+#[test]
+fn backends_agree_on_ill_conditioned_mpc_like_qps() {
+    let mut rng = SplitMix64::new(0x5EED_00C0);
+    let u_max = 0.1;
+    let (mut worst_du, mut worst_obj) = (0.0f64, 0.0f64);
+    let (mut worst_kkt_as, mut worst_kkt_cl) = (Kkt::default(), Kkt::default());
+    let (mut active_rows, mut not_optimal) = (0, 0);
+    for case in 0..24 {
+        let rho = if case % 2 == 0 { 1e6 } else { 1e8 };
+        let p = ill_conditioned_mpc_like(&mut rng, rho);
+        let fast = active_set(&p).solve_problem(&p).unwrap();
+        let slow = clarabel(&p).solve_problem(&p).unwrap();
+        for (name, s) in [("active set", &fast), ("Clarabel", &slow)] {
+            if s.status != QpStatus::Optimal {
+                eprintln!("case {case}: {name} {:?}", s.status);
+                not_optimal += 1;
+            }
+        }
+        let du = (fast.x.rows(0, 48) - slow.x.rows(0, 48)).amax();
+        let obj = (fast.objective - slow.objective).abs() / slow.objective.abs().max(1.0);
+        let (ka, kc) = (kkt(&p, &fast), kkt(&p, &slow));
+        eprintln!(
+            "case {case}: ρ {rho:.0e} active rows {} du {:.2e} u_max, objective gap {obj:.2e}, \
+             KKT active set {ka:?}, Clarabel {kc:?}",
+            fast.y_rows.iter().filter(|y| **y != 0.0).count(),
+            du / u_max
+        );
+        active_rows += fast.y_rows.iter().filter(|y| **y != 0.0).count();
+        worst_du = worst_du.max(du);
+        worst_obj = worst_obj.max(obj);
+        for (w, k) in [(&mut worst_kkt_as, ka), (&mut worst_kkt_cl, kc)] {
+            w.stationarity = w.stationarity.max(k.stationarity);
+            w.primal = w.primal.max(k.primal);
+            w.complementarity = w.complementarity.max(k.complementarity);
+        }
+    }
+    eprintln!(
+        "worst input gap {:.2e} u_max, objective gap {worst_obj:.2e}; KKT active set \
+         {worst_kkt_as:?}, Clarabel {worst_kkt_cl:?}",
+        worst_du / u_max
+    );
+    assert!(active_rows >= 24, "{active_rows}");
+    assert_eq!(not_optimal, 0);
+    assert!(worst_du <= 1e-6 * u_max, "{worst_du}");
+    assert!(worst_obj <= 1e-9, "{worst_obj}");
+    for k in [worst_kkt_as, worst_kkt_cl] {
+        assert!(k.stationarity <= 1e-9, "{k:?}");
+        assert!(k.primal <= 1e-9, "{k:?}");
+        assert!(k.complementarity <= 1e-9, "{k:?}");
+    }
+}

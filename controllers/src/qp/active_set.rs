@@ -47,6 +47,29 @@
 //! Rows with `lo = hi` are equalities whose multiplier is free; they are put in W first on a
 //! cold start and never leave it.
 //!
+//! # Final refinement
+//!
+//! Ĝ is formed from the explicit inverse R⁻¹ and the LDLᵀ factors of Ĝ_WW are updated, never
+//! refactorised, so the working-set solution carries errors of order cond(H)·ε in the
+//! directions that H weights least, and ĉ cancels terms of the size of f (an exact penalty
+//! ρ ~ 1e6 on the slacks of a soft constraint makes ĉ₀ and λ of that size while their
+//! difference is O(1)). On badly scaled QPs (H eigenvalues spread over 1e8) that leaves
+//! residuals of 1e-8 relative in the active rows, above the primal tolerance. So once the
+//! optimal working set is found, its equality-constrained KKT system
+//!
+//! ```text
+//! H x + C_Wᵀ y = −f,   C_W x = b_W
+//! ```
+//!
+//! is refined: the residuals are computed from the original H, f and A (kept at setup), and
+//! the correction `Ĝ_WW δλ = (P r_dual)_W − r_primal`, `δx = σ ⊙ (P r_dual − Ĝ_{·W} δλ)` is
+//! solved with the factors at hand (an approximate inverse is enough: each step gains the
+//! digits that Ĝ lost). Refinement stops when the residuals are 1e-3 of the tolerances (at
+//! most three steps; usually one) and the solve is [`QpStatus::Inaccurate`] if they stay
+//! above them. Active bounds are set exactly; multipliers that refinement pushed across zero
+//! are set to zero. The refined x, y and objective (½ xᵀHx + fᵀx evaluated directly) are
+//! returned; the working set and λ kept for the warm start are those of the iteration.
+//!
 //! # Warm start
 //!
 //! Ĝ_WW depends only on W, not on `f` or the bounds, so the working set, its LDLᵀ factors and
@@ -59,8 +82,9 @@
 //! # Cost
 //!
 //! Setup is O((n+m)² n) time and (n+m)² + (n+1)² doubles of memory (Ĝ and the LDLᵀ factor;
-//! 1.3 MB for n = 195, m = 150). A solve is O((n+m) n) for ĉ₀ plus O((n+m)|W| + |W|²) per
-//! iteration; `solve` allocates nothing except the returned [`QpSolution`].
+//! 1.3 MB for n = 195, m = 150; H and A are kept as well). A solve is O((n+m) n) for ĉ₀ plus
+//! O((n+m)|W| + |W|²) per iteration, and O(n² + (n+|W|) n + |W|²) per refinement step;
+//! `solve` allocates nothing except the returned [`QpSolution`].
 
 use std::time::Instant;
 
@@ -154,6 +178,9 @@ pub struct ActiveSetSolver {
     sparse_row: Vec<bool>,
     seg_ptr: Vec<usize>,
     segs: Vec<(usize, usize)>,
+    /// The original H (n×n) and A (m×n), for the residuals of the final refinement.
+    h_rows: SparseRows,
+    a_rows: SparseRows,
 
     // ---- per solve ----
     /// Normalised constraint values of the unconstrained minimiser.
@@ -168,6 +195,21 @@ pub struct ActiveSetSolver {
     /// Normalised primal tolerance per row.
     tol: Vec<f64>,
     is_eq: Vec<bool>,
+    /// The bounds as given (original units), for the final refinement.
+    lo_raw: Vec<f64>,
+    hi_raw: Vec<f64>,
+    /// Refined solution of the last optimal solve: x, and y per position of W (original units).
+    x_ref: Vec<f64>,
+    y_ref: Vec<f64>,
+    /// Objective at `x_ref`.
+    obj_ref: f64,
+    /// Scratch of the refinement: H x, stationarity residual, σ ⊙ residual, corrections.
+    hx: Vec<f64>,
+    r_dual: Vec<f64>,
+    s_dual: Vec<f64>,
+    dx: Vec<f64>,
+    r_primal: Vec<f64>,
+    dlam: Vec<f64>,
 
     // ---- working set ----
     active: Vec<bool>,
@@ -270,7 +312,9 @@ impl ActiveSetSolver {
             }
         }
 
-        let (sparse_row, seg_ptr, segs) = row_segments(&gram, nc);
+        let (sparse_row, seg_ptr, segs) = row_segments(&gram, nc, nc);
+        let h_rows = SparseRows::new(problem.h.transpose().as_slice().to_vec(), n, n);
+        let a_rows = SparseRows::new(problem.a.transpose().as_slice().to_vec(), m, n);
 
         let ld = n + 1;
         Ok(ActiveSetSolver {
@@ -290,6 +334,8 @@ impl ActiveSetSolver {
             sparse_row,
             seg_ptr,
             segs,
+            h_rows,
+            a_rows,
             c0: vec![0.0; nc],
             sf: vec![0.0; n],
             c: vec![0.0; nc],
@@ -297,6 +343,17 @@ impl ActiveSetSolver {
             hi: vec![0.0; nc],
             tol: vec![0.0; nc],
             is_eq: vec![false; nc],
+            lo_raw: vec![0.0; nc],
+            hi_raw: vec![0.0; nc],
+            x_ref: vec![0.0; n],
+            y_ref: vec![0.0; ld],
+            obj_ref: 0.0,
+            hx: vec![0.0; n],
+            r_dual: vec![0.0; n],
+            s_dual: vec![0.0; n],
+            dx: vec![0.0; n],
+            r_primal: vec![0.0; ld],
+            dlam: vec![0.0; ld],
             active: vec![false; nc],
             upper: vec![false; nc],
             ws: Vec::with_capacity(ld),
@@ -336,6 +393,8 @@ impl ActiveSetSolver {
             let hi = &mut self.hi[range.clone()];
             let tl = &mut self.tol[range.clone()];
             let eq = &mut self.is_eq[range.clone()];
+            self.lo_raw[range.clone()].copy_from_slice(l_in);
+            self.hi_raw[range.clone()].copy_from_slice(u_in);
             let is = &self.inv_sigma[range];
             for i in 0..l_in.len() {
                 let (l, u, s) = (l_in[i], u_in[i], is[i]);
@@ -767,15 +826,151 @@ impl ActiveSetSolver {
         }
     }
 
-    /// Largest violation of an active constraint relative to its tolerance (> 1 ⇒ inaccurate).
-    fn active_residual(&self) -> f64 {
-        let mut worst: f64 = 0.0;
-        for &j in &self.ws {
-            let r = (self.c[j] - self.bound_of(j)).abs();
-            let t = self.tol[j].max(f64::MIN_POSITIVE);
-            worst = worst.max(r / t);
+    /// Ĝ[j, ..n] · v.
+    #[inline(always)]
+    fn gram_dot_n<K: Arith>(&self, j: usize, v: &[f64]) -> f64 {
+        let (n, nc) = (self.n, self.nc);
+        let row = &self.gram[j * nc..j * nc + n];
+        if !self.sparse_row[j] {
+            return dot::<K>(row, v);
         }
-        worst
+        let mut t = 0.0;
+        for &(a, b) in &self.segs[self.seg_ptr[j]..self.seg_ptr[j + 1]] {
+            if a < n {
+                let b = b.min(n);
+                t += dot::<K>(&row[a..b], &v[a..b]);
+            }
+        }
+        t
+    }
+
+    /// y[..n] += α Ĝ[j, ..n].
+    #[inline(always)]
+    fn gram_axpy_n<K: Arith>(&self, j: usize, alpha: f64, y: &mut [f64]) {
+        let (n, nc) = (self.n, self.nc);
+        let row = &self.gram[j * nc..j * nc + n];
+        if !self.sparse_row[j] {
+            return axpy::<K>(alpha, row, &mut y[..n]);
+        }
+        for &(a, b) in &self.segs[self.seg_ptr[j]..self.seg_ptr[j + 1]] {
+            if a < n {
+                let b = b.min(n);
+                axpy::<K>(alpha, &row[a..b], &mut y[a..b]);
+            }
+        }
+    }
+
+    /// The bound of row `j` on its active side, in original units.
+    #[inline]
+    fn raw_bound_of(&self, j: usize) -> f64 {
+        if self.upper[j] {
+            self.hi_raw[j]
+        } else {
+            self.lo_raw[j]
+        }
+    }
+
+    /// Residuals of the KKT system of W at (x_ref, y_ref) in original units: `hx = H x`,
+    /// `r_dual = −(H x + f + C_Wᵀ y)`, `r_primal = (b_W − C_W x) / σ_W` (normalised). Returns
+    /// the larger of max |r_primal| / tol and ‖r_dual‖∞ / (primal_tol · max(1, ‖f‖∞, ‖H x‖∞)).
+    #[inline(always)]
+    fn kkt_residual<K: Arith>(&mut self, f: &[f64]) -> f64 {
+        let n = self.n;
+        let k = self.ws.len();
+        let mut scale: f64 = 1.0;
+        for (i, &fi) in f.iter().enumerate().take(n) {
+            let v = self.h_rows.dot::<K>(i, &self.x_ref);
+            self.hx[i] = v;
+            self.r_dual[i] = -(v + fi);
+            scale = scale.max(v.abs()).max(fi.abs());
+        }
+        let mut worst: f64 = 0.0;
+        for i in 0..k {
+            let j = self.ws[i];
+            let y = self.y_ref[i];
+            let cx = if j < n {
+                self.r_dual[j] -= y;
+                self.x_ref[j]
+            } else {
+                self.a_rows.axpy::<K>(j - n, -y, &mut self.r_dual);
+                self.a_rows.dot::<K>(j - n, &self.x_ref)
+            };
+            let rp = (self.raw_bound_of(j) - cx) * self.inv_sigma[j];
+            self.r_primal[i] = rp;
+            worst = worst.max(rp.abs() / self.tol[j].max(f64::MIN_POSITIVE));
+        }
+        let rd = self.r_dual.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        worst.max(rd / (self.settings.primal_tol * scale))
+    }
+
+    /// Iterative refinement of the optimal working-set solution (see module docs): x, y of
+    /// the equality-constrained KKT system of W are corrected with residuals computed from the
+    /// original H, f and A, the corrections solved with the factors at hand. Fills x_ref,
+    /// y_ref and obj_ref and returns the final residual measure of [`Self::kkt_residual`].
+    #[inline(always)]
+    fn refine<K: Arith>(&mut self, f: &[f64]) -> f64 {
+        // Refinement stops once the residuals are this far below the tolerances.
+        const TARGET: f64 = 1e-3;
+        const MAX_STEPS: usize = 3;
+        let n = self.n;
+        let k = self.ws.len();
+        for i in 0..n {
+            self.x_ref[i] = self.sigma[i] * self.c[i];
+        }
+        for i in 0..k {
+            let j = self.ws[i];
+            self.y_ref[i] = self.lam[i] * self.inv_sigma[j];
+            if j < n {
+                self.x_ref[j] = self.raw_bound_of(j);
+            }
+        }
+        let mut measure = self.kkt_residual::<K>(f);
+        for _ in 0..MAX_STEPS {
+            if measure <= TARGET {
+                break;
+            }
+            // Correction: Ĝ_WW δλ = (P r_dual)_W − r_primal, δx = σ ⊙ (P r_dual − Ĝ_{·W} δλ).
+            for i in 0..n {
+                self.s_dual[i] = self.sigma[i] * self.r_dual[i];
+            }
+            for i in 0..k {
+                self.dlam[i] = self.gram_dot_n::<K>(self.ws[i], &self.s_dual) - self.r_primal[i];
+            }
+            forward_unit_lower::<K>(&self.l, self.ld, 0, k, &mut self.dlam);
+            for i in 0..k {
+                self.dlam[i] /= self.d[i];
+            }
+            backward_unit_lower_t::<K>(&self.l, self.ld, k, &mut self.dlam);
+            for i in 0..n {
+                self.dx[i] = self.gram_dot_n::<K>(i, &self.s_dual);
+            }
+            let mut dx = std::mem::take(&mut self.dx);
+            for i in 0..k {
+                self.gram_axpy_n::<K>(self.ws[i], -self.dlam[i], &mut dx);
+            }
+            self.dx = dx;
+            for i in 0..n {
+                self.x_ref[i] += self.sigma[i] * self.dx[i];
+            }
+            for i in 0..k {
+                let j = self.ws[i];
+                self.y_ref[i] += self.dlam[i] * self.inv_sigma[j];
+                if j < n {
+                    self.x_ref[j] = self.raw_bound_of(j);
+                }
+            }
+            measure = self.kkt_residual::<K>(f);
+        }
+        // A multiplier that refinement pushed across zero is zero.
+        for i in 0..k {
+            let j = self.ws[i];
+            let y = self.y_ref[i];
+            if !self.is_eq[j] && (if self.upper[j] { y < 0.0 } else { y > 0.0 }) {
+                self.y_ref[i] = 0.0;
+            }
+        }
+        self.obj_ref = 0.5 * dot::<K>(&self.x_ref, &self.hx) + dot::<K>(f, &self.x_ref);
+        measure
     }
 
     /// ½ xᵀHx + fᵀx at x = x(λ). Since H x + f + Ĉ_Wᵀ λ = 0 holds by construction,
@@ -807,8 +1002,16 @@ impl ActiveSetSolver {
         };
         if status != QpStatus::Optimal {
             self.update_values::<K>();
+            return (status, iterations);
         }
-        (status, iterations)
+        // The residuals are measured against tolerances that are met with a margin of 10 or more
+        // when refinement converges; a working set whose refined solution misses them by more
+        // is reported as inaccurate.
+        if self.refine::<K>(f) > 1.0 {
+            (QpStatus::Inaccurate, iterations)
+        } else {
+            (QpStatus::Optimal, iterations)
+        }
     }
 
     /// [`Self::run`] compiled for AVX2 + FMA.
@@ -831,20 +1034,24 @@ impl ActiveSetSolver {
     }
 }
 
-/// Nonzero segments of the rows of the nc×nc matrix `gram`. Runs of nonzeros separated by
-/// fewer than `GAP` zeros are merged (short segments do not vectorise). Only rows whose
-/// segments cover less than half of them are used sparsely: dense rows are processed four at
-/// a time, which more than pays for some zeros.
-fn row_segments(gram: &[f64], nc: usize) -> (Vec<bool>, Vec<usize>, Vec<(usize, usize)>) {
+/// Nonzero segments of the rows of the row-major `rows`×`cols` matrix `mat`. Runs of nonzeros
+/// separated by fewer than `GAP` zeros are merged (short segments do not vectorise). Only rows
+/// whose segments cover less than half of them are used sparsely: dense rows are processed
+/// four at a time, which more than pays for some zeros.
+fn row_segments(
+    mat: &[f64],
+    rows: usize,
+    cols: usize,
+) -> (Vec<bool>, Vec<usize>, Vec<(usize, usize)>) {
     const GAP: usize = 8;
-    let mut sparse = vec![false; nc];
-    let mut ptr = Vec::with_capacity(nc + 1);
+    let mut sparse = vec![false; rows];
+    let mut ptr = Vec::with_capacity(rows + 1);
     let mut segs = Vec::new();
     let mut row_segs: Vec<(usize, usize)> = Vec::new();
     ptr.push(0);
-    for j in 0..nc {
+    for j in 0..rows {
         row_segs.clear();
-        let row = &gram[j * nc..(j + 1) * nc];
+        let row = &mat[j * cols..(j + 1) * cols];
         for (k, &v) in row.iter().enumerate() {
             if v == 0.0 {
                 continue;
@@ -855,13 +1062,62 @@ fn row_segments(gram: &[f64], nc: usize) -> (Vec<bool>, Vec<usize>, Vec<(usize, 
             }
         }
         let covered: usize = row_segs.iter().map(|(a, b)| b - a).sum();
-        if 2 * covered < nc {
+        if 2 * covered < cols {
             sparse[j] = true;
             segs.extend_from_slice(&row_segs);
         }
         ptr.push(segs.len());
     }
     (sparse, ptr, segs)
+}
+
+/// A row-major matrix whose rows are used through their nonzero segments when sparse.
+#[derive(Debug, Clone)]
+struct SparseRows {
+    data: Vec<f64>,
+    cols: usize,
+    sparse: Vec<bool>,
+    ptr: Vec<usize>,
+    segs: Vec<(usize, usize)>,
+}
+
+impl SparseRows {
+    fn new(data: Vec<f64>, rows: usize, cols: usize) -> Self {
+        let (sparse, ptr, segs) = row_segments(&data, rows, cols);
+        SparseRows {
+            data,
+            cols,
+            sparse,
+            ptr,
+            segs,
+        }
+    }
+
+    /// Row `i` · v.
+    #[inline(always)]
+    fn dot<K: Arith>(&self, i: usize, v: &[f64]) -> f64 {
+        let row = &self.data[i * self.cols..(i + 1) * self.cols];
+        if !self.sparse[i] {
+            return dot::<K>(row, v);
+        }
+        let mut t = 0.0;
+        for &(a, b) in &self.segs[self.ptr[i]..self.ptr[i + 1]] {
+            t += dot::<K>(&row[a..b], &v[a..b]);
+        }
+        t
+    }
+
+    /// y += α row `i`.
+    #[inline(always)]
+    fn axpy<K: Arith>(&self, i: usize, alpha: f64, y: &mut [f64]) {
+        let row = &self.data[i * self.cols..(i + 1) * self.cols];
+        if !self.sparse[i] {
+            return axpy::<K>(alpha, row, y);
+        }
+        for &(a, b) in &self.segs[self.ptr[i]..self.ptr[i + 1]] {
+            axpy::<K>(alpha, &row[a..b], &mut y[a..b]);
+        }
+    }
 }
 
 fn cpu_has_fma() -> bool {
@@ -893,29 +1149,32 @@ impl QpSolver for ActiveSetSolver {
         let start = Instant::now();
         validate_data(self.n, self.m, f, lb, ub, bl, bu)?;
         let consistent = self.load_bounds(lb, ub, bl, bu);
-        let (mut status, iterations) = self.run_dispatch(f.as_slice(), consistent);
-        if status == QpStatus::Optimal {
-            if self.active_residual() > 10.0 {
-                status = QpStatus::Inaccurate;
-            }
-            self.warm_valid = true;
-        } else {
-            self.warm_valid = false;
-        }
+        let (status, iterations) = self.run_dispatch(f.as_slice(), consistent);
+        let refined = matches!(status, QpStatus::Optimal | QpStatus::Inaccurate);
+        self.warm_valid = refined;
 
         let n = self.n;
-        let x = DVector::from_fn(n, |i, _| self.sigma[i] * self.c[i]);
         let mut y_bounds = DVector::zeros(n);
         let mut y_rows = DVector::zeros(self.m);
+        let (x, objective) = if refined {
+            (DVector::from_column_slice(&self.x_ref), self.obj_ref)
+        } else {
+            let x = DVector::from_fn(n, |i, _| self.sigma[i] * self.c[i]);
+            let obj = self.objective(x.as_slice(), f.as_slice());
+            (x, obj)
+        };
         for (i, &j) in self.ws.iter().enumerate() {
-            let y = self.lam[i] * self.inv_sigma[j];
+            let y = if refined {
+                self.y_ref[i]
+            } else {
+                self.lam[i] * self.inv_sigma[j]
+            };
             if j < n {
                 y_bounds[j] = y;
             } else {
                 y_rows[j - n] = y;
             }
         }
-        let objective = self.objective(x.as_slice(), f.as_slice());
         Ok(QpSolution {
             x,
             y_bounds,
