@@ -89,8 +89,9 @@ impl Default for QpMpcConfig {
             backend: QpBackend::ActiveSet,
             // ρ = 1e6 per window half-width: a 1 % violation costs as much as ~100 thruster-hours
             // at f_max under the paper's R, far above the multipliers of the state bounds with
-            // either length unit, while keeping the QP well scaled (ρ = 1e8 costs the
-            // active-set solver three digits of accuracy on these problems).
+            // either length unit, while keeping the QP well scaled (at ρ = 1e8 the active-set
+            // solver still converges, but the interior-point reference no longer agrees with
+            // it to 1e-6 f_max on the closed-loop QPs).
             slack_penalty: 1e6,
             slack_quadratic: 1e3,
             magnitude_cone: false,

@@ -11,6 +11,21 @@
 //! API (presolve is off so that it is allowed); the problem is rebuilt only when the set of
 //! finite bounds changes (a bound appears, disappears, or a row becomes an equality).
 //! Interior-point methods cannot warm-start usefully, so every solve is cold.
+//!
+//! # Polishing
+//!
+//! An interior-point point keeps every constraint strictly inside by a margin of about
+//! gap / multiplier: at a relative gap of 1e-12 on a QP whose objective is 1e6, a constraint
+//! active with a multiplier of 0.1 is missed by ~1e-6 of its units, which on the MPC QPs moves
+//! the inputs by 1e-5 f_max. Tightening the tolerance further makes Clarabel stall
+//! (`AlmostSolved`). So, as OSQP does, the solution is *polished*: the constraints whose dual
+//! exceeds their slack are taken as the active set, the equality-constrained QP on that set is
+//! solved directly (active bounds fix their variables; the remaining KKT system is solved by
+//! LU with two steps of iterative refinement), and the result replaces the interior-point
+//! point only if it is primal feasible (every constraint within 1e-9 (1 + |bound|)) and dual
+//! feasible (no multiplier of the wrong sign beyond 1e-9 (1 + max |y|)) — which, the QP being
+//! strictly convex, makes it the optimum. Otherwise the interior-point point is returned as is.
+//! Problems with cones are not polished.
 
 use std::time::{Duration, Instant};
 
@@ -39,6 +54,8 @@ pub struct ClarabelSettings {
     pub time_limit: Option<Duration>,
     /// Print Clarabel's iteration log. Default false.
     pub verbose: bool,
+    /// Polish the interior-point solution on its active set (module docs). Default true.
+    pub polish: bool,
 }
 
 impl ClarabelSettings {
@@ -66,6 +83,7 @@ impl Default for ClarabelSettings {
             max_iter: 200,
             time_limit: None,
             verbose: false,
+            polish: true,
         }
     }
 }
@@ -251,6 +269,173 @@ impl ClarabelSolver {
     }
 }
 
+/// Relative primal and dual tolerance of the polished solution.
+const POLISH_TOL: f64 = 1e-9;
+/// Corrections of the guessed active set before polishing gives up.
+const POLISH_ROUNDS: usize = 20;
+
+/// Active side per constraint (bounds 0..n, rows n..): `None`, `Some(false)` lower,
+/// `Some(true)` upper.
+type Sides = Vec<Option<bool>>;
+
+impl ClarabelSolver {
+    /// The solution of the QP with the constraints of `side` as equalities (module docs):
+    /// active bounds fix their variables and the KKT system of the rest is solved by LU with
+    /// iterative refinement. `None` if it is singular.
+    fn solve_on(
+        &self,
+        side: &Sides,
+        f: &DVector<f64>,
+        bounds: [&DVector<f64>; 4],
+    ) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>)> {
+        let n = self.n;
+        let m = self.a.nrows();
+        let bound = |c: usize, upper: bool| Self::bound(c, !upper, n, bounds);
+        let mut x = DVector::<f64>::zeros(n);
+        let mut free = Vec::with_capacity(n);
+        for i in 0..n {
+            match side[i] {
+                Some(up) => x[i] = bound(i, up),
+                None => free.push(i),
+            }
+        }
+        let act: Vec<usize> = (0..m).filter(|&r| side[n + r].is_some()).collect();
+        let (nf, nr) = (free.len(), act.len());
+        let dim = nf + nr;
+        // The fixed variables' contribution to the gradient and to the rows.
+        let hx_fixed = &self.h * &x;
+        let ax_fixed = &self.a * &x;
+        let mut kkt = DMatrix::<f64>::zeros(dim, dim);
+        let mut rhs = DVector::<f64>::zeros(dim);
+        for (p, &i) in free.iter().enumerate() {
+            for (q, &j) in free.iter().enumerate() {
+                kkt[(p, q)] = self.h[(i, j)];
+            }
+            rhs[p] = -f[i] - hx_fixed[i];
+        }
+        for (q, &r) in act.iter().enumerate() {
+            for (p, &i) in free.iter().enumerate() {
+                let v = self.a[(r, i)];
+                kkt[(nf + q, p)] = v;
+                kkt[(p, nf + q)] = v;
+            }
+            rhs[nf + q] = bound(n + r, side[n + r] == Some(true)) - ax_fixed[r];
+        }
+        let lu = kkt.clone().lu();
+        let mut sol = lu.solve(&rhs)?;
+        for _ in 0..2 {
+            let res = &rhs - &kkt * &sol;
+            sol += lu.solve(&res)?;
+        }
+        if sol.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        for (p, &i) in free.iter().enumerate() {
+            x[i] = sol[p];
+        }
+        let mut y_rows = DVector::<f64>::zeros(m);
+        for (q, &r) in act.iter().enumerate() {
+            y_rows[r] = sol[nf + q];
+        }
+        // Multipliers of the fixed variables from stationarity.
+        let grad = &self.h * &x + f + self.a.transpose() * &y_rows;
+        let mut y_bounds = DVector::<f64>::zeros(n);
+        for i in 0..n {
+            if side[i].is_some() {
+                y_bounds[i] = -grad[i];
+            }
+        }
+        Some((x, y_bounds, y_rows))
+    }
+
+    /// The polished solution (module docs), or `None` if no primal and dual feasible
+    /// solution of an equality-constrained subproblem was found.
+    ///
+    /// The first guess of the active set are the constraints whose dual exceeds their slack.
+    /// That comparison depends on the units of each row, so a constraint that is only weakly
+    /// inactive (or weakly active) may be misclassified; each round therefore drops the
+    /// constraints whose multiplier has the wrong sign and adds the violated ones, until the
+    /// solution is primal and dual feasible.
+    fn polish(
+        &self,
+        f: &DVector<f64>,
+        bounds: [&DVector<f64>; 4],
+        z: &[f64],
+        slack: &[f64],
+    ) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>)> {
+        let n = self.n;
+        let m = self.a.nrows();
+        let nc = n + m;
+        let eq = |c: usize| self.kinds[c] == Kind::Equality;
+        // The larger dual wins if both sides of a row look active.
+        let mut side: Sides = vec![None; nc];
+        let mut best = vec![0.0f64; nc];
+        for (r, src) in self.rows.iter().enumerate() {
+            let c = src.constraint;
+            if eq(c) || (z[r] > slack[r] && z[r] > best[c]) {
+                side[c] = Some(!src.lower);
+                best[c] = if eq(c) { f64::INFINITY } else { z[r] };
+            }
+        }
+        let [lb, ub, bl, bu] = bounds;
+        let limits = |c: usize| {
+            if c < n {
+                (lb[c], ub[c])
+            } else {
+                (bl[c - n], bu[c - n])
+            }
+        };
+        for _ in 0..POLISH_ROUNDS {
+            let (x, mut y_bounds, mut y_rows) = self.solve_on(&side, f, bounds)?;
+            let ax = &self.a * &x;
+            let ymax = y_bounds.amax().max(y_rows.amax());
+            let dual_tol = POLISH_TOL * (1.0 + ymax);
+            let mut changed = false;
+            for c in 0..nc {
+                let (lo, hi) = limits(c);
+                let v = if c < n { x[c] } else { ax[c - n] };
+                match side[c] {
+                    None => {
+                        if !no_lower(lo) && v < lo - POLISH_TOL * (1.0 + lo.abs()) {
+                            side[c] = Some(false);
+                            changed = true;
+                        } else if !no_upper(hi) && v > hi + POLISH_TOL * (1.0 + hi.abs()) {
+                            side[c] = Some(true);
+                            changed = true;
+                        }
+                    }
+                    Some(up) if !eq(c) => {
+                        let y = if c < n { y_bounds[c] } else { y_rows[c - n] };
+                        if (if up { -y } else { y }) > dual_tol {
+                            side[c] = None;
+                            changed = true;
+                        }
+                    }
+                    Some(_) => {}
+                }
+            }
+            if changed {
+                continue;
+            }
+            // Tiny wrong-signed multipliers are zero.
+            for c in 0..nc {
+                if let Some(up) = side[c] {
+                    let y = if c < n {
+                        &mut y_bounds[c]
+                    } else {
+                        &mut y_rows[c - n]
+                    };
+                    if !eq(c) && (if up { *y < 0.0 } else { *y > 0.0 }) {
+                        *y = 0.0;
+                    }
+                }
+            }
+            return Some((x, y_bounds, y_rows));
+        }
+        None
+    }
+}
+
 impl QpSolver for ClarabelSolver {
     type Settings = ClarabelSettings;
 
@@ -354,6 +539,19 @@ impl QpSolver for ClarabelSolver {
                 y_rows[c - n] += src.sign * z;
             }
         }
+        let (z, slack, iterations) = (sol.z.clone(), sol.s.clone(), sol.iterations as usize);
+        let (mut x, mut status) = (x, status);
+        if self.settings.polish
+            && self.socs.is_empty()
+            && matches!(status, QpStatus::Optimal | QpStatus::Inaccurate)
+        {
+            if let Some((px, pyb, pyr)) = self.polish(f, bounds, &z, &slack) {
+                x = px;
+                y_bounds = pyb;
+                y_rows = pyr;
+                status = QpStatus::Optimal;
+            }
+        }
         let objective = 0.5 * x.dot(&(&self.h * &x)) + f.dot(&x);
         Ok(QpSolution {
             x,
@@ -361,7 +559,7 @@ impl QpSolver for ClarabelSolver {
             y_rows,
             objective,
             status,
-            iterations: sol.iterations as usize,
+            iterations,
             solve_time: start.elapsed(),
         })
     }
