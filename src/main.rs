@@ -33,6 +33,9 @@ enum Command {
     },
     /// Propagate the truth with thrusters off and the attitude loop on; write a CSV.
     Propagate(PropagateArgs),
+    /// One closed-loop run (truth + controller + quantizer); writes config.toml,
+    /// timeseries.csv, firings.csv and summary.json into DIR.
+    Run(RunArgs),
     /// The linear model (eq. 7) and the controller matrices.
     Model {
         #[command(subcommand)]
@@ -64,6 +67,27 @@ enum ModelAction {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    #[command(flatten)]
+    source: ConfigSource,
+    /// Controller: qp-mpc or lqr (overrides controller.kind).
+    #[arg(long)]
+    controller: Option<String>,
+    /// Quantizer: continuous, pwm, sigma-delta or milp-exact (overrides quantizer.kind).
+    #[arg(long)]
+    quantizer: Option<String>,
+    /// Simulated days (the paper: 425).
+    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
+    days: f64,
+    /// Days scored at the end of the run (the paper: 365).
+    #[arg(long, default_value_t = 365.0, allow_negative_numbers = true)]
+    scored_days: f64,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -157,6 +181,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::QpSample(args) => qp_sample(args),
+        Command::Run(args) => run_one(args),
         Command::Ephemeris { epoch } => {
             let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
             let (sun, moon) = sun_moon_j2000(&e);
@@ -196,6 +221,51 @@ fn propagate(args: PropagateArgs) -> Result<()> {
         Ok(())
     })?;
     pb.finish_and_clear();
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+fn run_one(args: RunArgs) -> Result<()> {
+    let mut cfg = args.source.load()?;
+    if let Some(c) = &args.controller {
+        cfg.controller.kind = geokeep_experiments::config::ControllerKind::parse(c)?;
+    }
+    if let Some(q) = &args.quantizer {
+        cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
+    }
+    cfg.validate()?;
+    require_positive_arg("--days", args.days)?;
+    require_positive_arg("--scored-days", args.scored_days)?;
+    if args.scored_days > args.days {
+        bail!(
+            "--scored-days = {}: must not exceed --days = {}",
+            args.scored_days,
+            args.days
+        );
+    }
+    let protocol = geokeep_experiments::simulate::Protocol {
+        days: args.days,
+        scored_days: args.scored_days,
+    };
+    let pb = progress_bar(1000, "run");
+    let (summary, out) =
+        geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;
+    pb.finish_and_clear();
+    geokeep_experiments::run::write_outputs(&args.out, &cfg, &summary, &out)?;
+    let m = &summary.metrics;
+    eprintln!(
+        "{} + {}: Δv {:.2} m/s over {} days ({:.2} m/s/yr); outside the station window {:.2} %, \
+         attitude window {:.2} %; max wheel speed {:.2} rad/s; {:.1} s",
+        summary.controller,
+        summary.quantizer,
+        m.delta_v_m_s.total,
+        summary.days_scored,
+        m.delta_v_m_s.total_per_year,
+        100.0 * m.station_keeping.time_outside_fraction,
+        100.0 * m.attitude.time_outside_fraction,
+        m.wheels.max_abs_speed_rad_s,
+        summary.wall_time_s
+    );
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

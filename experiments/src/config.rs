@@ -12,6 +12,7 @@ use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
+use geokeep_quantizers::QuantizerConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use thiserror::Error;
@@ -186,6 +187,8 @@ pub struct Config {
     pub windows: WindowConfig,
     /// The outer-loop controller.
     pub controller: ControllerConfig,
+    /// The thrust quantizer.
+    pub quantizer: QuantizerConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -298,6 +301,7 @@ impl Config {
         self.initial.validate("initial")?;
         self.windows.validate("windows")?;
         self.controller.validate("controller")?;
+        self.quantizer.validate("quantizer")?;
         Ok(())
     }
 }

@@ -5,6 +5,9 @@
 
 pub mod config;
 pub mod export;
+pub mod metrics;
 pub mod propagate;
 pub mod qp_sample;
+pub mod run;
 pub mod scenario;
+pub mod simulate;

@@ -1,0 +1,472 @@
+//! Metrics of a closed-loop run (DESIGN §8), measured on the truth at every integration step of
+//! the scored window, and the per-period record behind the hourly time series.
+
+use crate::scenario::Scenario;
+use geokeep_controllers::controller::{Command, SolveStatus};
+use geokeep_model::linear::StateVector;
+use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
+use geokeep_model::truth::{NominalOrbit, TruthState};
+use geokeep_quantizers::Quantized;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::time::Duration;
+
+/// One control period: the state at its start, the command and what the quantizer made of it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeriodRecord {
+    /// Start of the period (s).
+    pub t_s: f64,
+    /// Latitude (deg) at the start.
+    pub lat_deg: f64,
+    /// Station-relative longitude (deg) at the start.
+    pub lon_deg: f64,
+    /// Position error in the nominal Hill frame (m).
+    pub dr_h_m: [f64; 3],
+    /// Attitude error about p1, p2, p3 (deg).
+    pub att_err_deg: [f64; 3],
+    /// Wheel speeds (rad/s).
+    pub wheel_rad_s: [f64; 3],
+    /// Commanded u (N).
+    pub u: [f64; 8],
+    /// Commanded magnitude per thruster ‖u_i‖ (N).
+    pub thrust_cmd_n: [f64; N_THRUSTERS],
+    /// Commanded gimbal angle per thruster (deg); the nominal angle when idle.
+    pub gamma_cmd_deg: [f64; N_THRUSTERS],
+    /// On-time per thruster in the period (s).
+    pub on_time_s: [f64; N_THRUSTERS],
+    /// Controller status.
+    pub status: SolveStatus,
+}
+
+impl PeriodRecord {
+    /// Builds the record of the period starting at `t` in truth state `x`.
+    pub fn new(
+        sc: &Scenario,
+        t: f64,
+        x: &TruthState,
+        x_lin: &StateVector,
+        cmd: &Command,
+        q: &Quantized,
+    ) -> Self {
+        let o = sc.truth.observables(t, x);
+        let w = x.wheels();
+        let mut thrust = [0.0; N_THRUSTERS];
+        let mut gamma = [0.0; N_THRUSTERS];
+        for i in 0..N_THRUSTERS {
+            let (m, g) = geokeep_quantizers::magnitude_and_angle(&cmd.u, i);
+            thrust[i] = m;
+            gamma[i] = if m > 0.0 {
+                g.to_degrees()
+            } else {
+                sc.truth.geometry.gamma_nominal[i].to_degrees()
+            };
+        }
+        Self {
+            t_s: t,
+            lat_deg: o.lat.to_degrees(),
+            lon_deg: o.lon.to_degrees(),
+            dr_h_m: [x_lin[0], x_lin[1], x_lin[2]],
+            att_err_deg: [
+                o.att_err.x.to_degrees(),
+                o.att_err.y.to_degrees(),
+                o.att_err.z.to_degrees(),
+            ],
+            wheel_rad_s: [w.x, w.y, w.z],
+            u: cmd.u.as_slice().try_into().expect("8 inputs"),
+            thrust_cmd_n: thrust,
+            gamma_cmd_deg: gamma,
+            on_time_s: q.schedule.on_time(),
+            status: cmd.status,
+        }
+    }
+}
+
+/// Scored metrics (see [`Summary`] for their serialised form).
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    t_score: f64,
+    t_end: f64,
+    lon_w: f64,
+    lat_w: f64,
+    att_w: [f64; 3],
+    mass: f64,
+    nominal: NominalOrbit,
+    geometry: Geometry,
+    last_t: f64,
+    scored_time: f64,
+    max_lat: f64,
+    max_lon: f64,
+    sumsq_lat: f64,
+    sumsq_lon: f64,
+    outside_sk: f64,
+    max_att: [f64; 3],
+    sumsq_att: [f64; 3],
+    outside_att: f64,
+    max_wheel: f64,
+    final_wheel: f64,
+    wheel_hourly: Vec<(f64, f64)>,
+    dv_thruster: [f64; N_THRUSTERS],
+    dv_hill: [f64; 3],
+    on_time: [f64; N_THRUSTERS],
+    pulses: [u64; N_THRUSTERS],
+    solve_us: Vec<f64>,
+    iterations: Vec<usize>,
+    failures: u64,
+    fallbacks: u64,
+    inaccurate: u64,
+    q_overflow: u64,
+    q_magnitude_limited: u64,
+    q_below_min: u64,
+    q_fallbacks: u64,
+    q_time_us: Vec<f64>,
+    periods: u64,
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    let i = ((p / 100.0) * (v.len() - 1) as f64).round() as usize;
+    v[i.min(v.len() - 1)]
+}
+
+impl Metrics {
+    /// Metrics scored over `[t_score, t_end]`.
+    pub fn new(sc: &Scenario, t_score: f64, t_end: f64) -> Self {
+        let w = &sc.config.windows;
+        Self {
+            t_score,
+            t_end,
+            lon_w: w.longitude_deg.to_radians(),
+            lat_w: w.latitude_deg.to_radians(),
+            att_w: w.attitude_deg.map(f64::to_radians),
+            mass: sc.truth.mass,
+            nominal: sc.truth.nominal,
+            geometry: sc.truth.geometry.clone(),
+            last_t: 0.0,
+            scored_time: 0.0,
+            max_lat: 0.0,
+            max_lon: 0.0,
+            sumsq_lat: 0.0,
+            sumsq_lon: 0.0,
+            outside_sk: 0.0,
+            max_att: [0.0; 3],
+            sumsq_att: [0.0; 3],
+            outside_att: 0.0,
+            max_wheel: 0.0,
+            final_wheel: 0.0,
+            wheel_hourly: Vec::new(),
+            dv_thruster: [0.0; N_THRUSTERS],
+            dv_hill: [0.0; 3],
+            on_time: [0.0; N_THRUSTERS],
+            pulses: [0; N_THRUSTERS],
+            solve_us: Vec::new(),
+            iterations: Vec::new(),
+            failures: 0,
+            fallbacks: 0,
+            inaccurate: 0,
+            q_overflow: 0,
+            q_magnitude_limited: 0,
+            q_below_min: 0,
+            q_fallbacks: 0,
+            q_time_us: Vec::new(),
+            periods: 0,
+        }
+    }
+
+    /// Called after every integration step with the truth at time `t`. Each step's state is
+    /// weighted by the step length for the RMS and time-outside figures.
+    #[inline]
+    pub fn observe_step(&mut self, t: f64, x: &TruthState) {
+        let h = t - self.last_t;
+        self.last_t = t;
+        if t <= self.t_score || h <= 0.0 {
+            return;
+        }
+        let r = x.r();
+        let rn = r.norm();
+        let lat = (r.z / rn).asin();
+        let (s, c) = self.nominal.angle(t).sin_cos();
+        // Longitude relative to the station: the angle of r from the nominal direction.
+        let lon = (c * r.y - s * r.x).atan2(c * r.x + s * r.y);
+        let c_pd = x.c_pg() * self.nominal.c_dg(t).transpose();
+        let att = geokeep_model::rotation::small_angles_321(&c_pd);
+        self.scored_time += h;
+        self.max_lat = self.max_lat.max(lat.abs());
+        self.max_lon = self.max_lon.max(lon.abs());
+        self.sumsq_lat += h * lat * lat;
+        self.sumsq_lon += h * lon * lon;
+        if lat.abs() > self.lat_w || lon.abs() > self.lon_w {
+            self.outside_sk += h;
+        }
+        let mut out = false;
+        for i in 0..3 {
+            let a = att[i].abs();
+            self.max_att[i] = self.max_att[i].max(a);
+            self.sumsq_att[i] += h * att[i] * att[i];
+            out |= a > self.att_w[i];
+        }
+        if out {
+            self.outside_att += h;
+        }
+        self.max_wheel = self.max_wheel.max(x.wheels().amax());
+    }
+
+    /// Called once per scored period with the controller's and quantizer's outcome.
+    pub fn record_period(
+        &mut self,
+        rec: &PeriodRecord,
+        status: SolveStatus,
+        solve_time: Duration,
+        iterations: usize,
+        q: &Quantized,
+    ) {
+        self.periods += 1;
+        self.solve_us.push(solve_time.as_secs_f64() * 1e6);
+        self.iterations.push(iterations);
+        match status {
+            SolveStatus::Optimal => {}
+            SolveStatus::Inaccurate => self.inaccurate += 1,
+            SolveStatus::Fallback => self.fallbacks += 1,
+            SolveStatus::Infeasible | SolveStatus::TimeLimit => self.failures += 1,
+        }
+        let st = &q.stats;
+        self.q_overflow += u64::from(st.overflowed);
+        self.q_magnitude_limited += u64::from(st.magnitude_limited);
+        self.q_below_min += u64::from(st.below_min_on_time);
+        self.q_fallbacks += u64::from(st.fallback);
+        self.q_time_us.push(st.solve_time.as_secs_f64() * 1e6);
+        self.wheel_hourly
+            .push((rec.t_s, Vector3::from(rec.wheel_rad_s).norm()));
+        self.accumulate_firings(q);
+    }
+
+    /// Δv per thruster and of the net thrust per Hill axis over the period's firings.
+    fn accumulate_firings(&mut self, q: &Quantized) {
+        let fir = &q.schedule.firings;
+        for f in fir {
+            let d = f.t_off - f.t_on;
+            self.dv_thruster[f.thruster] += f.thrust * d / self.mass;
+            self.on_time[f.thruster] += d;
+            self.pulses[f.thruster] += 1;
+        }
+        // Net force per constant segment, resolved in the Hill frame at the nominal attitude.
+        let mut breaks: Vec<f64> = fir.iter().flat_map(|f| [f.t_on, f.t_off]).collect();
+        breaks.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+        breaks.dedup();
+        let c_hd = NominalOrbit::c_dh().transpose();
+        for w in breaks.windows(2) {
+            let mid = 0.5 * (w[0] + w[1]);
+            let mut force = Vector3::zeros();
+            for f in fir.iter().filter(|f| f.t_on <= mid && mid < f.t_off) {
+                force += self.geometry.force(f.thruster, f.thrust, f.gamma);
+            }
+            let fh = c_hd * force;
+            for j in 0..3 {
+                self.dv_hill[j] += fh[j].abs() * (w[1] - w[0]) / self.mass;
+            }
+        }
+    }
+
+    /// Closes the run with the final state.
+    pub fn finish(&mut self, x: &TruthState, t_end: f64) {
+        self.final_wheel = x.wheels().amax();
+        self.t_end = t_end;
+    }
+
+    /// The serialisable summary.
+    pub fn summary(&self) -> MetricsSummary {
+        let rms = |s: f64| (s / self.scored_time.max(1e-9)).sqrt().to_degrees();
+        let years = (self.t_end - self.t_score) / geokeep_model::constants::JULIAN_YEAR_S;
+        let per_year = |v: f64| if years > 0.0 { v / years } else { 0.0 };
+        let mut solve = self.solve_us.clone();
+        let mut qt = self.q_time_us.clone();
+        let mut it: Vec<f64> = self.iterations.iter().map(|&i| i as f64).collect();
+        let total: f64 = self.dv_thruster.iter().sum();
+        MetricsSummary {
+            delta_v_m_s: DeltaV {
+                total,
+                per_thruster: self.dv_thruster,
+                hill_net: self.dv_hill,
+                total_per_year: per_year(total),
+            },
+            station_keeping: StationKeeping {
+                max_abs_lat_deg: self.max_lat.to_degrees(),
+                max_abs_lon_deg: self.max_lon.to_degrees(),
+                rms_lat_deg: rms(self.sumsq_lat),
+                rms_lon_deg: rms(self.sumsq_lon),
+                time_outside_fraction: self.outside_sk / self.scored_time.max(1e-9),
+            },
+            attitude: Attitude {
+                max_abs_err_deg: self.max_att.map(f64::to_degrees),
+                rms_err_deg: self.sumsq_att.map(rms),
+                time_outside_fraction: self.outside_att / self.scored_time.max(1e-9),
+            },
+            wheels: Wheels {
+                max_abs_speed_rad_s: self.max_wheel,
+                final_abs_speed_rad_s: self.final_wheel,
+                trend_rad_s_per_day: trend_per_day(&self.wheel_hourly),
+            },
+            firings: Firings {
+                pulses_per_thruster: self.pulses,
+                on_time_s_per_thruster: self.on_time,
+            },
+            solver: Solver {
+                solves: self.solve_us.len() as u64,
+                median_solve_us: percentile(&mut solve, 50.0),
+                p99_solve_us: percentile(&mut solve, 99.0),
+                max_solve_us: solve.last().copied().unwrap_or(0.0),
+                median_iterations: percentile(&mut it, 50.0),
+                failures: self.failures,
+                fallbacks: self.fallbacks,
+                inaccurate: self.inaccurate,
+            },
+            quantizer_stats: QuantizerSummary {
+                periods: self.periods,
+                overflowed_periods: self.q_overflow,
+                magnitude_limited: self.q_magnitude_limited,
+                below_min_on_time: self.q_below_min,
+                fallbacks: self.q_fallbacks,
+                median_time_us: percentile(&mut qt, 50.0),
+            },
+        }
+    }
+}
+
+/// Least-squares slope of `(t, v)` in units of v per day (0 with fewer than two points).
+fn trend_per_day(pts: &[(f64, f64)]) -> f64 {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return 0.0;
+    }
+    let (st, sv) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mt, mv) = (st / n, sv / n);
+    let (mut num, mut den) = (0.0, 0.0);
+    for (t, v) in pts {
+        num += (t - mt) * (v - mv);
+        den += (t - mt) * (t - mt);
+    }
+    if den > 0.0 {
+        num / den * geokeep_model::constants::DAY_S
+    } else {
+        0.0
+    }
+}
+
+/// Δv figures (m/s) over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct DeltaV {
+    /// Σ over thrusters of ∫ f/m dt.
+    pub total: f64,
+    /// Per thruster.
+    pub per_thruster: [f64; N_THRUSTERS],
+    /// ∫ |f_net,h,j| / m dt per Hill axis (radial, along-track, cross-track), the net thrust
+    /// resolved at the nominal attitude.
+    pub hill_net: [f64; 3],
+    /// `total` scaled to one Julian year.
+    pub total_per_year: f64,
+}
+
+/// Station-keeping figures over the scored window, on the truth at every integration step.
+#[derive(Debug, Clone, Serialize)]
+pub struct StationKeeping {
+    /// max |latitude| (deg).
+    pub max_abs_lat_deg: f64,
+    /// max |station-relative longitude| (deg).
+    pub max_abs_lon_deg: f64,
+    /// RMS latitude (deg).
+    pub rms_lat_deg: f64,
+    /// RMS longitude (deg).
+    pub rms_lon_deg: f64,
+    /// Fraction of time with latitude or longitude outside its window.
+    pub time_outside_fraction: f64,
+}
+
+/// Attitude figures over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Attitude {
+    /// max |δθ_i| (deg).
+    pub max_abs_err_deg: [f64; 3],
+    /// RMS δθ_i (deg).
+    pub rms_err_deg: [f64; 3],
+    /// Fraction of time with any axis outside its window.
+    pub time_outside_fraction: f64,
+}
+
+/// Wheel figures over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Wheels {
+    /// max over axes and time of |γ̇_i| (rad/s).
+    pub max_abs_speed_rad_s: f64,
+    /// max over axes of |γ̇_i| at the end (rad/s).
+    pub final_abs_speed_rad_s: f64,
+    /// Least-squares slope of ‖γ̇‖ (rad/s per day); ≈ 0 when momentum is managed.
+    pub trend_rad_s_per_day: f64,
+}
+
+/// Firing counts over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Firings {
+    /// On-intervals per thruster.
+    pub pulses_per_thruster: [u64; N_THRUSTERS],
+    /// Total on-time per thruster (s).
+    pub on_time_s_per_thruster: [f64; N_THRUSTERS],
+}
+
+/// Controller statistics over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Solver {
+    /// Steps.
+    pub solves: u64,
+    /// Median wall time per step (µs).
+    pub median_solve_us: f64,
+    /// 99th percentile (µs).
+    pub p99_solve_us: f64,
+    /// Maximum (µs).
+    pub max_solve_us: f64,
+    /// Median iterations.
+    pub median_iterations: f64,
+    /// Infeasible or time-limited steps.
+    pub failures: u64,
+    /// Steps that fell back to the previous plan.
+    pub fallbacks: u64,
+    /// Steps solved to reduced accuracy.
+    pub inaccurate: u64,
+}
+
+/// Quantizer statistics over the scored window.
+#[derive(Debug, Clone, Serialize)]
+pub struct QuantizerSummary {
+    /// Periods.
+    pub periods: u64,
+    /// Periods whose on-times overflowed and were scaled or clipped.
+    pub overflowed_periods: u64,
+    /// Thruster commands limited to f_max.
+    pub magnitude_limited: u64,
+    /// On-times dropped or rounded for the minimum on-time.
+    pub below_min_on_time: u64,
+    /// Optimising quantizer fallbacks.
+    pub fallbacks: u64,
+    /// Median time per period (µs).
+    pub median_time_us: f64,
+}
+
+/// All scored metrics.
+#[derive(Debug, Clone, Serialize)]
+pub struct MetricsSummary {
+    /// Δv.
+    pub delta_v_m_s: DeltaV,
+    /// Station keeping.
+    pub station_keeping: StationKeeping,
+    /// Attitude.
+    pub attitude: Attitude,
+    /// Wheels.
+    pub wheels: Wheels,
+    /// Firings.
+    pub firings: Firings,
+    /// Controller.
+    pub solver: Solver,
+    /// Quantizer statistics (`quantizer` itself is the quantizer's name in the summary).
+    pub quantizer_stats: QuantizerSummary,
+}

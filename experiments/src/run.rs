@@ -1,0 +1,222 @@
+//! `geokeep run`: one closed-loop run and its outputs (DESIGN §8).
+//!
+//! A run directory holds `config.toml` (the resolved configuration, its hash in the first line),
+//! `timeseries.csv` (one row per control period), `firings.csv` (every on-interval) and
+//! `summary.json`. Every file is written to a temporary name and renamed into place, and
+//! `summary.json` last: a run is done exactly when its summary exists.
+
+use crate::config::{Config, ControllerKind};
+use crate::metrics::MetricsSummary;
+use crate::scenario::Scenario;
+use crate::simulate::{simulate, Protocol, RunOutput, SimulationError};
+use geokeep_controllers::controller::{Controller, ControllerError};
+use geokeep_controllers::lqr::LqrController;
+use geokeep_controllers::qp_mpc::QpMpc;
+use geokeep_model::constants::DAY_S;
+use geokeep_model::linear::LinearModel;
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a run failed.
+#[derive(Debug, Error)]
+pub enum RunError {
+    /// Bad configuration.
+    #[error(transparent)]
+    Config(#[from] geokeep_model::error::ConfigError),
+    /// The controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// The quantizer could not be built.
+    #[error(transparent)]
+    Quantizer(#[from] geokeep_quantizers::QuantizerError),
+    /// The simulation stopped.
+    #[error(transparent)]
+    Simulation(#[from] SimulationError),
+    /// Writing the outputs failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// The summary written to `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Controller name.
+    pub controller: String,
+    /// Quantizer name.
+    pub quantizer: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Epoch (UTC).
+    pub epoch_utc: String,
+    /// SHA-256 of the resolved configuration TOML.
+    pub config_hash: String,
+    /// Simulated days.
+    pub days_simulated: f64,
+    /// Scored days (at the end).
+    pub days_scored: f64,
+    /// The scored metrics.
+    #[serde(flatten)]
+    pub metrics: MetricsSummary,
+    /// Wall time of the run (s).
+    pub wall_time_s: f64,
+}
+
+/// SHA-256 (hex) of a configuration's resolved TOML.
+pub fn config_hash(cfg: &Config) -> String {
+    let digest = Sha256::digest(cfg.to_toml().as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Builds the configured controller on `linear`.
+pub fn build_controller(
+    cfg: &Config,
+    linear: &Arc<LinearModel>,
+) -> Result<Box<dyn Controller + Send>, RunError> {
+    let c = &cfg.controller;
+    Ok(match c.kind {
+        ControllerKind::QpMpc => Box::new(QpMpc::new(
+            linear.clone(),
+            &c.weights,
+            cfg.state_bounds(),
+            &c.qp_mpc,
+        )?),
+        ControllerKind::Lqr => Box::new(LqrController::new(linear.clone(), &c.weights)?),
+    })
+}
+
+/// Runs `cfg` for `protocol` and returns the summary and the raw output.
+pub fn run(
+    cfg: &Config,
+    protocol: Protocol,
+    progress: impl FnMut(f64),
+) -> Result<(Summary, RunOutput), RunError> {
+    cfg.validate()?;
+    let start = Instant::now();
+    let horizon = cfg.controller.qp_mpc.horizon as f64;
+    let span = protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s;
+    let sc = Scenario::new(cfg, span);
+    let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s)?);
+    let mut controller = build_controller(cfg, &linear)?;
+    let mut quantizer = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry)?;
+    let out = simulate(
+        &sc,
+        &linear,
+        controller.as_mut(),
+        quantizer.as_mut(),
+        protocol,
+        progress,
+    )?;
+    let summary = Summary {
+        controller: cfg.controller.kind.as_str().into(),
+        quantizer: cfg.quantizer.kind.as_str().into(),
+        scenario: cfg.scenario.name.clone(),
+        epoch_utc: cfg.scenario.epoch_utc.clone(),
+        config_hash: config_hash(cfg),
+        days_simulated: protocol.days,
+        days_scored: protocol.scored_days.min(protocol.days),
+        metrics: out.metrics.summary(),
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok((summary, out))
+}
+
+/// Writes `body` to `path` through a temporary file in the same directory and a rename.
+pub fn write_atomic(
+    path: &Path,
+    body: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), RunError> {
+    let io = |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        body(&mut w)?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// Writes a run's outputs into `dir` (created if needed); `summary.json` last.
+pub fn write_outputs(
+    dir: &Path,
+    cfg: &Config,
+    summary: &Summary,
+    out: &RunOutput,
+) -> Result<(), RunError> {
+    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    write_atomic(&dir.join("config.toml"), |w| {
+        writeln!(w, "# config_hash = \"{}\"", summary.config_hash)?;
+        w.write_all(cfg.to_toml().as_bytes())
+    })?;
+    write_atomic(&dir.join("timeseries.csv"), |w| {
+        writeln!(
+            w,
+            "t_s,lat_deg,lon_deg,dr_h1_m,dr_h2_m,dr_h3_m,att_err_1_deg,att_err_2_deg,att_err_3_deg,\
+             wheel_1_rad_s,wheel_2_rad_s,wheel_3_rad_s,u1_sin_N,u1_cos_N,u2_sin_N,u2_cos_N,\
+             u3_sin_N,u3_cos_N,u4_sin_N,u4_cos_N,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,\
+             gamma_1_deg,gamma_2_deg,gamma_3_deg,gamma_4_deg,on_time_1_s,on_time_2_s,\
+             on_time_3_s,on_time_4_s,status"
+        )?;
+        for r in &out.periods {
+            let mut line = format!("{},{:.9e},{:.9e}", r.t_s, r.lat_deg, r.lon_deg);
+            for v in r
+                .dr_h_m
+                .iter()
+                .chain(&r.att_err_deg)
+                .chain(&r.wheel_rad_s)
+                .chain(&r.u)
+                .chain(&r.thrust_cmd_n)
+                .chain(&r.gamma_cmd_deg)
+                .chain(&r.on_time_s)
+            {
+                line.push_str(&format!(",{v:.9e}"));
+            }
+            writeln!(w, "{line},{}", r.status.as_str())?;
+        }
+        Ok(())
+    })?;
+    write_atomic(&dir.join("firings.csv"), |w| {
+        writeln!(w, "thruster,t_on_s,t_off_s,gamma_deg,thrust_N")?;
+        for f in &out.firings {
+            writeln!(
+                w,
+                "{},{},{},{:.9e},{}",
+                f.thruster + 1,
+                f.t_on,
+                f.t_off,
+                f.gamma.to_degrees(),
+                f.thrust
+            )?;
+        }
+        Ok(())
+    })?;
+    write_atomic(&dir.join("summary.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, summary)?;
+        writeln!(w)
+    })
+}

@@ -1,0 +1,139 @@
+//! The closed-loop simulator (DESIGN §1): once per control period Δt, measure the truth into
+//! the linear state, forecast the disturbance over the horizon, ask the controller for u, ask
+//! the quantizer for a firing schedule, and integrate the nonlinear truth over the period
+//! honouring every switch time and each firing's gimbal angle. The inner attitude loop and its
+//! observer run inside the truth.
+//!
+//! Metrics are measured on the truth at every integration step of the scored window
+//! ([`Metrics`]); an hourly time series and the firing log are kept for the outputs.
+
+use crate::metrics::{Metrics, PeriodRecord};
+use crate::scenario::Scenario;
+use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, StepContext};
+use geokeep_model::constants::DAY_S;
+use geokeep_model::linear::{LinearModel, StateVector};
+use geokeep_model::truth::{Firing, TruthState};
+use geokeep_quantizers::{Quantizer, QuantizerError};
+use std::collections::VecDeque;
+use std::sync::Arc;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a simulation stopped early (bugs and bad input; solver outcomes are data).
+#[derive(Debug, Error)]
+pub enum SimulationError {
+    /// The controller failed.
+    #[error("controller: {0}")]
+    Controller(#[from] ControllerError),
+    /// The quantizer failed.
+    #[error("quantizer: {0}")]
+    Quantizer(#[from] QuantizerError),
+    /// The truth left the domain where the run means anything.
+    #[error("the truth state became non-finite at t = {0} s")]
+    NonFinite(f64),
+}
+
+/// Length of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Protocol {
+    /// Simulated days.
+    pub days: f64,
+    /// Days at the end over which metrics are scored.
+    pub scored_days: f64,
+}
+
+impl Protocol {
+    /// The paper's protocol: 425 days, the last 365 scored.
+    pub fn paper() -> Self {
+        Self {
+            days: 425.0,
+            scored_days: 365.0,
+        }
+    }
+}
+
+/// Everything a run produces.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// Scored metrics.
+    pub metrics: Metrics,
+    /// One record per control period (the hourly time series).
+    pub periods: Vec<PeriodRecord>,
+    /// Every firing of the run.
+    pub firings: Vec<Firing>,
+    /// Final truth state.
+    pub final_state: TruthState,
+}
+
+/// Runs `controller` and `quantizer` in closed loop with the truth of `scenario`.
+/// `progress(fraction)` is called once per period.
+pub fn simulate(
+    scenario: &Scenario,
+    linear: &Arc<LinearModel>,
+    controller: &mut dyn Controller,
+    quantizer: &mut dyn Quantizer,
+    protocol: Protocol,
+    mut progress: impl FnMut(f64),
+) -> Result<RunOutput, SimulationError> {
+    let truth = &scenario.truth;
+    let dt = linear.dt;
+    let periods = (protocol.days * DAY_S / dt).round() as usize;
+    let t_end = periods as f64 * dt;
+    let t_score = (t_end - protocol.scored_days * DAY_S).max(0.0);
+    let horizon = controller.horizon().max(1);
+    let mut metrics = Metrics::new(scenario, t_score, t_end);
+    let mut x = scenario.initial_state();
+    // The forecast slides: each period drops its first interval and adds one at the end.
+    let mut forecast: VecDeque<StateVector> = (0..horizon)
+        .map(|k| linear.forcing(truth, k as f64 * dt))
+        .collect();
+    let mut forcing_buf: Vec<StateVector> = Vec::with_capacity(horizon);
+    let mut records = Vec::with_capacity(periods);
+    let mut all_firings = Vec::new();
+    for k in 0..periods {
+        let t = k as f64 * dt;
+        let x_lin = linear.linear_state(truth, t, &x);
+        forcing_buf.clear();
+        forcing_buf.extend(forecast.iter().copied());
+        let ctx = StepContext {
+            t,
+            x: &x_lin,
+            forcing: &forcing_buf,
+        };
+        if k == 0 {
+            controller.init(&ctx)?;
+        }
+        let start = Instant::now();
+        let cmd = controller.step(&ctx)?;
+        let solve_time = start.elapsed();
+        let q = quantizer.schedule(&cmd.u, t, dt)?;
+        let scored = t >= t_score;
+        let rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, &q);
+        truth.propagate(&mut x, t, t + dt, &q.schedule.firings, |ts, s| {
+            metrics.observe_step(ts, s);
+        });
+        if !x.0.iter().all(|v| v.is_finite()) {
+            return Err(SimulationError::NonFinite(t + dt));
+        }
+        if scored {
+            metrics.record_period(&rec, cmd.status, solve_time, cmd.stats.iterations, &q);
+        }
+        records.push(rec);
+        all_firings.extend(q.schedule.firings.iter().copied());
+        forecast.pop_front();
+        forecast.push_back(linear.forcing(truth, (k + horizon) as f64 * dt));
+        progress((k + 1) as f64 / periods as f64);
+    }
+    metrics.finish(&x, t_end);
+    Ok(RunOutput {
+        metrics,
+        periods: records,
+        firings: all_firings,
+        final_state: x,
+    })
+}
+
+/// Whether a status counts as a solver failure in the statistics.
+pub fn is_failure(s: SolveStatus) -> bool {
+    matches!(s, SolveStatus::Infeasible | SolveStatus::TimeLimit)
+}

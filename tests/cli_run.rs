@@ -1,0 +1,129 @@
+//! `geokeep run` end to end on short spans: outputs, keys, determinism, bad input.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_geokeep"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The summary without the fields that measure wall-clock time.
+fn deterministic_part(path: &std::path::Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_time_s");
+    for k in ["median_solve_us", "p99_solve_us", "max_solve_us"] {
+        o.get_mut("solver")
+            .unwrap()
+            .as_object_mut()
+            .unwrap()
+            .remove(k);
+    }
+    o.get_mut("quantizer_stats")
+        .unwrap()
+        .as_object_mut()
+        .unwrap()
+        .remove("median_time_us");
+    v
+}
+
+#[test]
+fn short_runs_write_every_output_and_are_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    for q in ["continuous", "pwm", "sigma-delta"] {
+        let out = dir.path().join(q);
+        let o = run(&[
+            "run",
+            "--quantizer",
+            q,
+            "--days",
+            "1.5",
+            "--scored-days",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{q}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        for f in [
+            "config.toml",
+            "summary.json",
+            "timeseries.csv",
+            "firings.csv",
+        ] {
+            assert!(out.join(f).exists(), "{q}: {f}");
+        }
+        let s = deterministic_part(&out.join("summary.json"));
+        for key in [
+            "controller",
+            "quantizer",
+            "scenario",
+            "days_simulated",
+            "days_scored",
+            "delta_v_m_s",
+            "station_keeping",
+            "attitude",
+            "wheels",
+            "firings",
+            "solver",
+        ] {
+            assert!(s.get(key).is_some(), "{q}: summary lacks {key}");
+        }
+        assert_eq!(s["quantizer"], q);
+        assert_eq!(
+            s["delta_v_m_s"]["per_thruster"].as_array().unwrap().len(),
+            4
+        );
+        assert_eq!(s["delta_v_m_s"]["hill_net"].as_array().unwrap().len(), 3);
+        let rows = std::fs::read_to_string(out.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count();
+        assert_eq!(rows, 1 + 36, "{q}: one row per hour");
+        // The same configuration twice gives the same summary apart from timings.
+        let again = dir.path().join(format!("{q}-again"));
+        let o = run(&[
+            "run",
+            "--quantizer",
+            q,
+            "--days",
+            "1.5",
+            "--scored-days",
+            "1",
+            "--out",
+            again.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+        assert_eq!(
+            s,
+            deterministic_part(&again.join("summary.json")),
+            "{q}: not deterministic"
+        );
+    }
+}
+
+#[test]
+fn bad_run_options_are_rejected_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never");
+    for (args, needle) in [
+        (vec!["--controller", "pid"], "pid"),
+        (vec!["--quantizer", "dither"], "dither"),
+        (vec!["--days", "2", "--scored-days", "3"], "--scored-days"),
+        (vec!["--days", "0"], "--days"),
+    ] {
+        let mut a = vec!["run", "--out", out.to_str().unwrap()];
+        a.extend(args.iter().copied());
+        let o = run(&a);
+        assert!(!o.status.success(), "{a:?} accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{a:?}: {err}");
+        assert!(!out.exists());
+    }
+}
