@@ -627,7 +627,6 @@ pub mod testing {
     use crate::qp::QpProblem;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
-    use geokeep_model::constants::{J2, R_EARTH};
     use geokeep_model::ephemeris::SunMoonTable;
     use geokeep_model::forces::PerturbationConfig;
     use geokeep_model::linear::{idx, LinearModel, StateVector};
@@ -661,7 +660,7 @@ pub mod testing {
         let mut mpc =
             QpMpc::new(lin.clone(), &MpcWeights::default(), bounds, config).expect("paper MPC");
         let mut x = StateVector::zeros();
-        x[idx::DR] = lin.r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / lin.r_bar).powi(2)).cbrt() - 1.0);
+        x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
         let mut out = Vec::with_capacity(steps);
         for k in 0..steps {
             let t = k as f64 * lin.dt;

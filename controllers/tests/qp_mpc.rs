@@ -190,9 +190,8 @@ fn thirty_days_on_the_linear_model_stay_inside_the_bounds() {
 /// The J2-corrected geostationary radius offset r̄((1 + 3/2 J2 (R/r̄)²)^{1/3} − 1) (≈ 0.52 km):
 /// a circular orbit there turns at ω_E, so the station starts without drift.
 fn equilibrium_start(r_bar: f64) -> StateVector {
-    use geokeep_model::constants::{J2, R_EARTH};
     let mut x0 = StateVector::zeros();
-    x0[idx::DR] = r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / r_bar).powi(2)).cbrt() - 1.0);
+    x0[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(r_bar);
     x0
 }
 

@@ -6,7 +6,7 @@ use crate::scenario::Scenario;
 use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
 use geokeep_controllers::qp::QpProblem;
 use geokeep_controllers::qp_mpc::QpMpc;
-use geokeep_model::constants::{J2, R_EARTH};
+use geokeep_model::constants::j2_equilibrium_offset;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
 use serde::Serialize;
 use std::sync::Arc;
@@ -29,17 +29,12 @@ pub struct SampledQp {
     pub status: String,
 }
 
-/// The J2-corrected geostationary radius offset `r̄((1 + 3/2 J2 (R/r̄)²)^{1/3} − 1)` (≈ 0.52 km).
-pub fn j2_radius_offset(r_bar: f64) -> f64 {
-    r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / r_bar).powi(2)).cbrt() - 1.0)
-}
-
 /// The sampling start: the J2-equilibrium radius, 90 % of the way to the longitude and
 /// latitude bounds, 80 % and 50 % of the attitude bounds, so that bounds are active early.
 pub fn start_near_bounds(cfg: &Config, r_bar: f64) -> StateVector {
     let b = cfg.state_bounds();
     let mut x = StateVector::zeros();
-    x[idx::DR] = j2_radius_offset(r_bar);
+    x[idx::DR] = j2_equilibrium_offset(r_bar);
     x[idx::DR + 1] = 0.9 * b.along_track_m;
     x[idx::DR + 2] = -0.9 * b.cross_track_m;
     x[idx::DTHETA] = 0.8 * b.attitude_rad[0];

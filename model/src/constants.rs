@@ -39,9 +39,22 @@ pub fn geo_radius() -> f64 {
     (MU_EARTH / (OMEGA_EARTH * OMEGA_EARTH)).cbrt()
 }
 
+/// How far above r̄ a circular equatorial orbit under J2 turns at ω_E:
+/// `r̄ ((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1)` (m), ≈ 0.52 km at GEO (DESIGN §9). Starting there,
+/// the station has no J2 drift.
+pub fn j2_equilibrium_offset(r_bar: f64) -> f64 {
+    r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / r_bar).powi(2)).cbrt() - 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn j2_equilibrium_is_0p52_km_up() {
+        let d = j2_equilibrium_offset(geo_radius());
+        assert!((d - 522.0).abs() < 1.0, "{d}");
+    }
+
     #[test]
     fn geo_radius_is_42164_km() {
         assert!(
