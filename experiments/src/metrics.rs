@@ -34,6 +34,8 @@ pub struct PeriodRecord {
     pub gamma_cmd_deg: [f64; N_THRUSTERS],
     /// On-time per thruster in the period (s).
     pub on_time_s: [f64; N_THRUSTERS],
+    /// Δv delivered since the start of the run, at the start of the period (m/s).
+    pub dv_cum_m_s: f64,
     /// Controller status.
     pub status: SolveStatus,
 }
@@ -76,6 +78,7 @@ impl PeriodRecord {
             thrust_cmd_n: thrust,
             gamma_cmd_deg: gamma,
             on_time_s: q.schedule.on_time(),
+            dv_cum_m_s: 0.0,
             status: cmd.status,
         }
     }

@@ -180,7 +180,7 @@ pub fn write_outputs(
              wheel_1_rad_s,wheel_2_rad_s,wheel_3_rad_s,u1_sin_N,u1_cos_N,u2_sin_N,u2_cos_N,\
              u3_sin_N,u3_cos_N,u4_sin_N,u4_cos_N,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,\
              gamma_1_deg,gamma_2_deg,gamma_3_deg,gamma_4_deg,on_time_1_s,on_time_2_s,\
-             on_time_3_s,on_time_4_s,status"
+             on_time_3_s,on_time_4_s,dv_cum_m_s,status"
         )?;
         for r in &out.periods {
             let mut line = format!("{},{:.9e},{:.9e}", r.t_s, r.lat_deg, r.lon_deg);
@@ -196,7 +196,7 @@ pub fn write_outputs(
             {
                 line.push_str(&format!(",{v:.9e}"));
             }
-            writeln!(w, "{line},{}", r.status.as_str())?;
+            writeln!(w, "{line},{:.9e},{}", r.dv_cum_m_s, r.status.as_str())?;
         }
         Ok(())
     })?;

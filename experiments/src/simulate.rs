@@ -90,6 +90,7 @@ pub fn simulate(
     let mut forcing_buf: Vec<StateVector> = Vec::with_capacity(horizon);
     let mut records = Vec::with_capacity(periods);
     let mut all_firings = Vec::new();
+    let mut dv_cum = 0.0;
     for k in 0..periods {
         let t = k as f64 * dt;
         let x_lin = linear.linear_state(truth, t, &x);
@@ -108,7 +109,15 @@ pub fn simulate(
         let solve_time = start.elapsed();
         let q = quantizer.schedule(&cmd.u, t, dt)?;
         let scored = t >= t_score;
-        let rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, &q);
+        let mut rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, &q);
+        rec.dv_cum_m_s = dv_cum;
+        dv_cum += q
+            .schedule
+            .firings
+            .iter()
+            .map(|f| f.thrust * (f.t_off - f.t_on))
+            .sum::<f64>()
+            / truth.mass;
         truth.propagate(&mut x, t, t + dt, &q.schedule.firings, |ts, s| {
             metrics.observe_step(ts, s);
         });
