@@ -135,6 +135,8 @@ pub struct ControllerConfig {
     pub dt_s: f64,
     /// Cost weights (shared by the QP MPC, its terminal cost and the LQR).
     pub weights: MpcWeights,
+    /// How the station windows become the controller's sampled position bounds.
+    pub bounds: BoundsMode,
     /// QP MPC settings.
     pub qp_mpc: QpMpcConfig,
 }
@@ -145,7 +147,33 @@ impl Default for ControllerConfig {
             kind: ControllerKind::QpMpc,
             dt_s: 3600.0,
             weights: MpcWeights::default(),
+            bounds: BoundsMode::Intersample,
             qp_mpc: QpMpcConfig::default(),
+        }
+    }
+}
+
+/// The controller's position bounds hold at its samples only, once per Δt, while the windows
+/// are judged on the truth at every integration step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundsMode {
+    /// The windows themselves (eq. 10 as printed). Between samples the orbit-rate motion
+    /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.86 % at
+    /// Δt = 1 h).
+    Window,
+    /// Position bounds scaled by `cos(nΔt/2)`: a motion at the orbit rate n that stays
+    /// within them at the samples stays within the window in between. Attitude bounds are
+    /// the windows.
+    Intersample,
+}
+
+impl BoundsMode {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Window => "window",
+            Self::Intersample => "intersample",
         }
     }
 }
@@ -159,6 +187,14 @@ impl ControllerConfig {
                 format!("{prefix}.dt_s"),
                 self.dt_s,
                 "must be between 60 s and one day",
+            ));
+        }
+        if self.bounds == BoundsMode::Intersample && self.dt_s > 6.0 * 3600.0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.dt_s"),
+                self.dt_s,
+                "must be at most 6 h with bounds = \"intersample\" (cos(nΔt/2) ≥ 0.7); \
+                 use bounds = \"window\" for longer periods",
             ));
         }
         self.weights.validate(&format!("{prefix}.weights"))?;
@@ -309,12 +345,19 @@ impl Config {
 impl Config {
     /// The soft state bounds of the MPC from the windows (SI).
     pub fn state_bounds(&self) -> StateBounds {
-        StateBounds::from_windows(
+        let mut b = StateBounds::from_windows(
             geokeep_model::constants::geo_radius(),
             self.windows.longitude_deg,
             self.windows.latitude_deg,
             self.windows.attitude_deg,
-        )
+        );
+        if self.controller.bounds == BoundsMode::Intersample {
+            let n = geokeep_model::constants::OMEGA_EARTH;
+            let k = (0.5 * n * self.controller.dt_s).cos();
+            b.along_track_m *= k;
+            b.cross_track_m *= k;
+        }
+        b
     }
 }
 

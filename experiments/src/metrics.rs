@@ -123,6 +123,11 @@ pub struct Metrics {
     q_fallbacks: u64,
     q_time_us: Vec<f64>,
     periods: u64,
+    samples_outside_sk: u64,
+    samples_outside_att: u64,
+    pred_n: u64,
+    pred_sumsq: [f64; 6],
+    pred_max: [f64; 6],
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
@@ -175,6 +180,11 @@ impl Metrics {
             q_fallbacks: 0,
             q_time_us: Vec::new(),
             periods: 0,
+            samples_outside_sk: 0,
+            samples_outside_att: 0,
+            pred_n: 0,
+            pred_sumsq: [0.0; 6],
+            pred_max: [0.0; 6],
         }
     }
 
@@ -226,6 +236,14 @@ impl Metrics {
         q: &Quantized,
     ) {
         self.periods += 1;
+        if rec.lat_deg.abs() > self.lat_w.to_degrees()
+            || rec.lon_deg.abs() > self.lon_w.to_degrees()
+        {
+            self.samples_outside_sk += 1;
+        }
+        if (0..3).any(|i| rec.att_err_deg[i].abs() > self.att_w[i].to_degrees()) {
+            self.samples_outside_att += 1;
+        }
         self.solve_us.push(solve_time.as_secs_f64() * 1e6);
         self.iterations.push(iterations);
         match status {
@@ -272,6 +290,19 @@ impl Metrics {
         }
     }
 
+    /// Records the one-step prediction error of the linear model over a scored period: the
+    /// measured linear state at the end of the period minus `A x + B u + forcing` from its
+    /// start, with u the controller's command (so quantization error is included).
+    pub fn record_prediction(&mut self, err: &StateVector) {
+        self.pred_n += 1;
+        for j in 0..6 {
+            // δr_h (m) is x[0..3], δθ (rad) is x[6..9].
+            let v = if j < 3 { err[j] } else { err[j + 3] };
+            self.pred_sumsq[j] += v * v;
+            self.pred_max[j] = self.pred_max[j].max(v.abs());
+        }
+    }
+
     /// Closes the run with the final state.
     pub fn finish(&mut self, x: &TruthState, t_end: f64) {
         self.final_wheel = x.wheels().amax();
@@ -300,11 +331,15 @@ impl Metrics {
                 rms_lat_deg: rms(self.sumsq_lat),
                 rms_lon_deg: rms(self.sumsq_lon),
                 time_outside_fraction: self.outside_sk / self.scored_time.max(1e-9),
+                samples_outside_fraction: self.samples_outside_sk as f64
+                    / self.periods.max(1) as f64,
             },
             attitude: Attitude {
                 max_abs_err_deg: self.max_att.map(f64::to_degrees),
                 rms_err_deg: self.sumsq_att.map(rms),
                 time_outside_fraction: self.outside_att / self.scored_time.max(1e-9),
+                samples_outside_fraction: self.samples_outside_att as f64
+                    / self.periods.max(1) as f64,
             },
             wheels: Wheels {
                 max_abs_speed_rad_s: self.max_wheel,
@@ -332,6 +367,17 @@ impl Metrics {
                 below_min_on_time: self.q_below_min,
                 fallbacks: self.q_fallbacks,
                 median_time_us: percentile(&mut qt, 50.0),
+            },
+            prediction_error: {
+                let n = self.pred_n.max(1) as f64;
+                let rms = |j: usize| (self.pred_sumsq[j] / n).sqrt();
+                PredictionError {
+                    rms_dr_h_m: [rms(0), rms(1), rms(2)],
+                    max_dr_h_m: [self.pred_max[0], self.pred_max[1], self.pred_max[2]],
+                    rms_att_deg: [rms(3), rms(4), rms(5)].map(f64::to_degrees),
+                    max_att_deg: [self.pred_max[3], self.pred_max[4], self.pred_max[5]]
+                        .map(f64::to_degrees),
+                }
             },
         }
     }
@@ -384,6 +430,9 @@ pub struct StationKeeping {
     pub rms_lon_deg: f64,
     /// Fraction of time with latitude or longitude outside its window.
     pub time_outside_fraction: f64,
+    /// Fraction of control samples (period starts) outside the window: what a discrete-time
+    /// controller, whose bounds hold at the samples, sees.
+    pub samples_outside_fraction: f64,
 }
 
 /// Attitude figures over the scored window.
@@ -395,6 +444,8 @@ pub struct Attitude {
     pub rms_err_deg: [f64; 3],
     /// Fraction of time with any axis outside its window.
     pub time_outside_fraction: f64,
+    /// Fraction of control samples with any axis outside its window.
+    pub samples_outside_fraction: f64,
 }
 
 /// Wheel figures over the scored window.
@@ -455,6 +506,21 @@ pub struct QuantizerSummary {
     pub median_time_us: f64,
 }
 
+/// One-step prediction error of the linear model over the scored periods (measured minus
+/// predicted at the end of each period, with the commanded u): model mismatch plus, for the
+/// on-off quantizers, quantization error.
+#[derive(Debug, Clone, Serialize)]
+pub struct PredictionError {
+    /// RMS of the δr_h error (m).
+    pub rms_dr_h_m: [f64; 3],
+    /// Max |δr_h error| (m).
+    pub max_dr_h_m: [f64; 3],
+    /// RMS of the δθ error (deg).
+    pub rms_att_deg: [f64; 3],
+    /// Max |δθ error| (deg).
+    pub max_att_deg: [f64; 3],
+}
+
 /// All scored metrics.
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricsSummary {
@@ -472,4 +538,6 @@ pub struct MetricsSummary {
     pub solver: Solver,
     /// Quantizer statistics (`quantizer` itself is the quantizer's name in the summary).
     pub quantizer_stats: QuantizerSummary,
+    /// Linear-model prediction error.
+    pub prediction_error: PredictionError,
 }

@@ -126,6 +126,9 @@ pub fn simulate(
         }
         if scored {
             metrics.record_period(&rec, cmd.status, solve_time, cmd.stats.iterations, &q);
+            let predicted = linear.step(&x_lin, &cmd.u, &forecast[0]);
+            let measured = linear.linear_state(truth, t + dt, &x);
+            metrics.record_prediction(&(measured - predicted));
         }
         records.push(rec);
         all_firings.extend(q.schedule.firings.iter().copied());

@@ -85,9 +85,15 @@ impl IntegratorConfig {
 }
 
 /// Initial deviation from the nominal station and nadir attitude.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialStateConfig {
+    /// Start on the J2 equilibrium radius, r̄ + Δr with Δr ≈ 0.52 km
+    /// ([`crate::constants::j2_equilibrium_offset`]), where a J2-only orbit at angular rate
+    /// n = ω_E does not drift in longitude; `position_offset_hill_m` is added on top. At r̄
+    /// itself J2 drifts the station by 0.0067°/day, which the controller would have to cancel
+    /// with radial thrust from the first hour. Ignored when J2 is off.
+    pub j2_equilibrium: bool,
     /// Position offset from the nominal station in the Hill frame (m).
     pub position_offset_hill_m: [f64; 3],
     /// Velocity offset from the nominal circular velocity in the Hill frame (m/s).
@@ -100,7 +106,28 @@ pub struct InitialStateConfig {
     pub wheel_speed_rad_s: [f64; 3],
 }
 
+impl Default for InitialStateConfig {
+    fn default() -> Self {
+        Self {
+            j2_equilibrium: true,
+            position_offset_hill_m: [0.0; 3],
+            velocity_offset_hill_m_s: [0.0; 3],
+            attitude_error_deg: [0.0; 3],
+            rate_error_rad_s: [0.0; 3],
+            wheel_speed_rad_s: [0.0; 3],
+        }
+    }
+}
+
 impl InitialStateConfig {
+    /// The deviation as given, from r̄ itself (no equilibrium offset).
+    pub fn at_nominal_radius() -> Self {
+        Self {
+            j2_equilibrium: false,
+            ..Self::default()
+        }
+    }
+
     /// Checks every field.
     pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         require_finite(
@@ -390,9 +417,12 @@ impl TruthModel {
     pub fn initial_state(&self, init: &InitialStateConfig) -> TruthState {
         let (r0, v0) = self.nominal.position_velocity(0.0);
         let c_gh = self.nominal.c_hg(0.0).transpose();
+        let mut dr_h = Vector3::from(init.position_offset_hill_m);
+        if init.j2_equilibrium && self.perturbations.config.j2 {
+            dr_h.x += crate::constants::j2_equilibrium_offset(self.nominal.radius);
+        }
         // Hill-frame velocity offset is relative to the rotating frame's nominal motion.
-        let r = r0 + c_gh * Vector3::from(init.position_offset_hill_m);
-        let dr_h = Vector3::from(init.position_offset_hill_m);
+        let r = r0 + c_gh * dr_h;
         let w_h = Vector3::new(0.0, 0.0, self.nominal.rate);
         let v = v0 + c_gh * (Vector3::from(init.velocity_offset_hill_m_s) + w_h.cross(&dr_h));
         let e = init.attitude_error_deg.map(f64::to_radians);
@@ -1161,6 +1191,7 @@ mod tests {
             for k in 0..200 {
                 let t = 1000.0 + 1234.5 * k as f64;
                 let init = InitialStateConfig {
+                    j2_equilibrium: false,
                     position_offset_hill_m: [1e4 * noise(&mut seed), 2e4 * noise(&mut seed), 0.0],
                     velocity_offset_hill_m_s: [noise(&mut seed), noise(&mut seed), 0.0],
                     attitude_error_deg: [
@@ -1215,6 +1246,7 @@ mod tests {
                 let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
                 m.single_rate = single_rate;
                 let init = InitialStateConfig {
+                    j2_equilibrium: false,
                     attitude_error_deg: [0.1, -0.1, 0.2],
                     ..Default::default()
                 };

@@ -25,6 +25,7 @@ fn run(att: AttitudeLoopConfig, days: f64) -> Run {
         5.0,
     );
     let init = InitialStateConfig {
+        j2_equilibrium: false,
         attitude_error_deg: [0.1, -0.1, 0.1],
         ..Default::default()
     };

@@ -287,6 +287,7 @@ fn mapping_round_trip_and_nominal_is_zero() {
     }
     // initial_state's Hill offsets land where they say.
     let init = geokeep_model::truth::InitialStateConfig {
+        j2_equilibrium: false,
         position_offset_hill_m: [100.0, -200.0, 300.0],
         velocity_offset_hill_m_s: [0.01, 0.02, -0.03],
         ..Default::default()

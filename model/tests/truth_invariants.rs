@@ -15,6 +15,7 @@ fn two_body_energy_momentum_and_quaternion_norm_are_conserved() {
         5.0,
     );
     let init = InitialStateConfig {
+        j2_equilibrium: false,
         // A slightly eccentric, inclined orbit and a tumbling body exercise every term.
         velocity_offset_hill_m_s: [1.0, -2.0, 3.0],
         attitude_error_deg: [5.0, -3.0, 10.0],
@@ -48,6 +49,7 @@ fn rigid_body_angular_momentum_is_conserved_without_torques() {
         1.0,
     );
     let init = InitialStateConfig {
+        j2_equilibrium: false,
         rate_error_rad_s: [2e-3, -1e-3, 3e-3],
         wheel_speed_rad_s: [10.0, -5.0, 2.0],
         ..Default::default()
