@@ -31,7 +31,7 @@ use crate::qp::{
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, ConfigError};
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector, NU, NX};
-use geokeep_model::riccati::dare_fixed;
+use geokeep_model::riccati::{dare_fixed_with, DareOptions};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::{Deserialize, Serialize};
@@ -75,6 +75,7 @@ pub struct QpMpcConfig {
     /// Impose ‖u_i‖₂ ≤ f_max as a second-order cone (Clarabel only).
     pub magnitude_cone: bool,
     /// Absolute gimbal range `[γ_min, γ_max]` (deg) for every thruster; none by default.
+    /// `γ_min = γ_max` fixes the gimbal (at γ̄: thrust through the centre of mass).
     pub gimbal_limits_deg: Option<[f64; 2]>,
     /// Keep the input box `0 ≤ u ≤ f_max` (eq. 8–9). Off only for validation against the LQR.
     pub input_bounds: bool,
@@ -123,11 +124,11 @@ impl QpMpcConfig {
         }
         if let Some(g) = self.gimbal_limits_deg {
             require_finite(&format!("{prefix}.gimbal_limits_deg"), &g)?;
-            if !(0.0..90.0).contains(&g[0]) || !(0.0..90.0).contains(&g[1]) || g[0] >= g[1] {
+            if !(0.0..90.0).contains(&g[0]) || !(0.0..90.0).contains(&g[1]) || g[0] > g[1] {
                 return Err(ConfigError::invalid(
                     format!("{prefix}.gimbal_limits_deg"),
                     format!("{g:?}"),
-                    "must satisfy 0 ≤ γ_min < γ_max < 90°",
+                    "must satisfy 0 ≤ γ_min ≤ γ_max < 90° (equal: a fixed gimbal)",
                 ));
             }
         }
@@ -259,12 +260,26 @@ impl QpMpc {
             .chain(bounds.attitude_rad.iter())
             .enumerate()
         {
-            require_positive(&format!("windows[{i}]"), *w)?;
+            // +∞ is allowed: the output is then unbounded (its rows reduce to the slack's).
+            if w.is_nan() || *w <= 0.0 {
+                return Err(ConfigError::invalid(
+                    format!("windows[{i}]"),
+                    w,
+                    "must be > 0 (or +inf for no bound)",
+                )
+                .into());
+            }
         }
         let n = config.horizon;
         let q = weights.q_matrix();
         let r = weights.r_matrix(&model.geometry);
-        let (p, _k) = dare_fixed(&model.a_d, &model.b_d, &q, &r)?;
+        // The terminal cost only needs the minimal solution: with zero weight on the wheels
+        // (station keeping alone) their integrator stays on the unit circle.
+        let dare_opts = DareOptions {
+            marginal_tol: 1e-8,
+            ..DareOptions::default()
+        };
+        let (p, _k) = dare_fixed_with(&model.a_d, &model.b_d, &q, &r, &dare_opts)?;
         let (a, b) = (&model.a_d, &model.b_d);
 
         // Γ: block (k, j) = A^{k-j} B for j ≤ k (row block k is x_{k+1}).

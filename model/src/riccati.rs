@@ -75,6 +75,11 @@ pub struct DareOptions {
     pub max_iter: usize,
     /// Newton refinement steps after the doubling (0 to skip).
     pub refine_steps: usize,
+    /// Accept `ρ(A − BK) < 1 + marginal_tol` instead of `< 1`. A mode on the unit circle that
+    /// the cost does not see (a wheel-speed integrator with zero weight) is left where it is
+    /// by the minimal solution P, which is then still a valid terminal cost though not a
+    /// stabilising gain. 0 (the default) demands a stabilising solution.
+    pub marginal_tol: f64,
 }
 
 impl Default for DareOptions {
@@ -83,6 +88,7 @@ impl Default for DareOptions {
             tol: 1e-15,
             max_iter: 200,
             refine_steps: 2,
+            marginal_tol: 0.0,
         }
     }
 }
@@ -217,13 +223,26 @@ pub fn dare_fixed<const N: usize, const M: usize>(
     q: &SMatrix<f64, N, N>,
     r: &SMatrix<f64, M, M>,
 ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, M, N>), RiccatiError> {
+    dare_fixed_with(a, b, q, r, &DareOptions::default())
+}
+
+/// [`dare_with`] for fixed-size matrices.
+pub fn dare_fixed_with<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+    opts: &DareOptions,
+) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, M, N>), RiccatiError> {
     let d = |m: &[f64], rows, cols| DMatrix::from_column_slice(rows, cols, m);
-    let (p, k) = dare(
+    let s = dare_with(
         &d(a.as_slice(), N, N),
         &d(b.as_slice(), N, M),
         &d(q.as_slice(), N, N),
         &d(r.as_slice(), M, M),
+        opts,
     )?;
+    let (p, k) = (s.p, s.k);
     Ok((
         SMatrix::<f64, N, N>::from_column_slice(p.as_slice()),
         SMatrix::<f64, M, N>::from_column_slice(k.as_slice()),
@@ -313,7 +332,7 @@ pub fn dare_with(
         rel = rel_new;
     }
     let rho = spectral_radius(&(a - b * &k));
-    if rho >= 1.0 {
+    if rho >= 1.0 + opts.marginal_tol {
         return Err(RiccatiError::NotStabilising(rho));
     }
     Ok(DareSolution {
