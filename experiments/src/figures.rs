@@ -1,0 +1,394 @@
+//! SVG figures of the report: stacked time-series panels drawn with `plotters`' SVG backend.
+//!
+//! This module is the display edge: panel data are already in display units (days, degrees,
+//! kilometres, millinewtons). Text is written as SVG `<text>` elements and laid out with
+//! `plotters`' built-in size estimate, so no font files or C libraries are needed.
+//!
+//! Series with more samples than the plot has pixel columns are reduced to a min/max envelope
+//! per column ([`envelope`]): every extreme survives, and a year of hourly data stays a small
+//! file.
+
+use crate::report::ReportError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+
+/// Width of one panel, its legend column included (px).
+pub const PANEL_WIDTH_PX: u32 = 1150;
+/// Width of the legend column on the right of each panel (px).
+const LEGEND_WIDTH_PX: u32 = 170;
+/// Usual height of one panel (px).
+pub const PANEL_HEIGHT_PX: u32 = 300;
+/// Height of the figure title band (px).
+const TITLE_HEIGHT_PX: u32 = 44;
+
+/// Series colours (colour-blind-safe order), and the colours of window lines and shading.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(23, 190, 207),
+];
+const LIMIT_COLOUR: RGBColor = RGBColor(214, 39, 40);
+const SHADE_COLOUR: RGBColor = RGBColor(120, 160, 220);
+const SHADE_ALPHA: f64 = 0.15;
+const MARK_COLOUR: RGBColor = RGBColor(90, 90, 90);
+const FONT: &str = "sans-serif";
+
+/// One curve of a panel, in display units.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    /// Legend text.
+    pub label: String,
+    /// Index into [`PALETTE`] (taken modulo its length).
+    pub colour: usize,
+    /// The samples `(x, y)`, sorted by `x`; non-finite samples are skipped.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One panel: axes, curves and the marks drawn behind them.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// Label of the horizontal axis, with its unit.
+    pub x_label: String,
+    /// Label of the vertical axis, with its unit.
+    pub y_label: String,
+    /// The horizontal range shown; samples outside it are not drawn.
+    pub x_range: (f64, f64),
+    /// The curves.
+    pub curves: Vec<Curve>,
+    /// Levels of horizontal dashed window lines (all in the legend as `limit_label`).
+    pub limits: Vec<f64>,
+    /// Legend text of the window lines.
+    pub limit_label: String,
+    /// A shaded horizontal span (the scored window), with its legend text.
+    pub shade: Option<((f64, f64), String)>,
+    /// Positions of vertical dashed marks (e.g. scored-window starts that differ by case).
+    pub marks: Vec<f64>,
+    /// Legend text of the vertical marks.
+    pub mark_label: String,
+}
+
+impl Panel {
+    /// An empty panel over `x_range`.
+    pub fn new(title: &str, x_label: &str, y_label: &str, x_range: (f64, f64)) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            x_range,
+            curves: Vec::new(),
+            limits: Vec::new(),
+            limit_label: String::new(),
+            shade: None,
+            marks: Vec::new(),
+            mark_label: String::new(),
+        }
+    }
+}
+
+/// Holds the value of each sample until the next one (a zero-order hold): samples
+/// `(x_k, y_k)` become `(x_k, y_k), (x_k + width, y_k)`, with `width` the hold length.
+pub fn step_points(points: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(2 * points.len());
+    for (k, &(x, y)) in points.iter().enumerate() {
+        let end = points.get(k + 1).map_or(x + width, |p| p.0.min(x + width));
+        out.push((x, y));
+        out.push((end, y));
+    }
+    out
+}
+
+/// The samples of `points` inside `[x0, x1]` with finite values, reduced to at most two per
+/// bin when there are more than `2 * bins`: `bins` equal bins over `[x0, x1]` each keep their
+/// lowest and highest sample, in the order they occur.
+pub fn envelope(points: &[(f64, f64)], (x0, x1): (f64, f64), bins: usize) -> Vec<(f64, f64)> {
+    let inside: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|&(x, y)| x.is_finite() && y.is_finite() && x >= x0 && x <= x1)
+        .collect();
+    let bins = bins.max(1);
+    if inside.len() <= 2 * bins || x1 <= x0 {
+        return inside;
+    }
+    let bin_of = |x: f64| (((x - x0) / (x1 - x0) * bins as f64) as usize).min(bins - 1);
+    let mut out = Vec::with_capacity(2 * bins);
+    let mut start = 0;
+    while start < inside.len() {
+        let bin = bin_of(inside[start].0);
+        let mut end = start + 1;
+        while end < inside.len() && bin_of(inside[end].0) == bin {
+            end += 1;
+        }
+        let chunk = &inside[start..end];
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = (lo.min(hi), lo.max(hi));
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+        start = end;
+    }
+    out
+}
+
+/// A vertical range covering `values` with a 5 % margin, never empty.
+fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        (0.05 * lo.abs()).max(1e-6)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// Tick-label text: at most the decimals that ticks `span / 6` apart need, trailing zeros
+/// dropped (so 0, 0.005, 0.01 rather than 0.0000, 0.0050, 0.0100).
+fn tick_label(value: f64, span: f64) -> String {
+    let step = span / 6.0;
+    if !(1e-6..1e6).contains(&step) {
+        return format!("{value:.2e}");
+    }
+    let decimals = (1.0 - step.log10().floor()).clamp(0.0, 7.0) as usize;
+    let mut s = format!("{value:.decimals$}");
+    if s.contains('.') {
+        s.truncate(s.trim_end_matches('0').trim_end_matches('.').len());
+    }
+    // No "-0" at zero.
+    if s == "-0" {
+        s.remove(0);
+    }
+    s
+}
+
+/// Draws `panels` (filled row by row into `columns` columns, each `panel_height_px` high)
+/// under `title` into the SVG file `path`, written atomically. Returns the file's size in
+/// bytes.
+pub fn render(
+    path: &Path,
+    title: &str,
+    panels: &[Panel],
+    columns: usize,
+    panel_height_px: u32,
+) -> Result<usize, ReportError> {
+    let columns = columns.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(columns).max(1);
+    let size = (
+        PANEL_WIDTH_PX * columns as u32,
+        TITLE_HEIGHT_PX + panel_height_px * rows as u32,
+    );
+    let plot_err = |e: &dyn std::fmt::Display| ReportError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(&e))?;
+        let body = root
+            .titled(title, (FONT, 26).into_font().style(FontStyle::Bold))
+            .map_err(|e| plot_err(&e))?;
+        for (area, panel) in body.split_evenly((rows, columns)).iter().zip(panels) {
+            draw_panel(area, panel).map_err(|e| plot_err(&e))?;
+        }
+        root.present().map_err(|e| plot_err(&e))?;
+    }
+    crate::report::write_atomic(path, svg.as_bytes())?;
+    Ok(svg.len())
+}
+
+/// How a legend entry is marked.
+#[derive(Debug, Clone, Copy)]
+enum Mark {
+    Line(RGBColor),
+    Dashed(RGBColor),
+    Shade,
+}
+
+/// Draws one panel into `area`: the plot on the left, its legend in a column on the right
+/// (so it never hides data).
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let width = area.dim_in_pixel().0;
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH_PX));
+    let (x0, x1) = if panel.x_range.1 > panel.x_range.0 {
+        panel.x_range
+    } else {
+        (panel.x_range.0, panel.x_range.0 + 1.0)
+    };
+    let in_x = |p: &&(f64, f64)| p.0 >= x0 && p.0 <= x1;
+    let (y0, y1) = y_range(
+        panel
+            .curves
+            .iter()
+            .flat_map(|c| c.points.iter().filter(in_x).map(|p| p.1))
+            .chain(panel.limits.iter().copied()),
+    );
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(&panel.title, (FONT, 19))
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(44)
+        .y_label_area_size(84)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let x_span = x1 - x0;
+    let y_span = y1 - y0;
+    let x_fmt = move |v: &f64| tick_label(*v, x_span);
+    let y_fmt = move |v: &f64| tick_label(*v, y_span);
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .x_labels(12)
+        .y_labels(7)
+        .max_light_lines(1)
+        .light_line_style(RGBColor(245, 245, 245))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .draw()?;
+    let bins = chart.plotting_area().dim_in_pixel().0 as usize;
+    let mut legend: Vec<(&str, Mark)> = Vec::new();
+
+    if let Some(((s0, s1), label)) = &panel.shade {
+        let (s0, s1) = (s0.max(x0), s1.min(x1));
+        if s1 > s0 {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(s0, y0), (s1, y1)],
+                SHADE_COLOUR.mix(SHADE_ALPHA).filled(),
+            )))?;
+            legend.push((label, Mark::Shade));
+        }
+    }
+    let mut marked = false;
+    for &m in panel.marks.iter().filter(|m| **m >= x0 && **m <= x1) {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(m, y0), (m, y1)],
+            5,
+            5,
+            MARK_COLOUR.stroke_width(1),
+        ))?;
+        marked = true;
+    }
+    if marked && !panel.mark_label.is_empty() {
+        legend.push((&panel.mark_label, Mark::Dashed(MARK_COLOUR)));
+    }
+    for &level in &panel.limits {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(x0, level), (x1, level)],
+            10,
+            6,
+            LIMIT_COLOUR.stroke_width(1),
+        ))?;
+    }
+    if !panel.limits.is_empty() && !panel.limit_label.is_empty() {
+        legend.push((&panel.limit_label, Mark::Dashed(LIMIT_COLOUR)));
+    }
+    for curve in &panel.curves {
+        let colour = PALETTE[curve.colour % PALETTE.len()];
+        let points = envelope(&curve.points, (x0, x1), bins);
+        chart.draw_series(LineSeries::new(points, colour.stroke_width(1)))?;
+        if !curve.label.is_empty() {
+            legend.push((&curve.label, Mark::Line(colour)));
+        }
+    }
+
+    // The legend column, its first entry level with the top of the plot.
+    let text = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    for (i, (label, mark)) in legend.iter().enumerate() {
+        let y = 44 + 22 * i as i32;
+        match *mark {
+            Mark::Line(c) => {
+                legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?
+            }
+            Mark::Dashed(c) => {
+                for x in [4, 17] {
+                    legend_area.draw(&PathElement::new(
+                        vec![(x, y), (x + 8, y)],
+                        c.stroke_width(1),
+                    ))?;
+                }
+            }
+            Mark::Shade => legend_area.draw(&Rectangle::new(
+                [(4, y - 7), (28, y + 7)],
+                SHADE_COLOUR.mix(2.0 * SHADE_ALPHA).filled(),
+            ))?,
+        }
+        legend_area.draw(&Text::new(label.to_string(), (36, y), text.clone()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn envelope_keeps_extremes_and_bounds_the_count() {
+        let n = 10_000;
+        let mut points: Vec<(f64, f64)> = (0..n)
+            .map(|i| (i as f64, (i as f64 * 0.01).sin()))
+            .collect();
+        points[1234].1 = 7.0;
+        points[8765].1 = -9.0;
+        let out = envelope(&points, (0.0, (n - 1) as f64), 500);
+        assert!(out.len() <= 1000);
+        assert!(out.iter().any(|p| p == &(1234.0, 7.0)));
+        assert!(out.iter().any(|p| p == &(8765.0, -9.0)));
+        assert!(out.windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+
+    #[test]
+    fn envelope_passes_short_series_and_clips_to_the_range() {
+        let points = vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0)];
+        assert_eq!(
+            envelope(&points, (0.5, 3.0), 100),
+            vec![(2.0, 3.0), (3.0, 4.0)]
+        );
+    }
+
+    #[test]
+    fn step_points_hold_each_value_to_the_next_sample() {
+        let s = step_points(&[(0.0, 1.0), (1.0, 2.0)], 1.0);
+        assert_eq!(s, vec![(0.0, 1.0), (1.0, 1.0), (1.0, 2.0), (2.0, 2.0)]);
+    }
+
+    #[test]
+    fn tick_labels_fit_the_span() {
+        assert_eq!(tick_label(0.005, 0.024), "0.005");
+        assert_eq!(tick_label(-0.01, 0.024), "-0.01");
+        assert_eq!(tick_label(-1e-12, 0.024), "0");
+        assert_eq!(tick_label(12.5, 40.0), "12.5");
+        assert_eq!(tick_label(150.0, 400.0), "150");
+        assert_eq!(tick_label(1.0e-9, 1.0e-8), "1.00e-9");
+    }
+}
