@@ -36,6 +36,9 @@ enum Command {
     /// One closed-loop run (truth + controller + quantizer); writes config.toml,
     /// timeseries.csv, firings.csv and summary.json into DIR.
     Run(RunArgs),
+    /// Reproduce the paper: its cases in parallel, each in DIR/<case>/, and DIR/report.md
+    /// with the figures of its Fig. 2–5 and a paper-vs-geokeep table.
+    Reproduce(ReproduceArgs),
     /// The linear model (eq. 7) and the controller matrices.
     Model {
         #[command(subcommand)]
@@ -87,6 +90,28 @@ struct RunArgs {
     scored_days: f64,
     /// Output directory.
     #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct ReproduceArgs {
+    #[command(flatten)]
+    source: ConfigSource,
+    /// Simulated days (the paper: 425).
+    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
+    days: f64,
+    /// Days scored at the end of the run (the paper: 365).
+    #[arg(long, default_value_t = 365.0, allow_negative_numbers = true)]
+    scored_days: f64,
+    /// Comma-separated subset of the cases (default: all of continuous, continuous-si,
+    /// no-torque-penalty, pwm, sk-only, sigma-delta, milp-exact).
+    #[arg(long, value_delimiter = ',')]
+    cases: Vec<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "out/reproduce")]
     out: PathBuf,
 }
 
@@ -182,6 +207,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::QpSample(args) => qp_sample(args),
         Command::Run(args) => run_one(args),
+        Command::Reproduce(args) => reproduce(args),
         Command::Ephemeris { epoch } => {
             let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
             let (sun, moon) = sun_moon_j2000(&e);
@@ -225,6 +251,61 @@ fn propagate(args: PropagateArgs) -> Result<()> {
     Ok(())
 }
 
+fn protocol_args(days: f64, scored_days: f64) -> Result<geokeep_experiments::simulate::Protocol> {
+    require_positive_arg("--days", days)?;
+    require_positive_arg("--scored-days", scored_days)?;
+    if scored_days > days {
+        bail!("--scored-days = {scored_days}: must not exceed --days = {days}");
+    }
+    Ok(geokeep_experiments::simulate::Protocol { days, scored_days })
+}
+
+fn reproduce(args: ReproduceArgs) -> Result<()> {
+    use geokeep_experiments::reproduce::{paper_cases, reproduce, select_cases};
+    let base = args.source.load()?;
+    let protocol = protocol_args(args.days, args.scored_days)?;
+    let cases = select_cases(paper_cases(&base), &args.cases)?;
+    if args.jobs == Some(0) {
+        bail!("--jobs = 0: must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let multi = indicatif::MultiProgress::new();
+    let bars: Vec<ProgressBar> = cases
+        .iter()
+        .map(|c| {
+            let pb = multi.add(progress_bar(1000, c.name));
+            pb.tick();
+            pb
+        })
+        .collect();
+    let progress = |i: usize, f: f64| bars[i].set_position((f * 1000.0) as u64);
+    let rep = pool.install(|| reproduce(&args.out, &cases, protocol, &progress))?;
+    for pb in &bars {
+        pb.finish_and_clear();
+    }
+    for o in &rep.cases {
+        match (&o.summary, &o.error) {
+            (Some(s), _) => eprintln!(
+                "{:>18}: {:7.2} m/s/yr; outside station {:.3} %, attitude {:.3} %; {:.1} s",
+                o.name,
+                s.metrics.delta_v_m_s.total_per_year,
+                100.0 * s.metrics.station_keeping.time_outside_fraction,
+                100.0 * s.metrics.attitude.time_outside_fraction,
+                o.wall_time_s
+            ),
+            (None, e) => eprintln!("{:>18}: failed: {}", o.name, e.as_deref().unwrap_or("")),
+        }
+    }
+    eprintln!("wrote {} ({:.1} s)", rep.report.display(), rep.wall_time_s);
+    if rep.cases.iter().any(|o| o.error.is_some()) {
+        bail!("some cases failed; see {}", rep.report.display());
+    }
+    Ok(())
+}
+
 fn run_one(args: RunArgs) -> Result<()> {
     let mut cfg = args.source.load()?;
     if let Some(c) = &args.controller {
@@ -234,19 +315,7 @@ fn run_one(args: RunArgs) -> Result<()> {
         cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
     }
     cfg.validate()?;
-    require_positive_arg("--days", args.days)?;
-    require_positive_arg("--scored-days", args.scored_days)?;
-    if args.scored_days > args.days {
-        bail!(
-            "--scored-days = {}: must not exceed --days = {}",
-            args.scored_days,
-            args.days
-        );
-    }
-    let protocol = geokeep_experiments::simulate::Protocol {
-        days: args.days,
-        scored_days: args.scored_days,
-    };
+    let protocol = protocol_args(args.days, args.scored_days)?;
     let pb = progress_bar(1000, "run");
     let (summary, out) =
         geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;

@@ -33,7 +33,7 @@ fn deterministic_part(path: &std::path::Path) -> serde_json::Value {
 #[test]
 fn short_runs_write_every_output_and_are_deterministic() {
     let dir = tempfile::tempdir().unwrap();
-    for q in ["continuous", "pwm", "sigma-delta"] {
+    for q in ["continuous", "pwm", "sigma-delta", "milp-exact"] {
         let out = dir.path().join(q);
         let o = run(&[
             "run",

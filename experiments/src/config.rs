@@ -137,6 +137,8 @@ pub struct ControllerConfig {
     pub weights: MpcWeights,
     /// How the station windows become the controller's sampled position bounds.
     pub bounds: BoundsMode,
+    /// Bound the attitude error (eq. 10's ±0.02°). Off only for station keeping alone.
+    pub attitude_bounds: bool,
     /// QP MPC settings.
     pub qp_mpc: QpMpcConfig,
 }
@@ -148,6 +150,7 @@ impl Default for ControllerConfig {
             dt_s: 3600.0,
             weights: MpcWeights::default(),
             bounds: BoundsMode::Intersample,
+            attitude_bounds: true,
             qp_mpc: QpMpcConfig::default(),
         }
     }
@@ -356,6 +359,10 @@ impl Config {
             let k = (0.5 * n * self.controller.dt_s).cos();
             b.along_track_m *= k;
             b.cross_track_m *= k;
+        }
+        if !self.controller.attitude_bounds {
+            // An infinite half-width turns the output's rows into 0 ≤ 1 + s.
+            b.attitude_rad = [f64::INFINITY; 3];
         }
         b
     }

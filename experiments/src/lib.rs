@@ -5,9 +5,12 @@
 
 pub mod config;
 pub mod export;
+pub mod figures;
 pub mod metrics;
 pub mod propagate;
 pub mod qp_sample;
+pub mod report;
+pub mod reproduce;
 pub mod run;
 pub mod scenario;
 pub mod simulate;

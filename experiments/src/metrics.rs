@@ -30,7 +30,8 @@ pub struct PeriodRecord {
     pub u: [f64; 8],
     /// Commanded magnitude per thruster ‖u_i‖ (N).
     pub thrust_cmd_n: [f64; N_THRUSTERS],
-    /// Commanded gimbal angle per thruster (deg); the nominal angle when idle.
+    /// Commanded gimbal angle per thruster (deg); the nominal angle when idle (below 0.1 % of
+    /// f_max).
     pub gamma_cmd_deg: [f64; N_THRUSTERS],
     /// On-time per thruster in the period (s).
     pub on_time_s: [f64; N_THRUSTERS],
@@ -57,7 +58,8 @@ impl PeriodRecord {
         for i in 0..N_THRUSTERS {
             let (m, g) = geokeep_quantizers::magnitude_and_angle(&cmd.u, i);
             thrust[i] = m;
-            gamma[i] = if m > 0.0 {
+            // Below 0.1 % of f_max the angle of u_i is round-off, not a command.
+            gamma[i] = if m > 1e-3 * sc.config.spacecraft.f_max_n {
                 g.to_degrees()
             } else {
                 sc.truth.geometry.gamma_nominal[i].to_degrees()
@@ -84,7 +86,7 @@ impl PeriodRecord {
     }
 }
 
-/// Scored metrics (see [`Summary`] for their serialised form).
+/// Scored metrics (see [`crate::run::Summary`] for their serialised form).
 #[derive(Debug, Clone)]
 pub struct Metrics {
     t_score: f64,

@@ -1,0 +1,55 @@
+//! One simulated day in closed loop (truth + QP MPC + sequential PWM, metrics on), the unit
+//! of a year-long run: 24 QPs, 24 quantizations and a day of multi-rate RK4 with its switch
+//! times. Building the controller (DARE, condensed Hessian) is setup, outside the timing.
+
+mod common;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use geokeep_controllers::weights::LengthUnit;
+use geokeep_experiments::config::Config;
+use geokeep_experiments::run::build_controller;
+use geokeep_experiments::scenario::Scenario;
+use geokeep_experiments::simulate::{simulate, Protocol};
+use geokeep_model::constants::DAY_S;
+use geokeep_model::linear::LinearModel;
+use geokeep_quantizers::QuantizerKind;
+use std::hint::black_box;
+use std::sync::Arc;
+
+fn one_day(c: &mut Criterion) {
+    let mut g = c.benchmark_group("closed_loop");
+    for (name, unit) in [("km", LengthUnit::Kilometre), ("si", LengthUnit::Metre)] {
+        let mut cfg = Config::builtin("paper").unwrap();
+        cfg.controller.weights.position_unit = unit;
+        cfg.quantizer.kind = QuantizerKind::Pwm;
+        let sc = Scenario::new(&cfg, 3.0 * DAY_S);
+        let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s).unwrap());
+        let protocol = Protocol {
+            days: 1.0,
+            scored_days: 1.0,
+        };
+        g.bench_function(format!("one_day_qp_mpc_pwm_{name}"), |b| {
+            b.iter_batched(
+                || {
+                    let ctrl = build_controller(&cfg, &linear).unwrap();
+                    let q = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry).unwrap();
+                    (ctrl, q)
+                },
+                |(mut ctrl, mut q)| {
+                    let out = simulate(&sc, &linear, ctrl.as_mut(), q.as_mut(), protocol, |_| {})
+                        .unwrap();
+                    black_box(out.final_state)
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = common::criterion();
+    targets = one_day
+}
+criterion_main!(benches);

@@ -1,0 +1,418 @@
+//! `geokeep reproduce`: the paper's cases run in parallel (rayon), each in `DIR/<case>/`, and
+//! `DIR/report.md` with the figures of the paper's Fig. 2–5 and a paper-vs-geokeep table.
+//!
+//! The cases, all on the same scenario and protocol (425 days, the last 365 scored):
+//!
+//! | case | what changes from the base configuration |
+//! |---|---|
+//! | `continuous` | ideal throttle (the paper's §III), `Q_r` per km² |
+//! | `continuous-si` | the same with every weight in SI (`Q_r` per m², geokeep's default) |
+//! | `no-torque-penalty` | `R_torque = 0` |
+//! | `pwm` | sequential PWM, N_p = 5 (§IV) |
+//! | `sk-only` | station keeping alone: no attitude or momentum terms in the MPC |
+//! | `sigma-delta` | impulse-domain error feedback |
+//! | `milp-exact` | per-period slot assignment by HiGHS |
+//!
+//! **Why `Q_r` per km for the paper's cases.** The paper does not give the units behind Q. On
+//! the linear model, km reproduces the paper's 84.3 m/s/yr (84.2); SI (m) holds the station
+//! within 2 % of its window at 4.4× the Δv and drives the attitude to its bound. SI stays the
+//! default configuration; `continuous-si` reports it beside the paper.
+//!
+//! **`sk-only`.** The paper quotes ≈ 55 m/s/yr out of plane for station keeping alone. Here
+//! that is the MPC with every gimbal fixed at its nominal angle γ̄ (the thrust line through
+//! the centre of mass: no thrust torque), the attitude, rate and wheel weights at zero,
+//! `R_torque = 0` and no attitude bounds: it spends Δv on the orbit only. Nothing unloads the
+//! wheels, which integrate the SRP torque; the figure compared is the out-of-plane Δv
+//! (`hill_net[2]`). Left free, the gimbals would be used for torque-blind station keeping
+//! and the wheels would run away (≈ 7·10⁴ rad/s in a year).
+
+use crate::config::Config;
+use crate::report::{write_report, PaperFigure, PaperMetric, ReportCase, ReportError};
+use crate::run::{run, write_atomic, write_outputs, RunError, Summary};
+use crate::simulate::Protocol;
+use geokeep_controllers::weights::LengthUnit;
+use geokeep_quantizers::QuantizerKind;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why `reproduce` failed as a whole (a failed case is recorded, not an error).
+#[derive(Debug, Error)]
+pub enum ReproduceError {
+    /// Bad configuration or an unknown case name.
+    #[error(transparent)]
+    Config(#[from] geokeep_model::error::ConfigError),
+    /// Writing an output failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The report could not be written.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+/// One case: a name (its directory), a description and the configuration it runs.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Directory name.
+    pub name: &'static str,
+    /// One line for the report.
+    pub description: &'static str,
+    /// The resolved configuration.
+    pub config: Config,
+    /// What the paper reports for it.
+    pub paper: Option<PaperFigure>,
+}
+
+/// The names of [`paper_cases`], in order.
+pub const CASE_NAMES: [&str; 7] = [
+    "continuous",
+    "continuous-si",
+    "no-torque-penalty",
+    "pwm",
+    "sk-only",
+    "sigma-delta",
+    "milp-exact",
+];
+
+fn dv(label: &str, value: f64, metric: PaperMetric, band: Option<f64>) -> Option<PaperFigure> {
+    Some(PaperFigure {
+        label: label.into(),
+        metric,
+        value_m_s_per_year: value,
+        band_fraction: band,
+    })
+}
+
+/// The paper's cases on top of `base` (see the module docs).
+pub fn paper_cases(base: &Config) -> Vec<Case> {
+    let paper_unit = |mut c: Config| {
+        c.controller.weights.position_unit = LengthUnit::Kilometre;
+        c
+    };
+    let with_quantizer = |mut c: Config, q: QuantizerKind| {
+        c.quantizer.kind = q;
+        c
+    };
+    let km = paper_unit(base.clone());
+    let total = PaperMetric::TotalDeltaV;
+    // The epoch is unknown: the lunar cycle alone moves the north-south cost by ±12 %.
+    let band = Some(0.20);
+    let mut no_torque = with_quantizer(km.clone(), QuantizerKind::Continuous);
+    no_torque.controller.weights.torque_penalty = false;
+    let mut pwm = with_quantizer(km.clone(), QuantizerKind::Pwm);
+    pwm.quantizer.pwm.pulses_per_period = 5;
+    let mut sk = with_quantizer(km.clone(), QuantizerKind::Continuous);
+    {
+        let w = &mut sk.controller.weights;
+        w.q_theta = [0.0; 3];
+        w.q_omega = [0.0; 3];
+        w.q_wheel = [0.0; 3];
+        w.torque_penalty = false;
+        sk.controller.attitude_bounds = false;
+        // Every thruster at its nominal gimbal angle: the thrust line passes through the
+        // centre of mass, so station keeping puts no torque on the spacecraft. (One range
+        // serves all four thrusters; their γ̄ are equal in the symmetric layout.)
+        let g = geokeep_model::spacecraft::Geometry::new(&sk.spacecraft).gamma_nominal[0];
+        sk.controller.qp_mpc.gimbal_limits_deg = Some([g.to_degrees(); 2]);
+    }
+    let mut si = with_quantizer(base.clone(), QuantizerKind::Continuous);
+    si.controller.weights.position_unit = LengthUnit::Metre;
+    vec![
+        Case {
+            name: "continuous",
+            description: "QP MPC, ideal throttle (paper §III), Q_r per km²",
+            config: with_quantizer(km.clone(), QuantizerKind::Continuous),
+            paper: dv("annual Δv", 84.3, total, band),
+        },
+        Case {
+            name: "continuous-si",
+            description: "QP MPC, ideal throttle, every weight in SI (Q_r per m²)",
+            config: si,
+            paper: dv("annual Δv", 84.3, total, band),
+        },
+        Case {
+            name: "no-torque-penalty",
+            description: "QP MPC, ideal throttle, R_torque = 0",
+            config: no_torque,
+            paper: dv("annual Δv", 87.35, total, band),
+        },
+        Case {
+            name: "pwm",
+            description: "QP MPC, sequential PWM with N_p = 5 (paper §IV)",
+            config: pwm,
+            paper: dv("annual Δv", 79.82, total, band),
+        },
+        Case {
+            name: "sk-only",
+            description: "station keeping alone: gimbals fixed at γ̄, no attitude or momentum terms",
+            config: sk,
+            paper: dv("out-of-plane Δv", 55.0, PaperMetric::OutOfPlaneDeltaV, band),
+        },
+        Case {
+            name: "sigma-delta",
+            description: "QP MPC, sigma-delta (impulse error feedback, one thruster at a time)",
+            config: with_quantizer(km.clone(), QuantizerKind::SigmaDelta),
+            paper: None,
+        },
+        Case {
+            name: "milp-exact",
+            description: "QP MPC, MILP slot assignment per period (HiGHS)",
+            config: with_quantizer(km, QuantizerKind::MilpExact),
+            paper: None,
+        },
+    ]
+}
+
+/// Selects cases by name, in the canonical order; an unknown name is a configuration error.
+pub fn select_cases(all: Vec<Case>, names: &[String]) -> Result<Vec<Case>, ReproduceError> {
+    if names.is_empty() {
+        return Ok(all);
+    }
+    for n in names {
+        if !all.iter().any(|c| c.name == n.as_str()) {
+            return Err(geokeep_model::error::ConfigError::invalid(
+                "--cases",
+                n,
+                format!("is not a case; the cases are {}", CASE_NAMES.join(", ")),
+            )
+            .into());
+        }
+    }
+    Ok(all
+        .into_iter()
+        .filter(|c| names.iter().any(|n| n == c.name))
+        .collect())
+}
+
+/// What became of one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseOutcome {
+    /// Case name.
+    pub name: String,
+    /// The summary, when the run finished.
+    #[serde(skip)]
+    pub summary: Option<Summary>,
+    /// Why it failed, when it did.
+    pub error: Option<String>,
+    /// Wall time of the case (s).
+    pub wall_time_s: f64,
+}
+
+/// Everything `reproduce` did.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// One outcome per case, in the order given.
+    pub cases: Vec<CaseOutcome>,
+    /// `DIR/report.md`.
+    pub report: PathBuf,
+    /// Wall time of the whole reproduction (s).
+    pub wall_time_s: f64,
+}
+
+/// Runs `cases` in parallel on the current rayon pool, writes each into `dir/<case>/`, then
+/// the report. `progress(case index, fraction)` is called from the worker threads.
+pub fn reproduce(
+    dir: &Path,
+    cases: &[Case],
+    protocol: Protocol,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<Reproduction, ReproduceError> {
+    for c in cases {
+        c.config.validate()?;
+    }
+    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let start = Instant::now();
+    let outcomes: Vec<CaseOutcome> = cases
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let t0 = Instant::now();
+            let result = run(&c.config, protocol, |f| progress(i, f)).and_then(|(s, out)| {
+                write_outputs(&dir.join(c.name), &c.config, &s, &out)?;
+                Ok(s)
+            });
+            let (summary, error) = match result {
+                Ok(s) => (Some(s), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+            CaseOutcome {
+                name: c.name.into(),
+                summary,
+                error,
+                wall_time_s: t0.elapsed().as_secs_f64(),
+            }
+        })
+        .collect();
+    let report_cases: Vec<ReportCase> = cases
+        .iter()
+        .zip(&outcomes)
+        .map(|(c, o)| ReportCase {
+            name: c.name.into(),
+            description: c.description.into(),
+            paper: c.paper.clone(),
+            failed: o.error.clone(),
+        })
+        .collect();
+    write_atomic(&dir.join("reproduce.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &report_cases)?;
+        writeln!(w)
+    })?;
+    let wall = start.elapsed().as_secs_f64();
+    let preamble = preamble(cases, protocol, wall);
+    let notes = checks(cases, &outcomes);
+    let report = write_report(
+        dir,
+        "geokeep: reproduction of Zlotnik, Di Cairano & Weiss (CCTA 2017)",
+        &preamble,
+        &report_cases,
+        &notes,
+    )?;
+    Ok(Reproduction {
+        cases: outcomes,
+        report,
+        wall_time_s: wall,
+    })
+}
+
+use std::io::Write as _;
+
+fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
+    let base = cases.first().map(|c| &c.config);
+    let mut s = String::new();
+    if let Some(c) = base {
+        s.push_str(&format!(
+            "Scenario `{}`, epoch {} (an assumption: the paper gives none), station at {}° E. \
+             {} days simulated, the last {} scored. Control period {} s, horizon {}. \
+             Every window figure is measured on the nonlinear truth at every integration step \
+             ({} s attitude, {} s orbit), not only at the control samples.\n\n",
+            c.scenario.name,
+            c.scenario.epoch_utc,
+            c.scenario.station_longitude_deg,
+            protocol.days,
+            protocol.scored_days,
+            c.controller.dt_s,
+            c.controller.qp_mpc.horizon,
+            c.integrator.step_s,
+            c.integrator.orbit_step_s,
+        ));
+        s.push_str(&format!(
+            "The controller's position bounds are `{}`: with `intersample` they are the \
+             windows scaled by cos(nΔt/2) = {:.5}, so that the orbit-rate motion between two \
+             hourly samples inside them stays inside the window.\n\n",
+            c.controller.bounds.as_str(),
+            (0.5 * geokeep_model::constants::OMEGA_EARTH * c.controller.dt_s).cos(),
+        ));
+    }
+    s.push_str(
+        "The paper does not give the units behind Q. Its cases are run here with Q_r per km², \
+         which reproduces its Δv on the linear model; `continuous-si` is the same case with \
+         every weight in SI (geokeep's default).\n\n",
+    );
+    s.push_str(&format!(
+        "The {} cases ran in parallel in {:.1} s of wall time.\n",
+        cases.len(),
+        wall
+    ));
+    s
+}
+
+/// The issue's "must show" list, evaluated on the summaries.
+fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
+    let get = |name: &str| {
+        cases
+            .iter()
+            .zip(outcomes)
+            .find(|(c, _)| c.name == name)
+            .and_then(|(_, o)| o.summary.as_ref())
+    };
+    let yes = |b: bool| if b { "yes" } else { "**no**" };
+    let pct = |f: f64| format!("{:.3} %", 100.0 * f);
+    let mut rows: Vec<[String; 3]> = Vec::new();
+    if let Some(c) = get("continuous") {
+        let m = &c.metrics;
+        rows.push([
+            "continuous: zero time outside ±0.01° lat/lon on the truth".into(),
+            pct(m.station_keeping.time_outside_fraction),
+            yes(m.station_keeping.time_outside_fraction == 0.0).into(),
+        ]);
+        rows.push([
+            "continuous: zero time outside ±0.02° attitude on the truth".into(),
+            pct(m.attitude.time_outside_fraction),
+            yes(m.attitude.time_outside_fraction == 0.0).into(),
+        ]);
+        let d = m.delta_v_m_s.total_per_year;
+        rows.push([
+            "continuous: annual Δv within 84.3 m/s ± 20 %".into(),
+            format!("{d:.2} m/s ({:+.1} %)", 100.0 * (d / 84.3 - 1.0)),
+            yes((d / 84.3 - 1.0).abs() <= 0.2).into(),
+        ]);
+        let w = &m.wheels;
+        let growth = w.trend_rad_s_per_day.abs() * 365.25;
+        rows.push([
+            "continuous: wheel speeds bounded, no secular growth (|trend| × 1 yr < 10 % of max)"
+                .into(),
+            format!(
+                "max {:.2} rad/s, trend {:+.4} rad/s/day",
+                w.max_abs_speed_rad_s, w.trend_rad_s_per_day
+            ),
+            yes(growth < 0.1 * w.max_abs_speed_rad_s).into(),
+        ]);
+        if let Some(n) = get("no-torque-penalty") {
+            let dn = n.metrics.delta_v_m_s.total_per_year;
+            rows.push([
+                "no-torque-penalty: Δv higher than continuous (paper 87.35 vs 84.3)".into(),
+                format!("{dn:.2} vs {d:.2} m/s ({:+.1} %)", 100.0 * (dn / d - 1.0)),
+                yes(dn > d).into(),
+            ]);
+        }
+        if let Some(p) = get("pwm") {
+            let dp = p.metrics.delta_v_m_s.total_per_year;
+            rows.push([
+                "pwm: annual Δv within ±15 % of continuous".into(),
+                format!("{dp:.2} vs {d:.2} m/s ({:+.1} %)", 100.0 * (dp / d - 1.0)),
+                yes((dp / d - 1.0).abs() <= 0.15).into(),
+            ]);
+            rows.push([
+                "pwm: window \"mostly\" kept (time outside, station / attitude)".into(),
+                format!(
+                    "{} / {}",
+                    pct(p.metrics.station_keeping.time_outside_fraction),
+                    pct(p.metrics.attitude.time_outside_fraction)
+                ),
+                "—".into(),
+            ]);
+        }
+    }
+    if let Some(s) = get("sk-only") {
+        let years = s.days_scored / 365.25;
+        let oop = s.metrics.delta_v_m_s.hill_net[2] / years.max(1e-9);
+        rows.push([
+            "sk-only: out-of-plane Δv ≈ 55 m/s".into(),
+            format!("{oop:.2} m/s/yr"),
+            yes((oop / 55.0 - 1.0).abs() <= 0.2).into(),
+        ]);
+    }
+    let mut s = String::from(
+        "## The paper's claims, checked\n\n| claim | geokeep | met |\n|---|---|---|\n",
+    );
+    for r in rows {
+        s.push_str(&format!("| {} | {} | {} |\n", r[0], r[1], r[2]));
+    }
+    let failed: Vec<_> = outcomes.iter().filter(|o| o.error.is_some()).collect();
+    if !failed.is_empty() {
+        s.push_str("\n### Cases that did not finish\n\n");
+        for o in failed {
+            s.push_str(&format!(
+                "- `{}`: {}\n",
+                o.name,
+                o.error.as_deref().unwrap_or("")
+            ));
+        }
+    }
+    s
+}

@@ -1,0 +1,168 @@
+//! The closed loop on the truth over short spans (DESIGN §8): windows kept with the paper's
+//! weights, integration accuracy under step halving, and the quantizers' invariants on the
+//! firings the truth actually received.
+
+use geokeep_controllers::weights::LengthUnit;
+use geokeep_experiments::config::Config;
+use geokeep_experiments::run::{run, Summary};
+use geokeep_experiments::simulate::{Protocol, RunOutput};
+use geokeep_quantizers::QuantizerKind;
+
+/// The paper's scenario with the weights in the paper's units (Q_r per km², see README).
+fn paper_km(q: QuantizerKind) -> Config {
+    let mut c = Config::builtin("paper").unwrap();
+    c.controller.weights.position_unit = LengthUnit::Kilometre;
+    c.quantizer.kind = q;
+    c
+}
+
+fn run_days(cfg: &Config, days: f64, scored: f64) -> (Summary, RunOutput) {
+    run(
+        cfg,
+        Protocol {
+            days,
+            scored_days: scored,
+        },
+        |_| {},
+    )
+    .unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+#[test]
+fn continuous_keeps_every_window_on_the_truth() {
+    let (s, _) = run_days(&paper_km(QuantizerKind::Continuous), 3.0, 2.5);
+    let m = &s.metrics;
+    println!(
+        "3 days: max |lat| {:.6}°, max |lon| {:.6}°, max att {:?}°, wheels ≤ {:.2} rad/s, \
+         {:.2} m/s/yr, prediction error RMS {:?} m",
+        m.station_keeping.max_abs_lat_deg,
+        m.station_keeping.max_abs_lon_deg,
+        m.attitude.max_abs_err_deg,
+        m.wheels.max_abs_speed_rad_s,
+        m.delta_v_m_s.total_per_year,
+        m.prediction_error.rms_dr_h_m,
+    );
+    assert_eq!(m.station_keeping.time_outside_fraction, 0.0);
+    assert_eq!(m.attitude.time_outside_fraction, 0.0);
+    assert!(m.station_keeping.max_abs_lon_deg <= 0.01);
+    assert!(m.station_keeping.max_abs_lat_deg <= 0.01);
+    // The linear model predicts the truth's hour to within a metre (it is ~cm).
+    assert!(m.prediction_error.max_dr_h_m.iter().all(|&e| e < 1.0));
+    assert!(m.solver.failures == 0 && m.solver.fallbacks == 0);
+}
+
+#[test]
+fn untightened_bounds_leave_the_window_between_samples() {
+    // The window taken as the sampled bound (eq. 10 as printed): the controller rides the
+    // bound at its hourly samples and the orbit-rate motion bulges past it in between. This
+    // is the failure the inter-sample tightening removes; if it stops happening, the
+    // tightening's rationale needs revisiting.
+    let mut c = paper_km(QuantizerKind::Continuous);
+    c.controller.bounds = geokeep_experiments::config::BoundsMode::Window;
+    let (s, _) = run_days(&c, 6.0, 5.0);
+    let sk = &s.metrics.station_keeping;
+    println!(
+        "window bounds: outside {:.3} % of the time, {:.3} % of the samples; max |lat| {:.6}°",
+        100.0 * sk.time_outside_fraction,
+        100.0 * sk.samples_outside_fraction,
+        sk.max_abs_lat_deg
+    );
+    assert!(sk.time_outside_fraction > 0.0);
+    assert!(sk.time_outside_fraction > 2.0 * sk.samples_outside_fraction);
+    // …and only by about the predicted 1/cos(nΔt/2) − 1 = 0.87 %.
+    assert!(sk.max_abs_lat_deg.max(sk.max_abs_lon_deg) < 0.01 * 1.02);
+}
+
+#[test]
+fn halving_the_integration_step_changes_the_figures_by_under_one_percent() {
+    let base = paper_km(QuantizerKind::Pwm);
+    let mut fine = base.clone();
+    fine.integrator.step_s /= 2.0;
+    fine.integrator.orbit_step_s /= 2.0;
+    let (a, _) = run_days(&base, 2.0, 1.5);
+    let (b, _) = run_days(&fine, 2.0, 1.5);
+    let (ma, mb) = (&a.metrics, &b.metrics);
+    let pairs = [
+        ("Δv", ma.delta_v_m_s.total, mb.delta_v_m_s.total),
+        (
+            "max |lat|",
+            ma.station_keeping.max_abs_lat_deg,
+            mb.station_keeping.max_abs_lat_deg,
+        ),
+        (
+            "max |lon|",
+            ma.station_keeping.max_abs_lon_deg,
+            mb.station_keeping.max_abs_lon_deg,
+        ),
+        (
+            "max |δθ1|",
+            ma.attitude.max_abs_err_deg[0],
+            mb.attitude.max_abs_err_deg[0],
+        ),
+        (
+            "max |δθ2|",
+            ma.attitude.max_abs_err_deg[1],
+            mb.attitude.max_abs_err_deg[1],
+        ),
+        (
+            "max |δθ3|",
+            ma.attitude.max_abs_err_deg[2],
+            mb.attitude.max_abs_err_deg[2],
+        ),
+        (
+            "max wheel",
+            ma.wheels.max_abs_speed_rad_s,
+            mb.wheels.max_abs_speed_rad_s,
+        ),
+    ];
+    for (name, x, y) in pairs {
+        println!(
+            "{name}: {x:.9e} vs {y:.9e} (relative change {:.2e})",
+            rel(x, y)
+        );
+        assert!(rel(x, y) < 0.01, "{name}: {x} vs {y}");
+    }
+}
+
+/// Firings as (t_on, t_off) intervals of any thruster, sorted.
+fn overlaps(out: &RunOutput) -> usize {
+    let mut f: Vec<(f64, f64)> = out.firings.iter().map(|f| (f.t_on, f.t_off)).collect();
+    f.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    f.windows(2).filter(|w| w[1].0 < w[0].1 - 1e-9).count()
+}
+
+#[test]
+fn quantizer_invariants_hold_on_the_firings_the_truth_received() {
+    let dt = Config::default().controller.dt_s;
+    for q in [
+        QuantizerKind::Pwm,
+        QuantizerKind::SigmaDelta,
+        QuantizerKind::MilpExact,
+    ] {
+        let (s, out) = run_days(&paper_km(q), 1.5, 1.0);
+        for f in &out.firings {
+            let k = (f.t_on / dt).floor();
+            assert!(f.t_off > f.t_on, "{q}: empty firing {f:?}");
+            assert!(
+                f.t_on >= k * dt - 1e-9 && f.t_off <= (k + 1.0) * dt + 1e-9,
+                "{q}: firing {f:?} crosses a period boundary"
+            );
+            assert!(f.thrust > 0.0 && f.thrust <= 0.1 + 1e-12, "{q}: {f:?}");
+        }
+        let n = overlaps(&out);
+        println!(
+            "{q}: {} firings, {n} overlapping pairs, {:.2} m/s/yr, fallbacks {}",
+            out.firings.len(),
+            s.metrics.delta_v_m_s.total_per_year,
+            s.metrics.quantizer_stats.fallbacks
+        );
+        // Sigma-delta and MILP-exact fire one thruster at a time by construction; sequential
+        // PWM fires them one after another, and scales on-times that overflow a pulse.
+        assert_eq!(n, 0, "{q}: two thrusters on at once");
+        assert_eq!(s.metrics.solver.failures, 0);
+    }
+}
