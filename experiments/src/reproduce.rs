@@ -403,6 +403,7 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
     for r in rows {
         s.push_str(&format!("| {} | {} | {} |\n", r[0], r[1], r[2]));
     }
+    s.push_str(&findings(cases, outcomes));
     let failed: Vec<_> = outcomes.iter().filter(|o| o.error.is_some()).collect();
     if !failed.is_empty() {
         s.push_str("\n### Cases that did not finish\n\n");
@@ -415,4 +416,131 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
         }
     }
     s
+}
+
+/// What the figures say beyond hit or miss: where a window was left and why, and how the
+/// cases compare with each other and with the paper.
+fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
+    let get = |name: &str| {
+        cases
+            .iter()
+            .zip(outcomes)
+            .find(|(c, _)| c.name == name)
+            .and_then(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
+    };
+    let mut notes: Vec<String> = Vec::new();
+    for (c, s) in cases
+        .iter()
+        .zip(outcomes)
+        .filter_map(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
+    {
+        let sk = &s.metrics.station_keeping;
+        if sk.time_outside_fraction == 0.0 {
+            continue;
+        }
+        let w = &c.config.windows;
+        let r_bar = geokeep_model::constants::geo_radius();
+        let excess_m = |max_deg: f64, w_deg: f64| (max_deg - w_deg).max(0.0).to_radians() * r_bar;
+        let excess = excess_m(sk.max_abs_lat_deg, w.latitude_deg)
+            .max(excess_m(sk.max_abs_lon_deg, w.longitude_deg));
+        let hours = sk.time_outside_fraction * s.days_scored * 24.0;
+        let where_ = if sk.samples_outside_fraction == 0.0 {
+            "all of it between control samples (none at the samples)".to_string()
+        } else {
+            format!(
+                "{:.3} % of the control samples are outside too",
+                100.0 * sk.samples_outside_fraction
+            )
+        };
+        notes.push(format!(
+            "`{}` leaves the station window {:.3} % of the time ({:.1} h over {} days), by at \
+             most {:.1} m ({:.6}° latitude, {:.6}° longitude); {}.",
+            c.name,
+            100.0 * sk.time_outside_fraction,
+            hours,
+            s.days_scored,
+            excess,
+            sk.max_abs_lat_deg,
+            sk.max_abs_lon_deg,
+            where_
+        ));
+    }
+    if !notes.is_empty() {
+        notes.push(
+            "Between samples the tightened bounds allow for the free orbit-rate motion only. \
+             The luni-solar acceleration (a few 10⁻⁶ m/s²) and the thrust within the hour bend \
+             the path by up to ā Δt²/8, a few metres, which the bounds do not cover; where the \
+             samples are outside too, the thrust directions available could not hold the bound."
+                .into(),
+        );
+    }
+    if let (Some((_, c)), Some((_, p))) = (get("continuous"), get("pwm")) {
+        let (dc, dp) = (
+            c.metrics.delta_v_m_s.total_per_year,
+            p.metrics.delta_v_m_s.total_per_year,
+        );
+        notes.push(format!(
+            "PWM costs {:+.1} % against the continuous case (the paper: 79.82 against 84.3, \
+             −5.3 %). The PWM pulses put the gimbal at each thruster's commanded angle only while \
+             it fires, so the torque arrives as impulses: the attitude error reaches {:.3}° \
+             (window {:.2}°) and is outside {:.2} % of the time.",
+            100.0 * (dp / dc - 1.0),
+            p.metrics
+                .attitude
+                .max_abs_err_deg
+                .iter()
+                .fold(0.0_f64, |a, &b| a.max(b)),
+            c_window(cases, "pwm"),
+            100.0 * p.metrics.attitude.time_outside_fraction,
+        ));
+    }
+    if let (Some((_, c)), Some((_, si))) = (get("continuous"), get("continuous-si")) {
+        notes.push(format!(
+            "With every weight in SI the MPC holds the station to {:.5}° and spends {:.1} m/s/yr, \
+             {:.1}× the km case: the paper's Δv is only reached with Q_r per km².",
+            si.metrics
+                .station_keeping
+                .max_abs_lat_deg
+                .max(si.metrics.station_keeping.max_abs_lon_deg),
+            si.metrics.delta_v_m_s.total_per_year,
+            si.metrics.delta_v_m_s.total_per_year / c.metrics.delta_v_m_s.total_per_year
+        ));
+    }
+    if let Some((_, s)) = get("sk-only") {
+        notes.push(format!(
+            "`sk-only` has no momentum management: its wheels integrate the SRP torque and reach \
+             {:.1} rad/s (the managed cases stay below {:.1} rad/s).",
+            s.metrics.wheels.max_abs_speed_rad_s,
+            cases
+                .iter()
+                .zip(outcomes)
+                .filter(|(c, _)| c.name != "sk-only")
+                .filter_map(|(_, o)| o.summary.as_ref())
+                .map(|s| s.metrics.wheels.max_abs_speed_rad_s)
+                .fold(0.0_f64, f64::max)
+        ));
+    }
+    if notes.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("\n### Findings\n\n");
+    for n in notes {
+        s.push_str(&format!("- {n}\n"));
+    }
+    s
+}
+
+/// The largest attitude window of a case (deg).
+fn c_window(cases: &[Case], name: &str) -> f64 {
+    cases
+        .iter()
+        .find(|c| c.name == name)
+        .map(|c| {
+            c.config
+                .windows
+                .attitude_deg
+                .iter()
+                .fold(0.0_f64, |a, &b| a.max(b))
+        })
+        .unwrap_or(0.0)
 }
