@@ -31,7 +31,7 @@ fn one_day(c: &mut Criterion) {
         g.bench_function(format!("one_day_qp_mpc_pwm_{name}"), |b| {
             b.iter_batched(
                 || {
-                    let ctrl = build_controller(&cfg, &linear).unwrap();
+                    let ctrl = build_controller(&sc, &linear, 3.0 * DAY_S).unwrap();
                     let q = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry).unwrap();
                     (ctrl, q)
                 },

@@ -377,8 +377,8 @@ fn progress_bar(len: u64, msg: &'static str) -> ProgressBar {
     pb
 }
 
-/// Writes `path` through a temporary file in the same directory and renames it into place, so
-/// a failed or interrupted run leaves no partial file.
+/// Writes `path` atomically (temporary file + rename, [`geokeep_experiments::atomic`]), creating
+/// its directory; a failed or interrupted run leaves no partial file.
 fn write_atomically(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<std::fs::File>) -> Result<()>,
@@ -388,26 +388,9 @@ fn write_atomically(
         _ => PathBuf::from("."),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        let mut w = BufWriter::new(f);
-        body(&mut w)?;
-        w.flush()?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    if path.file_name().is_none() {
+        bail!("{}: not a file path", path.display());
     }
-    result
+    geokeep_experiments::atomic::write_with(path, body)
+        .with_context(|| format!("writing {}", path.display()))
 }

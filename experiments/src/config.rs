@@ -165,9 +165,10 @@ pub enum BoundsMode {
     /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.86 % at
     /// Δt = 1 h).
     Window,
-    /// Position bounds scaled by `cos(nΔt/2)`: a motion at the orbit rate n that stays
-    /// within them at the samples stays within the window in between. Attitude bounds are
-    /// the windows.
+    /// Position bounds tightened so that the motion between samples stays within the window:
+    /// scaled by `cos(nΔt/2)` for the orbit-rate motion, less the bend the largest
+    /// perturbation acceleration can add within the period ([`intersample_bounds`]).
+    /// Attitude bounds are the windows.
     Intersample,
 }
 
@@ -346,8 +347,11 @@ impl Config {
 }
 
 impl Config {
-    /// The soft state bounds of the MPC from the windows (SI).
-    pub fn state_bounds(&self) -> StateBounds {
+    /// The soft state bounds of the MPC from the windows (SI). With
+    /// [`BoundsMode::Intersample`], `peak_accel_hill` is the largest |perturbation
+    /// acceleration| along each Hill axis over the run (m/s²; see
+    /// [`crate::scenario::Scenario::peak_perturbation_hill`]).
+    pub fn state_bounds(&self, peak_accel_hill: [f64; 3]) -> StateBounds {
         let mut b = StateBounds::from_windows(
             geokeep_model::constants::geo_radius(),
             self.windows.longitude_deg,
@@ -355,10 +359,14 @@ impl Config {
             self.windows.attitude_deg,
         );
         if self.controller.bounds == BoundsMode::Intersample {
-            let n = geokeep_model::constants::OMEGA_EARTH;
-            let k = (0.5 * n * self.controller.dt_s).cos();
-            b.along_track_m *= k;
-            b.cross_track_m *= k;
+            let (along, cross) = intersample_bounds(
+                b.along_track_m,
+                b.cross_track_m,
+                self.controller.dt_s,
+                peak_accel_hill,
+            );
+            b.along_track_m = along;
+            b.cross_track_m = cross;
         }
         if !self.controller.attitude_bounds {
             // An infinite half-width turns the output's rows into 0 ≤ 1 + s.
@@ -366,6 +374,32 @@ impl Config {
         }
         b
     }
+}
+
+/// Sampled position bounds that keep the motion inside the windows `(along, cross)` between
+/// samples Δt apart. Between two samples a coordinate obeys z'' + n²z = a(t), |a| ≤ ā: its
+/// free part, the sinusoid through the two sample values, exceeds them by at most
+/// `1/cos(nΔt/2)`, and the part forced by a (zero at both samples) is at most
+/// `ā (1/cos(nΔt/2) − 1)/n²` ≈ ā Δt²/8. So bound the samples by
+/// `w cos(nΔt/2) − ā (1 − cos(nΔt/2))/n²`. The along-track axis is not an oscillator in
+/// Clohessy–Wiltshire, but its libration is at n too and its forced part over half an hour is
+/// the same ā t²/2 to first order. The worst case is an acceleration pointing inwards, which
+/// bends the path outwards between two samples at the bound. Thrust is not in ā: the MPC
+/// corrects inclination near the nodes, away from the latitude bounds, but an inward thrust
+/// at a bound would bend the path by up to its own a Δt²/8 (≈ 40 m at full thrust).
+pub fn intersample_bounds(
+    along_m: f64,
+    cross_m: f64,
+    dt_s: f64,
+    peak_accel_hill: [f64; 3],
+) -> (f64, f64) {
+    let n = geokeep_model::constants::OMEGA_EARTH;
+    let k = (0.5 * n * dt_s).cos();
+    let forced = |a: f64| a * (1.0 - k) / (n * n);
+    (
+        along_m * k - forced(peak_accel_hill[1]),
+        cross_m * k - forced(peak_accel_hill[2]),
+    )
 }
 
 /// Deep-merges `over` into `base` (tables recursively, everything else replaced).
@@ -432,5 +466,42 @@ mod tests {
         assert!(c.perturbations.j22);
         assert_eq!(c.spacecraft.mass_kg, 3000.0);
         assert_eq!(c.scenario.epoch_utc, "2027-01-01T00:00:00Z");
+    }
+
+    #[test]
+    fn intersample_bounds_keep_the_forced_oscillator_inside_the_window() {
+        // z'' + n² z = a between two samples Δt apart, both at the tightened bound, with a
+        // pointing inwards (a < 0 for z > 0), which bends the path outwards: the worst case
+        // the derivation covers. Integrate it finely and look at the peak.
+        let n = geokeep_model::constants::OMEGA_EARTH;
+        let (w, dt, a_max) = (7358.6, 3600.0, 8e-6);
+        let a = -a_max;
+        let (_, b) = intersample_bounds(w, w, dt, [0.0, 0.0, a_max]);
+        let k = (0.5 * n * dt).cos();
+        // z = A cos nt + B sin nt + a/n² through z(0) = z(Δt) = b.
+        let p = a / (n * n);
+        let z0 = b;
+        let v0 = n * (b - p) * (1.0 - (n * dt).cos()) / (n * dt).sin();
+        let (mut z, mut v, mut peak) = (z0, v0, z0);
+        let h = 0.5;
+        for _ in 0..(dt / h) as usize {
+            let f = |z: f64| a - n * n * z;
+            let (k1z, k1v) = (v, f(z));
+            let (k2z, k2v) = (v + 0.5 * h * k1v, f(z + 0.5 * h * k1z));
+            let (k3z, k3v) = (v + 0.5 * h * k2v, f(z + 0.5 * h * k2z));
+            let (k4z, k4v) = (v + h * k3v, f(z + h * k3z));
+            z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
+            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+            peak = peak.max(z);
+        }
+        assert!((z - b).abs() < 1e-6 * w, "end {z} vs {b}");
+        assert!(peak <= w * (1.0 + 1e-12), "peak {peak} > window {w}");
+        assert!(
+            peak > w * (1.0 - 1e-3),
+            "peak {peak}: the bound is not tight"
+        );
+        // Without the forcing term the same motion would leave the window.
+        let (_, b0) = intersample_bounds(w, w, dt, [0.0; 3]);
+        assert!((b0 - w * k).abs() < 1e-9 && b0 > b);
     }
 }

@@ -3,6 +3,7 @@
 //! Scenarios and configuration, the closed-loop simulator, metrics, experiment grids, results
 //! and reports.
 
+pub mod atomic;
 pub mod config;
 pub mod export;
 pub mod figures;

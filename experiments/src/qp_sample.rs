@@ -5,7 +5,7 @@ use crate::config::Config;
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
 use geokeep_controllers::qp::QpProblem;
-use geokeep_controllers::qp_mpc::QpMpc;
+use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
 use geokeep_model::constants::j2_equilibrium_offset;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
 use serde::Serialize;
@@ -31,8 +31,7 @@ pub struct SampledQp {
 
 /// The sampling start: the J2-equilibrium radius, 90 % of the way to the longitude and
 /// latitude bounds, 80 % and 50 % of the attitude bounds, so that bounds are active early.
-pub fn start_near_bounds(cfg: &Config, r_bar: f64) -> StateVector {
-    let b = cfg.state_bounds();
+pub fn start_near_bounds(b: &StateBounds, r_bar: f64) -> StateVector {
     let mut x = StateVector::zeros();
     x[idx::DR] = j2_equilibrium_offset(r_bar);
     x[idx::DR + 1] = 0.9 * b.along_track_m;
@@ -55,8 +54,9 @@ pub fn sample_qps(
     let span = (count + n + 1) as f64 * c.dt_s;
     let sc = Scenario::new(cfg, span);
     let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
-    let mut mpc = QpMpc::new(lin.clone(), &c.weights, cfg.state_bounds(), &c.qp_mpc)?;
-    let mut x = start_near_bounds(cfg, lin.r_bar);
+    let bounds = sc.state_bounds(&lin, span);
+    let mut mpc = QpMpc::new(lin.clone(), &c.weights, bounds, &c.qp_mpc)?;
+    let mut x = start_near_bounds(&bounds, lin.r_bar);
     for k in 0..count {
         let t = k as f64 * lin.dt;
         let forcing = lin.forcing_horizon(&sc.truth, t, n);

@@ -302,8 +302,10 @@ fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
         ));
         s.push_str(&format!(
             "The controller's position bounds are `{}`: with `intersample` they are the \
-             windows scaled by cos(nΔt/2) = {:.5}, so that the orbit-rate motion between two \
-             hourly samples inside them stays inside the window.\n\n",
+             windows scaled by cos(nΔt/2) = {:.5}, less ā(1 − cos(nΔt/2))/n² for the largest \
+             luni-solar acceleration ā over the run (≈ 11–14 m), so that the motion between \
+             two hourly samples inside them stays inside the window; `window` uses the \
+             windows as printed in eq. 10.\n\n",
             c.controller.bounds.as_str(),
             (0.5 * geokeep_model::constants::OMEGA_EARTH * c.controller.dt_s).cos(),
         ));
@@ -444,12 +446,17 @@ fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
         let excess = excess_m(sk.max_abs_lat_deg, w.latitude_deg)
             .max(excess_m(sk.max_abs_lon_deg, w.longitude_deg));
         let hours = sk.time_outside_fraction * s.days_scored * 24.0;
+        let pe = &s.metrics.prediction_error.max_dr_h_m;
         let where_ = if sk.samples_outside_fraction == 0.0 {
             "all of it between control samples (none at the samples)".to_string()
         } else {
             format!(
-                "{:.3} % of the control samples are outside too",
-                100.0 * sk.samples_outside_fraction
+                "{:.3} % of the control samples are outside too, and the one-period \
+                 prediction missed the truth by up to {:.1} m along-track and {:.1} m \
+                 cross-track",
+                100.0 * sk.samples_outside_fraction,
+                pe[1],
+                pe[2]
             )
         };
         notes.push(format!(
@@ -467,10 +474,13 @@ fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
     }
     if !notes.is_empty() {
         notes.push(
-            "Between samples the tightened bounds allow for the free orbit-rate motion only. \
-             The luni-solar acceleration (a few 10⁻⁶ m/s²) and the thrust within the hour bend \
-             the path by up to ā Δt²/8, a few metres, which the bounds do not cover; where the \
-             samples are outside too, the thrust directions available could not hold the bound."
+            "Between samples the tightened bounds allow for the free orbit-rate motion and for \
+             the largest luni-solar acceleration, not for thrust: an inward thrust at a bound \
+             bends the path outwards by up to a Δt²/8 (≈ 40 m at full thrust). Where the \
+             samples are outside too, the cause is upstream of the bounds: a quantizer that \
+             delivers a different impulse than the plan (its prediction error is tens of \
+             metres), or thrust directions that cannot hold the bound (`sk-only`'s fixed \
+             gimbals)."
                 .into(),
         );
     }

@@ -77,17 +77,19 @@ pub fn config_hash(cfg: &Config) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Builds the configured controller on `linear`.
+/// Builds the configured controller of `sc` on `linear` for a run of `span_s` seconds (the
+/// span sets the perturbation peak behind the inter-sample bounds).
 pub fn build_controller(
-    cfg: &Config,
+    sc: &Scenario,
     linear: &Arc<LinearModel>,
+    span_s: f64,
 ) -> Result<Box<dyn Controller + Send>, RunError> {
-    let c = &cfg.controller;
+    let c = &sc.config.controller;
     Ok(match c.kind {
         ControllerKind::QpMpc => Box::new(QpMpc::new(
             linear.clone(),
             &c.weights,
-            cfg.state_bounds(),
+            sc.state_bounds(linear, span_s),
             &c.qp_mpc,
         )?),
         ControllerKind::Lqr => Box::new(LqrController::new(linear.clone(), &c.weights)?),
@@ -106,7 +108,7 @@ pub fn run(
     let span = protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s;
     let sc = Scenario::new(cfg, span);
     let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s)?);
-    let mut controller = build_controller(cfg, &linear)?;
+    let mut controller = build_controller(&sc, &linear, span)?;
     let mut quantizer = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry)?;
     let out = simulate(
         &sc,
@@ -130,32 +132,15 @@ pub fn run(
     Ok((summary, out))
 }
 
-/// Writes `body` to `path` through a temporary file in the same directory and a rename.
+/// Writes `body` to `path` atomically ([`crate::atomic::write_with`]).
 pub fn write_atomic(
     path: &Path,
     body: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), RunError> {
-    let io = |source| RunError::Io {
+    crate::atomic::write_with(path, body).map_err(|source| RunError::Io {
         path: path.display().to_string(),
         source,
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        body(&mut w)?;
-        w.flush()?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
+    })
 }
 
 /// Writes a run's outputs into `dir` (created if needed); `summary.json` last.

@@ -4,6 +4,7 @@
 use crate::config::Config;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::ephemeris::SunMoonTable;
+use geokeep_model::linear::LinearModel;
 use geokeep_model::precession::j2000_to_mean_of_epoch;
 use geokeep_model::time::{gmst_rad, parse_utc};
 use geokeep_model::truth::{TruthModel, TruthState};
@@ -52,6 +53,32 @@ impl Scenario {
             frame,
             truth: Arc::new(truth),
         }
+    }
+
+    /// The largest |perturbation acceleration| along each Hill axis of the nominal orbit over
+    /// `[0, span_s]` (m/s²), sampled every 10 min from the same model as the MPC's forecast;
+    /// what [`Config::state_bounds`] allows for between samples.
+    pub fn peak_perturbation_hill(&self, linear: &LinearModel, span_s: f64) -> [f64; 3] {
+        let step = 600.0;
+        let n = (span_s / step).ceil() as usize;
+        let mut peak = [0.0_f64; 3];
+        for k in 0..=n {
+            let w = linear.w_hill(&self.truth, k as f64 * step);
+            for j in 0..3 {
+                peak[j] = peak[j].max(w[j].abs());
+            }
+        }
+        peak
+    }
+
+    /// The MPC's state bounds for a run of `span_s` seconds ([`Config::state_bounds`]).
+    pub fn state_bounds(
+        &self,
+        linear: &LinearModel,
+        span_s: f64,
+    ) -> geokeep_controllers::qp_mpc::StateBounds {
+        self.config
+            .state_bounds(self.peak_perturbation_hill(linear, span_s))
     }
 
     /// The configured initial truth state.

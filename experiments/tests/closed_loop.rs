@@ -2,10 +2,14 @@
 //! weights, integration accuracy under step halving, and the quantizers' invariants on the
 //! firings the truth actually received.
 
+use geokeep_controllers::qp_mpc::StateBounds;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run, Summary};
+use geokeep_experiments::scenario::Scenario;
 use geokeep_experiments::simulate::{Protocol, RunOutput};
+use geokeep_model::constants::DAY_S;
+use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;
 
 /// The paper's scenario with the weights in the paper's units (Q_r per km², see README).
@@ -30,6 +34,34 @@ fn run_days(cfg: &Config, days: f64, scored: f64) -> (Summary, RunOutput) {
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
+}
+
+#[test]
+fn intersample_bounds_allow_for_the_luni_solar_bend() {
+    let cfg = paper_km(QuantizerKind::Continuous);
+    let span = 30.0 * DAY_S;
+    let sc = Scenario::new(&cfg, span + DAY_S);
+    let lin = LinearModel::new(&sc.truth, cfg.controller.dt_s).unwrap();
+    let peak = sc.peak_perturbation_hill(&lin, span);
+    let b = sc.state_bounds(&lin, span);
+    let window = StateBounds::paper(lin.r_bar);
+    println!(
+        "peak |w_h| over 30 days: {peak:?} m/s²; bounds {:.1} m along, {:.1} m cross \
+         (windows {:.1} m)",
+        b.along_track_m, b.cross_track_m, window.along_track_m
+    );
+    // Luni-solar accelerations at GEO are a few 10⁻⁶ m/s² off the radial axis.
+    for a in &peak[1..] {
+        assert!((1e-7..5e-5).contains(a), "{peak:?}");
+    }
+    let k = (0.5 * lin.n * lin.dt).cos();
+    for (got, w) in [
+        (b.along_track_m, window.along_track_m),
+        (b.cross_track_m, window.cross_track_m),
+    ] {
+        assert!(got < w * k && got > w * k - 50.0, "{got} vs {w}");
+    }
+    assert_eq!(b.attitude_rad, window.attitude_rad);
 }
 
 #[test]
@@ -73,7 +105,8 @@ fn untightened_bounds_leave_the_window_between_samples() {
     );
     assert!(sk.time_outside_fraction > 0.0);
     assert!(sk.time_outside_fraction > 2.0 * sk.samples_outside_fraction);
-    // …and only by about the predicted 1/cos(nΔt/2) − 1 = 0.87 %.
+    // …and only by about the predicted 1/cos(nΔt/2) − 1 = 0.87 % (plus the metres of the
+    // luni-solar bend).
     assert!(sk.max_abs_lat_deg.max(sk.max_abs_lon_deg) < 0.01 * 1.02);
 }
 
