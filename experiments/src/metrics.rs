@@ -199,14 +199,16 @@ impl Metrics {
         if t <= self.t_score || h <= 0.0 {
             return;
         }
+        use geokeep_model::rotation::{asin_small, atan2_small, small_angles_321};
         let r = x.r();
         let rn = r.norm();
-        let lat = (r.z / rn).asin();
+        let lat = asin_small(r.z / rn);
         let (s, c) = self.nominal.angle(t).sin_cos();
         // Longitude relative to the station: the angle of r from the nominal direction.
-        let lon = (c * r.y - s * r.x).atan2(c * r.x + s * r.y);
-        let c_pd = x.c_pg() * self.nominal.c_dg(t).transpose();
-        let att = geokeep_model::rotation::small_angles_321(&c_pd);
+        let lon = atan2_small(c * r.y - s * r.x, c * r.x + s * r.y);
+        // C_dg = C3(θ + π), from the same sine and cosine.
+        let c_gd = nalgebra::Matrix3::new(-c, s, 0.0, -s, -c, 0.0, 0.0, 0.0, 1.0);
+        let att = small_angles_321(&(x.c_pg() * c_gd));
         self.scored_time += h;
         self.max_lat = self.max_lat.max(lat.abs());
         self.max_lon = self.max_lon.max(lon.abs());

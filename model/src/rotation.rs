@@ -44,15 +44,57 @@ pub fn small_angles_321(c: &Matrix3<f64>) -> Vector3<f64> {
     // C = C1(x) C2(y) C3(z):
     // C[0][2] = -sin y, C[1][2] = sin x cos y, C[2][2] = cos x cos y,
     // C[0][1] = cos y sin z, C[0][0] = cos y cos z.
-    let y = (-c[(0, 2)]).clamp(-1.0, 1.0).asin();
-    let x = c[(1, 2)].atan2(c[(2, 2)]);
-    let z = c[(0, 1)].atan2(c[(0, 0)]);
+    let y = asin_small((-c[(0, 2)]).clamp(-1.0, 1.0));
+    let x = atan2_small(c[(1, 2)], c[(2, 2)]);
+    let z = atan2_small(c[(0, 1)], c[(0, 0)]);
     Vector3::new(x, y, z)
+}
+
+/// `asin(x)`, by its Taylor series to x⁷ when |x| < 10⁻² (the next term, 35x⁹/1152, is below
+/// 3·10⁻¹⁸ |x|: exact to round-off) and by libm otherwise. Station and pointing errors are
+/// 10⁻⁴ rad; the series is a few multiplications where libm's asin is tens of nanoseconds.
+#[inline]
+pub fn asin_small(x: f64) -> f64 {
+    if x.abs() < 1e-2 {
+        let x2 = x * x;
+        x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (15.0 / 336.0))))
+    } else {
+        x.asin()
+    }
+}
+
+/// `atan2(y, x)`, by the Taylor series of atan(y/x) to the 7th power when x > 0 and
+/// |y| < 10⁻² x (the next term is below 1.2·10⁻¹⁹ of the result), by libm otherwise.
+#[inline]
+pub fn atan2_small(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y.abs() < 1e-2 * x {
+        let t = y / x;
+        let t2 = t * t;
+        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0))))
+    } else {
+        y.atan2(x)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn small_angle_series_match_libm() {
+        let mut worst: f64 = 0.0;
+        for k in -2000..=2000 {
+            let x = k as f64 * 0.99e-2 / 2000.0 + 1e-9;
+            let e1 = (asin_small(x) - x.asin()).abs() / x.abs().max(1e-300);
+            let e2 = (atan2_small(x, 1.3) - x.atan2(1.3)).abs() / x.atan2(1.3).abs();
+            worst = worst.max(e1).max(e2);
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
+        // Outside the series' range: libm.
+        assert_eq!(asin_small(0.5), 0.5_f64.asin());
+        assert_eq!(atan2_small(1.0, -2.0), 1.0_f64.atan2(-2.0));
+        assert_eq!(atan2_small(0.5, 1.0), 0.5_f64.atan2(1.0));
+    }
 
     #[test]
     fn principal_rotations_are_passive() {
