@@ -1,6 +1,7 @@
 //! geokeep-controllers: controllers and the QP solver back-ends they run on.
 
 pub mod controller;
+pub mod linear_loop;
 pub mod lqr;
 pub mod qp;
 pub mod qp_mpc;

@@ -638,7 +638,7 @@ mod tests {
 #[doc(hidden)]
 pub mod testing {
     use super::{QpMpc, QpMpcConfig, StateBounds};
-    use crate::controller::{Controller, StepContext};
+    use crate::controller::ControllerError;
     use crate::qp::QpProblem;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
@@ -677,21 +677,11 @@ pub mod testing {
         let mut x = StateVector::zeros();
         x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
         let mut out = Vec::with_capacity(steps);
-        for k in 0..steps {
-            let t = k as f64 * lin.dt;
-            let forcing = lin.forcing_horizon(&truth, t, mpc.horizon());
-            let ctx = StepContext {
-                t,
-                x: &x,
-                forcing: &forcing,
-            };
-            if k == 0 {
-                mpc.init(&ctx).expect("init");
-            }
-            let cmd = mpc.step(&ctx).expect("MPC step");
-            out.push(mpc.last_problem().clone());
-            x = lin.step(&x, &cmd.u, &forcing[0]);
-        }
+        crate::linear_loop::run_on_linear_model(&mut mpc, &lin, &truth, x, steps, |_, m, _, _| {
+            out.push(m.last_problem().clone());
+            Ok::<(), ControllerError>(())
+        })
+        .expect("MPC step");
         out
     }
 }

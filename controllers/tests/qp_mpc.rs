@@ -1,7 +1,8 @@
 //! The paper's QP MPC (eq. 10): equivalence with the LQR, agreement of the two back-ends on
 //! closed-loop QPs, and a month in closed loop on the linear model.
 
-use geokeep_controllers::controller::{Controller, StepContext};
+use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
+use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::qp::{ClarabelSettings, ClarabelSolver, QpSolution, QpSolver, QpStatus};
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
@@ -94,24 +95,11 @@ fn closed_loop(
     steps: usize,
     mut each: impl FnMut(usize, &QpMpc, &StateVector),
 ) -> StateVector {
-    let n = mpc.horizon();
-    let mut x = x0;
-    for k in 0..steps {
-        let t = k as f64 * lin.dt;
-        let forcing = lin.forcing_horizon(truth, t, n);
-        let ctx = StepContext {
-            t,
-            x: &x,
-            forcing: &forcing,
-        };
-        if k == 0 {
-            mpc.init(&ctx).unwrap();
-        }
-        let cmd = mpc.step(&ctx).unwrap();
-        each(k, mpc, &x);
-        x = lin.step(&x, &cmd.u, &forcing[0]);
-    }
-    x
+    run_on_linear_model(mpc, lin, truth, x0, steps, |k, m, x, _| {
+        each(k, m, x);
+        Ok::<(), ControllerError>(())
+    })
+    .unwrap()
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Options of the QP MPC beyond the paper: the exact magnitude cone and gimbal-range limits.
 
-use geokeep_controllers::controller::{Controller, SolveStatus, StepContext};
+use geokeep_controllers::controller::{ControllerError, SolveStatus};
+use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 // SI position weights make the controller thrust hard, which is what these options bound.
@@ -40,27 +41,17 @@ fn commands(cfg: &QpMpcConfig, steps: usize) -> Vec<geokeep_model::linear::Input
     let mut mpc = QpMpc::new(lin.clone(), &weights, StateBounds::paper(lin.r_bar), cfg).unwrap();
     // Start at r̄, 0.52 km below the J2-equilibrium radius: the drift makes the controller
     // thrust hard in the first hours.
-    let mut x = StateVector::zeros();
+    let x = StateVector::zeros();
     let mut out = vec![];
-    for k in 0..steps {
-        let t = k as f64 * lin.dt;
-        let forcing = lin.forcing_horizon(&truth, t, mpc.horizon());
-        let ctx = StepContext {
-            t,
-            x: &x,
-            forcing: &forcing,
-        };
-        if k == 0 {
-            mpc.init(&ctx).unwrap();
-        }
-        let cmd = mpc.step(&ctx).unwrap();
+    run_on_linear_model(&mut mpc, &lin, &truth, x, steps, |_, _, _, cmd| {
         assert!(
             matches!(cmd.status, SolveStatus::Optimal | SolveStatus::Inaccurate),
             "{cmd:?}"
         );
         out.push(cmd.u);
-        x = lin.step(&x, &cmd.u, &forcing[0]);
-    }
+        Ok::<(), ControllerError>(())
+    })
+    .unwrap();
     out
 }
 

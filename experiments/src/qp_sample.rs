@@ -3,7 +3,8 @@
 
 use crate::config::Config;
 use crate::scenario::Scenario;
-use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
+use geokeep_controllers::controller::ControllerError;
+use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::qp::QpProblem;
 use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
 use geokeep_model::constants::j2_equilibrium_offset;
@@ -56,19 +57,8 @@ pub fn sample_qps(
     let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
     let bounds = sc.state_bounds(&lin, span);
     let mut mpc = QpMpc::new(lin.clone(), &c.weights, bounds, &c.qp_mpc)?;
-    let mut x = start_near_bounds(&bounds, lin.r_bar);
-    for k in 0..count {
-        let t = k as f64 * lin.dt;
-        let forcing = lin.forcing_horizon(&sc.truth, t, n);
-        let ctx = StepContext {
-            t,
-            x: &x,
-            forcing: &forcing,
-        };
-        if k == 0 {
-            mpc.init(&ctx)?;
-        }
-        let cmd = mpc.step(&ctx)?;
+    let x = start_near_bounds(&bounds, lin.r_bar);
+    run_on_linear_model(&mut mpc, &lin, &sc.truth, x, count, |k, mpc, _, _| {
         let sol = mpc.last_solution().expect("a step solves");
         each(
             k,
@@ -80,9 +70,9 @@ pub fn sample_qps(
                 iterations: sol.iterations,
                 status: format!("{:?}", sol.status),
             },
-        )?;
-        x = lin.step(&x, &cmd.u, &forcing[0]);
-    }
+        )
+        .map_err(SampleError::from)
+    })?;
     Ok(())
 }
 
