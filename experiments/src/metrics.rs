@@ -105,6 +105,8 @@ pub struct Metrics {
     sumsq_lon: f64,
     outside_sk: f64,
     max_att: [f64; 3],
+    /// The last two (t, δθ_i) samples per axis, for the peak between steps.
+    att_hist: [[(f64, f64); 2]; 3],
     sumsq_att: [f64; 3],
     outside_att: f64,
     max_wheel: f64,
@@ -162,6 +164,7 @@ impl Metrics {
             sumsq_lon: 0.0,
             outside_sk: 0.0,
             max_att: [0.0; 3],
+            att_hist: [[(f64::NAN, 0.0); 2]; 3],
             sumsq_att: [0.0; 3],
             outside_att: 0.0,
             max_wheel: 0.0,
@@ -220,6 +223,11 @@ impl Metrics {
         let mut out = false;
         for i in 0..3 {
             let a = att[i].abs();
+            let [p0, p1] = self.att_hist[i];
+            if let Some(peak) = vertex_peak(p0, p1, (t, att[i])) {
+                self.max_att[i] = self.max_att[i].max(peak);
+            }
+            self.att_hist[i] = [p1, (t, att[i])];
             self.max_att[i] = self.max_att[i].max(a);
             self.sumsq_att[i] += h * att[i] * att[i];
             out |= a > self.att_w[i];
@@ -387,6 +395,32 @@ impl Metrics {
     }
 }
 
+/// The peak of |v| between samples, when the middle of three consecutive samples `(t, v)` of
+/// one sign is a local maximum of |v|: the vertex of the parabola through them, if it lies
+/// within their span. A pulse transient of the attitude (PWM) peaks between the integration
+/// steps; the vertex recovers that peak to O(h³) where the samples alone are O(h²) low.
+fn vertex_peak(p0: (f64, f64), p1: (f64, f64), p2: (f64, f64)) -> Option<f64> {
+    let ((t0, v0), (t1, v1), (t2, v2)) = (p0, p1, p2);
+    if !(t0 < t1 && t1 < t2) || v0 * v1 <= 0.0 || v1 * v2 <= 0.0 {
+        return None;
+    }
+    if v1.abs() < v0.abs() || v1.abs() < v2.abs() {
+        return None;
+    }
+    let f01 = (v1 - v0) / (t1 - t0);
+    let f12 = (v2 - v1) / (t2 - t1);
+    let a = (f12 - f01) / (t2 - t0);
+    if a == 0.0 {
+        return None;
+    }
+    // p(t) = v0 + f01 (t − t0) + a (t − t0)(t − t1); p'(t*) = 0.
+    let ts = 0.5 * (t0 + t1) - 0.5 * f01 / a;
+    if !(t0..=t2).contains(&ts) {
+        return None;
+    }
+    Some((v0 + f01 * (ts - t0) + a * (ts - t0) * (ts - t1)).abs())
+}
+
 /// Least-squares slope of `(t, v)` in units of v per day (0 with fewer than two points).
 fn trend_per_day(pts: &[(f64, f64)]) -> f64 {
     let n = pts.len() as f64;
@@ -442,7 +476,8 @@ pub struct StationKeeping {
 /// Attitude figures over the scored window.
 #[derive(Debug, Clone, Serialize)]
 pub struct Attitude {
-    /// max |δθ_i| (deg).
+    /// max |δθ_i| (deg), with the peak between integration steps recovered from the
+    /// parabola through the three samples around each local maximum.
     pub max_abs_err_deg: [f64; 3],
     /// RMS δθ_i (deg).
     pub rms_err_deg: [f64; 3],
@@ -544,4 +579,26 @@ pub struct MetricsSummary {
     pub quantizer_stats: QuantizerSummary,
     /// Linear-model prediction error.
     pub prediction_error: PredictionError,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::vertex_peak;
+
+    #[test]
+    fn vertex_peak_recovers_a_peak_between_samples() {
+        // cos(t − 0.3) sampled at −1, 0, 1: the parabola's vertex is near 0.3, value ≈ 1.
+        let f = |t: f64| 2.0 * (0.4 * (t - 0.3)).cos();
+        let p = vertex_peak((-1.0, f(-1.0)), (0.0, f(0.0)), (1.0, f(1.0))).unwrap();
+        assert!((p - 2.0).abs() < 2e-3, "{p}");
+        assert!(p > f(0.0));
+        // Negative lobes too, non-uniform steps.
+        let g = |t: f64| -f(t);
+        let p = vertex_peak((-0.5, g(-0.5)), (0.1, g(0.1)), (1.2, g(1.2))).unwrap();
+        assert!((p - 2.0).abs() < 2e-3, "{p}");
+        // Not a local maximum, a sign change, or too few samples: nothing.
+        assert!(vertex_peak((0.0, 1.0), (1.0, 2.0), (2.0, 3.0)).is_none());
+        assert!(vertex_peak((0.0, -1.0), (1.0, 2.0), (2.0, 1.0)).is_none());
+        assert!(vertex_peak((f64::NAN, 0.0), (1.0, 2.0), (2.0, 1.0)).is_none());
+    }
 }
