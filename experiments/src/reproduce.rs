@@ -9,13 +9,14 @@
 //! | `continuous-si` | the same with every weight in SI (`Q_r` per m², geokeep's default) |
 //! | `no-torque-penalty` | `R_torque = 0` |
 //! | `pwm` | sequential PWM, N_p = 5 (§IV) |
-//! | `sk-only` | station keeping alone: no attitude or momentum terms in the MPC |
+//! | `sk-only` | station keeping alone: gimbals fixed at γ̄, no attitude or momentum terms |
 //! | `sigma-delta` | impulse-domain error feedback |
 //! | `milp-exact` | per-period slot assignment by HiGHS |
 //!
 //! **Why `Q_r` per km for the paper's cases.** The paper does not give the units behind Q. On
 //! the linear model, km reproduces the paper's 84.3 m/s/yr (84.2); SI (m) holds the station
-//! within 2 % of its window at 4.4× the Δv and drives the attitude to its bound. SI stays the
+//! within 2 % of its window at 4.4× the Δv (4.9× over a year on the truth) and drives the
+//! attitude to its bound. SI stays the
 //! default configuration; `continuous-si` reports it beside the paper.
 //!
 //! **`sk-only`.** The paper quotes ≈ 55 m/s/yr out of plane for station keeping alone. Here
