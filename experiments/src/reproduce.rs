@@ -324,15 +324,22 @@ fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
     s
 }
 
-/// The "must show" list, evaluated on the summaries.
+/// The finished case called `name`, with its summary.
+fn finished<'a>(
+    cases: &'a [Case],
+    outcomes: &'a [CaseOutcome],
+    name: &str,
+) -> Option<(&'a Case, &'a Summary)> {
+    cases
+        .iter()
+        .zip(outcomes)
+        .find(|(c, _)| c.name == name)
+        .and_then(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
+}
+
+/// The paper's claims, evaluated on the summaries.
 fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
-    let get = |name: &str| {
-        cases
-            .iter()
-            .zip(outcomes)
-            .find(|(c, _)| c.name == name)
-            .and_then(|(_, o)| o.summary.as_ref())
-    };
+    let get = |name: &str| finished(cases, outcomes, name).map(|(_, s)| s);
     let yes = |b: bool| if b { "yes" } else { "**no**" };
     let pct = |f: f64| format!("{:.3} %", 100.0 * f);
     let mut rows: Vec<[String; 3]> = Vec::new();
@@ -424,13 +431,7 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
 /// What the figures say beyond hit or miss: where a window was left and why, and how the
 /// cases compare with each other and with the paper.
 fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
-    let get = |name: &str| {
-        cases
-            .iter()
-            .zip(outcomes)
-            .find(|(c, _)| c.name == name)
-            .and_then(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
-    };
+    let get = |name: &str| finished(cases, outcomes, name);
     let mut notes: Vec<String> = Vec::new();
     for (c, s) in cases
         .iter()
