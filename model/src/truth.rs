@@ -260,6 +260,16 @@ impl TimeContext {
     }
 }
 
+/// `C v` for a row-major 3×3 `C` (the array form of the vector field).
+#[inline(always)]
+fn rows_mul(c: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    [
+        c[0][0] * v[0] + c[0][1] * v[1] + c[0][2] * v[2],
+        c[1][0] * v[0] + c[1][1] * v[1] + c[1][2] * v[2],
+        c[2][0] * v[0] + c[2][1] * v[1] + c[2][2] * v[2],
+    ]
+}
+
 /// A thrust input prepared for the vector field: acceleration instead of force.
 #[derive(Debug, Clone, Copy)]
 struct Drive {
@@ -627,12 +637,7 @@ impl TruthModel {
         let mut tau = if u.on { u.torque_p } else { [0.0; 3] };
         if self.perturbations.config.srp_torque {
             // SRP at the centre of pressure: r_cp × C_pg f_g.
-            let g = &ac.srp_force;
-            let f = [
-                c[0][0] * g[0] + c[0][1] * g[1] + c[0][2] * g[2],
-                c[1][0] * g[0] + c[1][1] * g[1] + c[1][2] * g[2],
-                c[2][0] * g[0] + c[2][1] * g[1] + c[2][2] * g[2],
-            ];
+            let f = rows_mul(c, &ac.srp_force);
             let p = &self.centre_of_pressure;
             tau[0] += p.y * f[2] - p.z * f[1];
             tau[1] += p.z * f[0] - p.x * f[2];
@@ -645,12 +650,7 @@ impl TruthModel {
         ];
         if self.perturbations.config.gravity_gradient {
             // 3 μ / r³ r_p × J r_p with r_p = C_pg r̂ and diagonal J.
-            let g = &ac.r_hat;
-            let rp = [
-                c[0][0] * g[0] + c[0][1] * g[1] + c[0][2] * g[2],
-                c[1][0] * g[0] + c[1][1] * g[1] + c[1][2] * g[2],
-                c[2][0] * g[0] + c[2][1] * g[1] + c[2][2] * g[2],
-            ];
+            let rp = rows_mul(c, &ac.r_hat);
             let k = ac.gg;
             tau[0] += k * (jd[2] - jd[1]) * rp[1] * rp[2];
             tau[1] += k * (jd[0] - jd[2]) * rp[2] * rp[0];
