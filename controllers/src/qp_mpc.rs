@@ -642,12 +642,8 @@ pub mod testing {
     use crate::qp::QpProblem;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
-    use geokeep_model::ephemeris::SunMoonTable;
     use geokeep_model::forces::PerturbationConfig;
     use geokeep_model::linear::{idx, LinearModel, StateVector};
-    use geokeep_model::precession::j2000_to_mean_of_epoch;
-    use geokeep_model::spacecraft::SpacecraftConfig;
-    use geokeep_model::time::{gmst_rad, parse_utc};
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
     use std::sync::Arc;
 
@@ -658,18 +654,15 @@ pub mod testing {
     pub fn record_closed_loop(steps: usize, config: &QpMpcConfig) -> Vec<QpProblem> {
         const DAY: f64 = 86_400.0;
         let dt = 3600.0;
-        let epoch = parse_utc("2017-01-01T00:00:00Z").expect("valid epoch");
         let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + DAY;
-        let table = SunMoonTable::new(epoch, span, 3600.0, j2000_to_mean_of_epoch(&epoch));
-        let truth = TruthModel::new(
-            &SpacecraftConfig::default(),
+        let truth = TruthModel::at_epoch(
+            "2017-01-01T00:00:00Z",
+            span,
             &PerturbationConfig::default(),
             &AttitudeLoopConfig::default(),
             &IntegratorConfig::default(),
-            Arc::new(table),
-            gmst_rad(&epoch),
-            0.0,
-        );
+        )
+        .expect("valid epoch");
         let lin = Arc::new(LinearModel::new(&truth, dt).expect("paper linear model"));
         let bounds = StateBounds::paper(lin.r_bar);
         let mut mpc =

@@ -5,29 +5,22 @@ use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, 
 use geokeep_controllers::lqr::LqrController;
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector};
-use geokeep_model::precession::j2000_to_mean_of_epoch;
 use geokeep_model::riccati::spectral_radius;
-use geokeep_model::spacecraft::SpacecraftConfig;
-use geokeep_model::time::{gmst_rad, parse_utc};
 use geokeep_model::truth::{IntegratorConfig, TruthModel};
 use nalgebra::{DMatrix, Vector3};
 use std::sync::Arc;
 
 fn linear_model() -> Arc<LinearModel> {
-    let e = parse_utc("2017-01-01T00:00:00").unwrap();
-    let table = SunMoonTable::new(e, 2.0 * 86_400.0, 3600.0, j2000_to_mean_of_epoch(&e));
-    let truth = TruthModel::new(
-        &SpacecraftConfig::default(),
+    let truth = TruthModel::at_epoch(
+        "2017-01-01T00:00:00",
+        2.0 * 86_400.0,
         &PerturbationConfig::none(),
         &AttitudeLoopConfig::default(),
         &IntegratorConfig::default(),
-        Arc::new(table),
-        gmst_rad(&e),
-        0.0,
-    );
+    )
+    .unwrap();
     Arc::new(LinearModel::new(&truth, 3600.0).unwrap())
 }
 

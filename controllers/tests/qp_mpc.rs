@@ -7,30 +7,23 @@ use geokeep_controllers::qp::{ClarabelSettings, ClarabelSolver, QpSolution, QpSo
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
-use geokeep_model::precession::j2000_to_mean_of_epoch;
 use geokeep_model::riccati::dare_fixed;
-use geokeep_model::spacecraft::SpacecraftConfig;
-use geokeep_model::time::{gmst_rad, parse_utc};
 use geokeep_model::truth::{IntegratorConfig, TruthModel};
 use std::sync::Arc;
 
 const DAY: f64 = 86_400.0;
 
 fn paper_truth(days: f64) -> TruthModel {
-    let e = parse_utc("2017-01-01T00:00:00Z").unwrap();
-    let table = SunMoonTable::new(e, (days + 2.0) * DAY, 3600.0, j2000_to_mean_of_epoch(&e));
-    TruthModel::new(
-        &SpacecraftConfig::default(),
+    TruthModel::at_epoch(
+        "2017-01-01T00:00:00Z",
+        (days + 2.0) * DAY,
         &PerturbationConfig::default(),
         &AttitudeLoopConfig::default(),
         &IntegratorConfig::default(),
-        Arc::new(table),
-        gmst_rad(&e),
-        0.0,
     )
+    .unwrap()
 }
 
 fn setup(days: f64) -> (TruthModel, Arc<LinearModel>, StateBounds) {

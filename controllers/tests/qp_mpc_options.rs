@@ -6,27 +6,20 @@ use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 // SI position weights make the controller thrust hard, which is what these options bound.
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{LinearModel, StateVector};
-use geokeep_model::precession::j2000_to_mean_of_epoch;
-use geokeep_model::spacecraft::SpacecraftConfig;
-use geokeep_model::time::{gmst_rad, parse_utc};
 use geokeep_model::truth::{IntegratorConfig, TruthModel};
 use std::sync::Arc;
 
 fn setup() -> (TruthModel, Arc<LinearModel>) {
-    let e = parse_utc("2017-01-01T00:00:00Z").unwrap();
-    let table = SunMoonTable::new(e, 4.0 * 86_400.0, 3600.0, j2000_to_mean_of_epoch(&e));
-    let truth = TruthModel::new(
-        &SpacecraftConfig::default(),
+    let truth = TruthModel::at_epoch(
+        "2017-01-01T00:00:00Z",
+        4.0 * 86_400.0,
         &PerturbationConfig::default(),
         &AttitudeLoopConfig::default(),
         &IntegratorConfig::default(),
-        Arc::new(table),
-        gmst_rad(&e),
-        0.0,
-    );
+    )
+    .unwrap();
     let lin = Arc::new(LinearModel::new(&truth, 3600.0).unwrap());
     (truth, lin)
 }

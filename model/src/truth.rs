@@ -423,6 +423,34 @@ impl TruthModel {
         }
     }
 
+    /// The default spacecraft at `epoch_utc`, station at longitude 0, with an hourly Sun/Moon
+    /// table over `span_s` seconds in the mean-of-epoch frame: the wiring a scenario does, for
+    /// tests and benches that need no whole configuration.
+    pub fn at_epoch(
+        epoch_utc: &str,
+        span_s: f64,
+        pert: &PerturbationConfig,
+        att: &AttitudeLoopConfig,
+        integ: &IntegratorConfig,
+    ) -> Result<Self, crate::time::TimeError> {
+        let e = crate::time::parse_utc(epoch_utc)?;
+        let table = SunMoonTable::new(
+            e,
+            span_s,
+            3600.0,
+            crate::precession::j2000_to_mean_of_epoch(&e),
+        );
+        Ok(Self::new(
+            &SpacecraftConfig::default(),
+            pert,
+            att,
+            integ,
+            Arc::new(table),
+            crate::time::gmst_rad(&e),
+            0.0,
+        ))
+    }
+
     /// The initial truth state at t = 0 from the configured deviations.
     pub fn initial_state(&self, init: &InitialStateConfig) -> TruthState {
         let (r0, v0) = self.nominal.position_velocity(0.0);

@@ -3,14 +3,9 @@
 //! nominal and off-nominal gimbal angles.
 
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::forces::PerturbationConfig;
-use geokeep_model::precession::j2000_to_mean_of_epoch;
-use geokeep_model::spacecraft::SpacecraftConfig;
-use geokeep_model::time::{gmst_rad, parse_utc};
 use geokeep_model::truth::{Firing, InitialStateConfig, IntegratorConfig, TruthModel, TruthState};
 use nalgebra::Vector3;
-use std::sync::Arc;
 
 const DAY: f64 = 86_400.0;
 const DAYS: f64 = 3.0;
@@ -19,17 +14,14 @@ const SAMPLE: f64 = 5.0;
 
 fn model(integ: IntegratorConfig) -> TruthModel {
     // An eclipse season, so that the shadow (and its SRP torque transients) is crossed daily.
-    let e = parse_utc("2017-03-18T00:00:00Z").unwrap();
-    let table = SunMoonTable::new(e, (DAYS + 1.0) * DAY, 3600.0, j2000_to_mean_of_epoch(&e));
-    TruthModel::new(
-        &SpacecraftConfig::default(),
+    TruthModel::at_epoch(
+        "2017-03-18T00:00:00Z",
+        (DAYS + 1.0) * DAY,
         &PerturbationConfig::default(),
         &AttitudeLoopConfig::default(),
         &integ,
-        Arc::new(table),
-        gmst_rad(&e),
-        0.0,
     )
+    .unwrap()
 }
 
 fn multirate(step_s: f64, orbit_step_s: f64) -> IntegratorConfig {
