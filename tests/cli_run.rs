@@ -33,9 +33,8 @@ fn deterministic_part(path: &std::path::Path) -> serde_json::Value {
 #[test]
 fn short_runs_write_every_output_and_are_deterministic() {
     let dir = tempfile::tempdir().unwrap();
-    for q in ["continuous", "pwm", "sigma-delta", "milp-exact"] {
-        let out = dir.path().join(q);
-        let o = run(&[
+    let short_run = |q: &str, out: &std::path::Path| {
+        run(&[
             "run",
             "--quantizer",
             q,
@@ -45,7 +44,11 @@ fn short_runs_write_every_output_and_are_deterministic() {
             "1",
             "--out",
             out.to_str().unwrap(),
-        ]);
+        ])
+    };
+    for q in ["continuous", "pwm", "sigma-delta", "milp-exact"] {
+        let out = dir.path().join(q);
+        let o = short_run(q, &out);
         assert!(
             o.status.success(),
             "{q}: {}",
@@ -88,17 +91,7 @@ fn short_runs_write_every_output_and_are_deterministic() {
         assert_eq!(rows, 1 + 36, "{q}: one row per hour");
         // The same configuration twice gives the same summary apart from timings.
         let again = dir.path().join(format!("{q}-again"));
-        let o = run(&[
-            "run",
-            "--quantizer",
-            q,
-            "--days",
-            "1.5",
-            "--scored-days",
-            "1",
-            "--out",
-            again.to_str().unwrap(),
-        ]);
+        let o = short_run(q, &again);
         assert!(o.status.success());
         assert_eq!(
             s,
