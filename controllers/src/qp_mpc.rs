@@ -163,8 +163,9 @@ impl StateBounds {
         Self::from_windows(r_bar, 0.01, 0.01, [0.02; 3])
     }
 
-    /// `(state index, half-width)` of the five bounded outputs.
-    fn outputs(&self) -> [(usize, f64); 5] {
+    /// `(state index, half-width)` of the bounded outputs: of the five, those with a finite
+    /// half-width (an infinite one leaves its output, its slack and its rows out of the QP).
+    fn outputs(&self) -> Vec<(usize, f64)> {
         [
             (idx::DR + 1, self.along_track_m),
             (idx::DR + 2, self.cross_track_m),
@@ -172,10 +173,13 @@ impl StateBounds {
             (idx::DTHETA + 1, self.attitude_rad[1]),
             (idx::DTHETA + 2, self.attitude_rad[2]),
         ]
+        .into_iter()
+        .filter(|(_, w)| w.is_finite())
+        .collect()
     }
 }
 
-/// Number of bounded outputs per step.
+/// Number of bounded outputs per step with every window finite (the paper's).
 const NY: usize = 5;
 
 enum Backend {
@@ -212,8 +216,10 @@ pub struct QpMpc {
     model: Arc<LinearModel>,
     config: QpMpcConfig,
     bounds: StateBounds,
+    /// `(state index, half-width)` of the bounded outputs ([`StateBounds::outputs`]).
+    outputs: Vec<(usize, f64)>,
     n: usize,
-    /// Variables: 8N inputs then 5N slacks.
+    /// Variables: 8N inputs then one slack per bounded output and step.
     nv: usize,
     /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
     gamma: DMatrix<f64>,
@@ -260,7 +266,7 @@ impl QpMpc {
             .chain(bounds.attitude_rad.iter())
             .enumerate()
         {
-            // +∞ is allowed: the output is then unbounded (its rows reduce to the slack's).
+            // +∞ is allowed: the output is then unbounded and left out of the QP.
             if w.is_nan() || *w <= 0.0 {
                 return Err(ConfigError::invalid(
                     format!("windows[{i}]"),
@@ -308,8 +314,10 @@ impl QpMpc {
         }
         let gtq = gamma.transpose() * &qbar;
         let lin = &gtq * 2.0;
+        let outs = bounds.outputs();
+        let ny = outs.len();
         let nu_all = NU * n;
-        let ns = NY * n;
+        let ns = ny * n;
         let nv = nu_all + ns;
         let mut h = DMatrix::<f64>::zeros(nv, nv);
         let mut huu = &gtq * &gamma;
@@ -326,7 +334,6 @@ impl QpMpc {
         }
 
         // Rows: soft bounds (upper then lower for each output and step), then gimbal rows.
-        let outs = bounds.outputs();
         let n_soft_rows = 2 * ns;
         let n_gimbal_rows = if config.gimbal_limits_deg.is_some() {
             2 * N_THRUSTERS * n
@@ -340,8 +347,8 @@ impl QpMpc {
         for k in 0..n {
             for (j, (si, w)) in outs.iter().enumerate() {
                 let row = gamma.row(NX * k + si) / *w;
-                let s_col = nu_all + NY * k + j;
-                let up = 2 * (NY * k + j);
+                let s_col = nu_all + ny * k + j;
+                let up = 2 * (ny * k + j);
                 let lo = up + 1;
                 arows.view_mut((up, 0), (1, nu_all)).copy_from(&row);
                 arows.view_mut((lo, 0), (1, nu_all)).copy_from(&row);
@@ -422,6 +429,7 @@ impl QpMpc {
             model,
             config: config.clone(),
             bounds,
+            outputs: outs,
             n,
             nv,
             gamma,
@@ -486,19 +494,16 @@ impl QpMpc {
         let nu_all = NU * self.n;
         let fu = &self.lin * &self.free;
         self.problem.f.rows_mut(0, nu_all).copy_from(&fu);
-        for (k, j, (si, w)) in (0..self.n).flat_map(|k| {
-            self.bounds
-                .outputs()
-                .into_iter()
-                .enumerate()
-                .map(move |(j, o)| (k, j, o))
-        }) {
-            let y = self.free[NX * k + si] / w;
-            let up = 2 * (NY * k + j);
-            self.problem.bu[up] = 1.0 - y;
-            self.problem.bl[up + 1] = -1.0 - y;
+        let ny = self.outputs.len();
+        for k in 0..self.n {
+            for (j, &(si, w)) in self.outputs.iter().enumerate() {
+                let y = self.free[NX * k + si] / w;
+                let up = 2 * (ny * k + j);
+                self.problem.bu[up] = 1.0 - y;
+                self.problem.bl[up + 1] = -1.0 - y;
+            }
         }
-        debug_assert!(self.n_soft_rows == 2 * NY * self.n);
+        debug_assert!(self.n_soft_rows == 2 * ny * self.n);
     }
 
     /// The predicted states x_1 … x_N of the last solution.
@@ -591,7 +596,8 @@ impl Controller for QpMpc {
     }
 }
 
-/// Number of decision variables of the condensed QP for horizon `n` (inputs and slacks).
+/// Number of decision variables of the condensed QP for horizon `n` (inputs and slacks) with
+/// every window finite.
 pub fn variable_count(n: usize) -> usize {
     (NU + NY) * n
 }

@@ -1,6 +1,6 @@
 //! Options of the QP MPC beyond the paper: the exact magnitude cone and gimbal-range limits.
 
-use geokeep_controllers::controller::{ControllerError, SolveStatus};
+use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus};
 use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
@@ -97,4 +97,26 @@ fn gimbal_limits_bound_the_commanded_angles() {
         }
     }
     assert!(fired > 0);
+}
+
+#[test]
+fn unbounded_outputs_are_left_out_of_the_qp() {
+    let (truth, lin) = setup();
+    let weights = MpcWeights::default();
+    let mut bounds = StateBounds::paper(lin.r_bar);
+    bounds.attitude_rad = [f64::INFINITY; 3];
+    let mut mpc = QpMpc::new(lin.clone(), &weights, bounds, &QpMpcConfig::default()).unwrap();
+    let n = mpc.horizon();
+    // 8 inputs and 2 position slacks per step; 2 rows per slack.
+    assert_eq!(mpc.last_problem().h.nrows(), 10 * n);
+    assert_eq!(mpc.last_problem().a.nrows(), 4 * n);
+    let x = StateVector::zeros();
+    run_on_linear_model(&mut mpc, &lin, &truth, x, 6, |_, _, _, cmd| {
+        assert_eq!(cmd.status, SolveStatus::Optimal, "{cmd:?}");
+        Ok::<(), ControllerError>(())
+    })
+    .unwrap();
+    // A NaN or non-positive half-width is still an error.
+    bounds.attitude_rad[1] = f64::NAN;
+    assert!(QpMpc::new(lin.clone(), &weights, bounds, &QpMpcConfig::default()).is_err());
 }

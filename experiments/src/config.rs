@@ -369,7 +369,7 @@ impl Config {
             b.cross_track_m = cross;
         }
         if !self.controller.attitude_bounds {
-            // An infinite half-width turns the output's rows into 0 ≤ 1 + s.
+            // An infinite half-width leaves the output out of the QP.
             b.attitude_rad = [f64::INFINITY; 3];
         }
         b
