@@ -87,19 +87,17 @@ pub fn simulate(
     let mut forecast: VecDeque<StateVector> = (0..horizon)
         .map(|k| linear.forcing(truth, k as f64 * dt))
         .collect();
-    let mut forcing_buf: Vec<StateVector> = Vec::with_capacity(horizon);
     let mut records = Vec::with_capacity(periods);
     let mut all_firings = Vec::new();
     let mut dv_cum = 0.0;
+    // The linear state measured at the end of a period starts the next one.
+    let mut x_lin = linear.linear_state(truth, 0.0, &x);
     for k in 0..periods {
         let t = k as f64 * dt;
-        let x_lin = linear.linear_state(truth, t, &x);
-        forcing_buf.clear();
-        forcing_buf.extend(forecast.iter().copied());
         let ctx = StepContext {
             t,
             x: &x_lin,
-            forcing: &forcing_buf,
+            forcing: forecast.make_contiguous(),
         };
         if k == 0 {
             controller.init(&ctx)?;
@@ -124,12 +122,13 @@ pub fn simulate(
         if !x.0.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::NonFinite(t + dt));
         }
+        let measured = linear.linear_state(truth, t + dt, &x);
         if scored {
             metrics.record_period(&rec, cmd.status, solve_time, cmd.stats.iterations, &q);
             let predicted = linear.step(&x_lin, &cmd.u, &forecast[0]);
-            let measured = linear.linear_state(truth, t + dt, &x);
             metrics.record_prediction(&(measured - predicted));
         }
+        x_lin = measured;
         records.push(rec);
         all_firings.extend(q.schedule.firings.iter().copied());
         forecast.pop_front();
