@@ -39,6 +39,12 @@ enum Command {
     /// Reproduce the paper: its cases in parallel, each in DIR/<case>/, and DIR/report.md
     /// with the figures of its Fig. 2–5 and a paper-vs-geokeep table.
     Reproduce(ReproduceArgs),
+    /// Write DIR/report.md and its figures again from the finished outputs of a `run` or
+    /// `reproduce` directory, without running anything.
+    Report {
+        /// A `run` or `reproduce` output directory.
+        dir: PathBuf,
+    },
     /// The linear model (eq. 7) and the controller matrices.
     Model {
         #[command(subcommand)]
@@ -82,27 +88,36 @@ struct RunArgs {
     /// Quantizer: continuous, pwm, sigma-delta or milp-exact (overrides quantizer.kind).
     #[arg(long)]
     quantizer: Option<String>,
-    /// Simulated days (the paper: 425).
-    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
-    days: f64,
-    /// Days scored at the end of the run (the paper: 365).
-    #[arg(long, default_value_t = 365.0, allow_negative_numbers = true)]
-    scored_days: f64,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
+    /// Exit with status 3 when the run has health warnings (for scripts and grids).
+    #[arg(long)]
+    fail_on_warning: bool,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
+}
+
+#[derive(Args, Debug, Clone, Copy)]
+struct ProtocolArgs {
+    /// Simulated days (the paper: 425).
+    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
+    days: f64,
+    /// Days scored at the end of the run. Default: the paper's 365 when the run has at least
+    /// 425 days, otherwise the paper's fraction of it, 365/425 of --days.
+    #[arg(long, allow_negative_numbers = true)]
+    scored_days: Option<f64>,
 }
 
 #[derive(Args, Debug)]
 struct ReproduceArgs {
     #[command(flatten)]
     source: ConfigSource,
-    /// Simulated days (the paper: 425).
-    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
-    days: f64,
-    /// Days scored at the end of the run (the paper: 365).
-    #[arg(long, default_value_t = 365.0, allow_negative_numbers = true)]
-    scored_days: f64,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
+    /// Exit with status 3 when any case has health warnings.
+    #[arg(long)]
+    fail_on_warning: bool,
     /// Comma-separated subset of the cases (default: all of continuous, continuous-si,
     /// no-torque-penalty, pwm, sk-only, sigma-delta, milp-exact).
     #[arg(long, value_delimiter = ',')]
@@ -167,15 +182,50 @@ struct PropagateArgs {
     out: PathBuf,
 }
 
+/// Exit status of a finished run whose warnings were asked to fail it (`--fail-on-warning`).
+const EXIT_WARNINGS: u8 = 3;
+
+/// A command that finished but must exit non-zero with this status (already reported).
+#[derive(Debug)]
+struct Finished(u8);
+
+impl std::fmt::Display for Finished {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "exit status {}", self.0)
+    }
+}
+
+impl std::error::Error for Finished {}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            if let Some(Finished(code)) = e.downcast_ref::<Finished>() {
+                return ExitCode::from(*code);
+            }
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, each stated once: a cause whose text its parent's message already
+/// contains (many errors print their source) is not repeated.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -208,6 +258,11 @@ fn run(cli: Cli) -> Result<()> {
         Command::QpSample(args) => qp_sample(args),
         Command::Run(args) => run_one(args),
         Command::Reproduce(args) => reproduce(args),
+        Command::Report { dir } => {
+            let path = regenerate_report(&dir)?;
+            eprintln!("wrote {}", path.display());
+            Ok(())
+        }
         Command::Ephemeris { epoch } => {
             let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
             let (sun, moon) = sun_moon_j2000(&e);
@@ -220,6 +275,20 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", serde_json::to_string(&v)?);
             Ok(())
         }
+    }
+}
+
+/// Rewrites the report of a `reproduce` or `run` directory from its files.
+fn regenerate_report(dir: &Path) -> Result<PathBuf> {
+    use geokeep_experiments::report::{write_run_report, ReportError};
+    if dir.join("reproduce.json").exists() {
+        Ok(geokeep_experiments::reproduce::write_reproduction_report(
+            dir,
+        )?)
+    } else if dir.join("summary.json").exists() {
+        Ok(write_run_report(dir)?)
+    } else {
+        Err(ReportError::NotAResultDirectory(dir.to_path_buf()).into())
     }
 }
 
@@ -251,19 +320,39 @@ fn propagate(args: PropagateArgs) -> Result<()> {
     Ok(())
 }
 
-fn protocol_args(days: f64, scored_days: f64) -> Result<geokeep_experiments::simulate::Protocol> {
-    require_positive_arg("--days", days)?;
-    require_positive_arg("--scored-days", scored_days)?;
-    if scored_days > days {
-        bail!("--scored-days = {scored_days}: must not exceed --days = {days}");
+impl ProtocolArgs {
+    /// The protocol, with the scored span defaulted as the help text says.
+    fn protocol(self) -> Result<geokeep_experiments::simulate::Protocol> {
+        use geokeep_experiments::simulate::Protocol;
+        require_positive_arg("--days", self.days)?;
+        let Some(scored_days) = self.scored_days else {
+            return Ok(Protocol::scored_by_default(self.days));
+        };
+        require_positive_arg("--scored-days", scored_days)?;
+        if scored_days > self.days {
+            bail!(
+                "--scored-days = {scored_days}: must not exceed --days = {}",
+                self.days
+            );
+        }
+        Ok(Protocol {
+            days: self.days,
+            scored_days,
+        })
     }
-    Ok(geokeep_experiments::simulate::Protocol { days, scored_days })
+}
+
+/// Prints a run's warnings on stderr.
+fn print_warnings(who: &str, warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {who}: {w}");
+    }
 }
 
 fn reproduce(args: ReproduceArgs) -> Result<()> {
     use geokeep_experiments::reproduce::{paper_cases, reproduce, select_cases};
     let base = args.source.load()?;
-    let protocol = protocol_args(args.days, args.scored_days)?;
+    let protocol = args.protocol.protocol()?;
     let cases = select_cases(paper_cases(&base), &args.cases)?;
     if args.jobs == Some(0) {
         bail!("--jobs = 0: must be at least 1");
@@ -299,9 +388,19 @@ fn reproduce(args: ReproduceArgs) -> Result<()> {
             (None, e) => eprintln!("{:>18}: failed: {}", o.name, e.as_deref().unwrap_or("")),
         }
     }
+    let mut warned = false;
+    for o in &rep.cases {
+        if let Some(s) = &o.summary {
+            print_warnings(&o.name, &s.warnings);
+            warned |= !s.warnings.is_empty();
+        }
+    }
     eprintln!("wrote {} ({:.1} s)", rep.report.display(), rep.wall_time_s);
     if rep.cases.iter().any(|o| o.error.is_some()) {
         bail!("some cases failed; see {}", rep.report.display());
+    }
+    if warned && args.fail_on_warning {
+        return Err(Finished(EXIT_WARNINGS).into());
     }
     Ok(())
 }
@@ -315,12 +414,19 @@ fn run_one(args: RunArgs) -> Result<()> {
         cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
     }
     cfg.validate()?;
-    let protocol = protocol_args(args.days, args.scored_days)?;
+    let protocol = args.protocol.protocol()?;
+    if args.protocol.scored_days.is_none() && protocol.scored_days < 365.0 {
+        eprintln!(
+            "scoring the last {:.3} days of {} (the paper's 365 of 425)",
+            protocol.scored_days, protocol.days
+        );
+    }
     let pb = progress_bar(1000, "run");
     let (summary, out) =
         geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;
     pb.finish_and_clear();
     geokeep_experiments::run::write_outputs(&args.out, &cfg, &summary, &out)?;
+    geokeep_experiments::report::write_run_report(&args.out)?;
     let m = &summary.metrics;
     eprintln!(
         "{} + {}: Δv {:.2} m/s over {} days ({:.2} m/s/yr); outside the station window {:.2} %, \
@@ -335,7 +441,14 @@ fn run_one(args: RunArgs) -> Result<()> {
         m.wheels.max_abs_speed_rad_s,
         summary.wall_time_s
     );
+    print_warnings(
+        &format!("{} + {}", summary.controller, summary.quantizer),
+        &summary.warnings,
+    );
     eprintln!("wrote {}", args.out.display());
+    if args.fail_on_warning && !summary.warnings.is_empty() {
+        return Err(Finished(EXIT_WARNINGS).into());
+    }
     Ok(())
 }
 

@@ -66,7 +66,52 @@ fn reproduce_writes_every_case_and_the_report() {
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("reproduce.json")).unwrap())
             .unwrap();
-    assert_eq!(manifest.as_array().unwrap().len(), 3);
+    assert_eq!(manifest["cases"].as_array().unwrap().len(), 3);
+    // The PWM claims say what holds at the samples and what on the truth.
+    assert!(report.contains("**at the control samples**"));
+    assert!(report.contains("**on the truth**"));
+
+    // `geokeep report` writes the same report again from the files alone: remove the report
+    // and its figures, and make every run file read-only evidence that nothing ran.
+    let figures: Vec<(std::path::PathBuf, String)> = std::fs::read_dir(out.join("figures"))
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let text = std::fs::read_to_string(&p).unwrap();
+            (p, text)
+        })
+        .collect();
+    assert!(figures.len() >= 5, "{}", figures.len());
+    let summary_before = std::fs::metadata(out.join("pwm/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    std::fs::remove_file(out.join("report.md")).unwrap();
+    std::fs::remove_dir_all(out.join("figures")).unwrap();
+    let o = geokeep(&["report", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).unwrap(),
+        report,
+        "the regenerated report differs"
+    );
+    for (p, text) in figures {
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            text,
+            "{}",
+            p.display()
+        );
+    }
+    let summary_after = std::fs::metadata(out.join("pwm/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(summary_before, summary_after, "a case was run again");
+    // Not a result directory: an error naming it, exit non-zero.
+    let o = geokeep(&["report", dir.path().to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a run directory"));
 }
 
 #[test]

@@ -102,6 +102,88 @@ fn short_runs_write_every_output_and_are_deterministic() {
 }
 
 #[test]
+fn a_short_run_scores_the_paper_fraction_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("short");
+    let o = run(&["run", "--days", "3", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let scored = s["days_scored"].as_f64().unwrap();
+    assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
+    assert_eq!(s["schema_version"], 2);
+    assert!(s["warnings"].is_array());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("scoring the last"));
+    // The defaults are the paper's §IV case: QP MPC, PWM, weights per km².
+    assert_eq!(s["controller"], "qp-mpc");
+    assert_eq!(s["quantizer"], "pwm");
+    let cfg = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(cfg.contains("position_unit = \"km\""), "{cfg}");
+    assert!(out.join("report.md").exists());
+}
+
+/// The literal SI reading of the weights with PWM overflows its pulses: the run finishes,
+/// says so on stderr and in `summary.json`, and fails only when asked to.
+#[test]
+fn a_sick_run_warns_and_fails_only_on_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("si.toml");
+    std::fs::write(&cfg, "[controller.weights]\nposition_unit = \"m\"\n").unwrap();
+    let go = |out: &std::path::Path, extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--days",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let out = dir.path().join("si");
+    let o = go(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let warnings: Vec<String> = s["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .collect();
+    for needle in ["quantizer overflowed", "station window"] {
+        assert!(
+            warnings.iter().any(|w| w.contains(needle)),
+            "summary warnings lack {needle}: {warnings:?}"
+        );
+        assert!(stderr.contains(needle), "stderr lacks {needle}: {stderr}");
+    }
+    let o = go(&dir.path().join("si-fail"), &["--fail-on-warning"]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(dir.path().join("si-fail/summary.json").exists());
+}
+
+#[test]
+fn an_output_path_that_is_a_file_is_one_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("taken");
+    std::fs::write(&file, "keep me").unwrap();
+    let o = run(&["run", "--days", "0.5", "--out", file.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+}
+
+#[test]
 fn bad_run_options_are_rejected_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("never");

@@ -88,6 +88,8 @@ pub struct SolveStats {
     pub iterations: usize,
     /// Wall-clock time of the step.
     pub solve_time: Duration,
+    /// Branch-and-bound nodes explored (0 for controllers without branching).
+    pub nodes: usize,
 }
 
 /// A controller's output for one period: the input u (8; `u_i = [sin γ_i f_i, cos γ_i f_i]`,

@@ -112,6 +112,7 @@ impl Controller for LqrController {
             stats: SolveStats {
                 iterations: 0,
                 solve_time: t0.elapsed(),
+                ..SolveStats::default()
             },
         })
     }

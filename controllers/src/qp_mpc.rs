@@ -591,6 +591,7 @@ impl Controller for QpMpc {
             stats: SolveStats {
                 iterations,
                 solve_time: start.elapsed(),
+                ..SolveStats::default()
             },
         })
     }

@@ -12,13 +12,17 @@ use serde::{Deserialize, Serialize};
 /// The paper does not state the units behind Q. With `km`, `q_r` means "per km²": the SI weight
 /// is `1e-6 q_r` per m² (and likewise `q_rdot` per (km/s)²), so a km-valued `q_r` of 1e-3
 /// penalises a 1 km error as much as an SI `q_r` of 1e-3 penalises a 1 m error (DESIGN §6).
+///
+/// `km` is the default because it is the reading that reproduces the paper's Δv (76 m/s/yr
+/// against its 84.3 over a year on the truth); the literal SI reading (`m`) holds the station
+/// far tighter than its window for 4.9× the Δv and, with PWM, overflows the pulses and diverges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum LengthUnit {
-    /// Metres (SI, the default).
-    #[default]
+    /// Metres (the literal SI reading of the paper's weights).
     #[serde(rename = "m")]
     Metre,
-    /// Kilometres.
+    /// Kilometres (the default: the reading that reproduces the paper).
+    #[default]
     #[serde(rename = "km")]
     Kilometre,
 }
@@ -66,7 +70,7 @@ pub struct MpcWeights {
     pub r_torque: f64,
     /// Include `R_torque` (the paper's 87.35 m/s case switches it off).
     pub torque_penalty: bool,
-    /// Length unit of `q_r` and `q_rdot`: `"m"` (default) or `"km"`.
+    /// Length unit of `q_r` and `q_rdot`: `"km"` (default, the paper's reading) or `"m"`.
     pub position_unit: LengthUnit,
 }
 
@@ -82,7 +86,7 @@ impl Default for MpcWeights {
             r_thrust: 1e4,
             r_torque: 1e4,
             torque_penalty: true,
-            position_unit: LengthUnit::Metre,
+            position_unit: LengthUnit::Kilometre,
         }
     }
 }
@@ -158,9 +162,10 @@ mod tests {
     fn defaults_are_the_paper() {
         let w = MpcWeights::default();
         w.validate("w").unwrap();
+        assert_eq!(w.position_unit, LengthUnit::Kilometre);
         let q = w.q_diagonal();
         assert_eq!(q[0], 0.0);
-        assert_eq!(q[1], 1e-3);
+        assert!((q[1] - 1e-9).abs() < 1e-24, "1e-3 per km² is 1e-9 per m²");
         assert_eq!(q[12], 1e-2);
         assert_eq!(q[20], 0.0);
         let g = Geometry::new(&SpacecraftConfig::default());

@@ -141,8 +141,12 @@ fn clipped_loop_converges_from_a_small_offset_with_km_position_weights() {
 #[test]
 fn clipped_loop_drifts_with_si_position_weights() {
     let lin = linear_model();
+    let w = MpcWeights {
+        position_unit: LengthUnit::Metre,
+        ..MpcWeights::default()
+    };
     for scale in [1.0, 1e-3] {
-        let mut c = LqrController::new(lin.clone(), &MpcWeights::default()).unwrap();
+        let mut c = LqrController::new(lin.clone(), &w).unwrap();
         let (v, umin, umax) = run(&lin, &mut c, offset() * scale, 24 * 30);
         let (steps, sat) = c.saturation_count();
         println!(

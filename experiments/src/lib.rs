@@ -6,8 +6,8 @@
 pub mod atomic;
 pub mod config;
 pub mod export;
-pub mod figures;
 pub mod metrics;
+pub mod plot;
 pub mod propagate;
 pub mod qp_sample;
 pub mod report;
@@ -15,3 +15,5 @@ pub mod reproduce;
 pub mod run;
 pub mod scenario;
 pub mod simulate;
+pub mod summary;
+pub mod timeseries;

@@ -8,7 +8,7 @@ use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::{NominalOrbit, TruthState};
 use geokeep_quantizers::Quantized;
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
 /// One control period: the state at its start, the command and what the quantizer made of it.
@@ -39,6 +39,51 @@ pub struct PeriodRecord {
     pub dv_cum_m_s: f64,
     /// Controller status.
     pub status: SolveStatus,
+    /// Extremes over every integration step of the period (its start included).
+    pub envelope: PeriodEnvelope,
+    /// Δv delivered by each thruster in the period (m/s).
+    pub dv_thruster_m_s: [f64; N_THRUSTERS],
+    /// ∫ |f_net,h_j| / m dt over the period per Hill axis (m/s), the net thrust resolved at
+    /// the nominal attitude ([`delta_v_split`]).
+    pub dv_hill_m_s: [f64; 3],
+}
+
+/// The minimum and maximum over every integration step of one control period of the
+/// quantities judged against a window (deg): what a figure must draw so that an excursion
+/// between control samples is not hidden.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PeriodEnvelope {
+    /// `[min, max]` of the latitude.
+    pub lat_deg: [f64; 2],
+    /// `[min, max]` of the station-relative longitude.
+    pub lon_deg: [f64; 2],
+    /// `[min, max]` of the attitude error about p1, p2, p3.
+    pub att_err_deg: [[f64; 2]; 3],
+}
+
+impl PeriodEnvelope {
+    /// The envelope of a single sample.
+    pub fn at(lat_deg: f64, lon_deg: f64, att_err_deg: [f64; 3]) -> Self {
+        Self {
+            lat_deg: [lat_deg; 2],
+            lon_deg: [lon_deg; 2],
+            att_err_deg: att_err_deg.map(|a| [a; 2]),
+        }
+    }
+
+    /// Widens the envelope to include a sample.
+    #[inline]
+    fn include(&mut self, lat_deg: f64, lon_deg: f64, att_err_deg: [f64; 3]) {
+        let widen = |e: &mut [f64; 2], v: f64| {
+            e[0] = e[0].min(v);
+            e[1] = e[1].max(v);
+        };
+        widen(&mut self.lat_deg, lat_deg);
+        widen(&mut self.lon_deg, lon_deg);
+        for (e, v) in self.att_err_deg.iter_mut().zip(att_err_deg) {
+            widen(e, v);
+        }
+    }
 }
 
 impl PeriodRecord {
@@ -65,16 +110,19 @@ impl PeriodRecord {
                 sc.truth.geometry.gamma_nominal[i].to_degrees()
             };
         }
+        let (dv_thruster, dv_hill) =
+            delta_v_split(&q.schedule.firings, &sc.truth.geometry, sc.truth.mass);
+        let att_err_deg = [
+            o.att_err.x.to_degrees(),
+            o.att_err.y.to_degrees(),
+            o.att_err.z.to_degrees(),
+        ];
         Self {
             t_s: t,
             lat_deg: o.lat.to_degrees(),
             lon_deg: o.lon.to_degrees(),
             dr_h_m: [x_lin[0], x_lin[1], x_lin[2]],
-            att_err_deg: [
-                o.att_err.x.to_degrees(),
-                o.att_err.y.to_degrees(),
-                o.att_err.z.to_degrees(),
-            ],
+            att_err_deg,
             wheel_rad_s: [w.x, w.y, w.z],
             u: cmd.u.as_slice().try_into().expect("8 inputs"),
             thrust_cmd_n: thrust,
@@ -82,6 +130,9 @@ impl PeriodRecord {
             on_time_s: q.schedule.on_time(),
             dv_cum_m_s: 0.0,
             status: cmd.status,
+            envelope: PeriodEnvelope::at(o.lat.to_degrees(), o.lon.to_degrees(), att_err_deg),
+            dv_thruster_m_s: dv_thruster,
+            dv_hill_m_s: dv_hill,
         }
     }
 }
@@ -94,9 +145,7 @@ pub struct Metrics {
     lon_w: f64,
     lat_w: f64,
     att_w: [f64; 3],
-    mass: f64,
     nominal: NominalOrbit,
-    geometry: Geometry,
     last_t: f64,
     scored_time: f64,
     max_lat: f64,
@@ -132,13 +181,18 @@ pub struct Metrics {
     pred_n: u64,
     pred_sumsq: [f64; 6],
     pred_max: [f64; 6],
+    q_clipped: u64,
+    time_limit_hits: u64,
+    nodes: Vec<f64>,
+    /// Extremes of the current period (all periods, scored or not).
+    envelope: PeriodEnvelope,
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
     if v.is_empty() {
         return 0.0;
     }
-    v.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    v.sort_by(f64::total_cmp);
     let i = ((p / 100.0) * (v.len() - 1) as f64).round() as usize;
     v[i.min(v.len() - 1)]
 }
@@ -153,9 +207,7 @@ impl Metrics {
             lon_w: w.longitude_deg.to_radians(),
             lat_w: w.latitude_deg.to_radians(),
             att_w: w.attitude_deg.map(f64::to_radians),
-            mass: sc.truth.mass,
             nominal: sc.truth.nominal,
-            geometry: sc.truth.geometry.clone(),
             last_t: 0.0,
             scored_time: 0.0,
             max_lat: 0.0,
@@ -190,7 +242,21 @@ impl Metrics {
             pred_n: 0,
             pred_sumsq: [0.0; 6],
             pred_max: [0.0; 6],
+            q_clipped: 0,
+            time_limit_hits: 0,
+            nodes: Vec::new(),
+            envelope: PeriodEnvelope::at(0.0, 0.0, [0.0; 3]),
         }
+    }
+
+    /// Starts the envelope of a new control period with its first sample.
+    pub fn begin_period(&mut self, start: PeriodEnvelope) {
+        self.envelope = start;
+    }
+
+    /// The extremes over every integration step since [`Metrics::begin_period`].
+    pub fn period_envelope(&self) -> PeriodEnvelope {
+        self.envelope
     }
 
     /// Called after every integration step with the truth at time `t`. Each step's state is
@@ -199,7 +265,7 @@ impl Metrics {
     pub fn observe_step(&mut self, t: f64, x: &TruthState) {
         let h = t - self.last_t;
         self.last_t = t;
-        if t <= self.t_score || h <= 0.0 {
+        if h <= 0.0 {
             return;
         }
         use geokeep_model::rotation::{asin_small, atan2_small, small_angles_321};
@@ -212,6 +278,15 @@ impl Metrics {
         // C_dg = C3(θ + π), from the same sine and cosine.
         let c_gd = nalgebra::Matrix3::new(-c, s, 0.0, -s, -c, 0.0, 0.0, 0.0, 1.0);
         let att = small_angles_321(&(x.c_pg() * c_gd));
+        let deg = 1.0_f64.to_degrees();
+        self.envelope.include(
+            lat * deg,
+            lon * deg,
+            [att[0] * deg, att[1] * deg, att[2] * deg],
+        );
+        if t <= self.t_score {
+            return;
+        }
         self.scored_time += h;
         self.max_lat = self.max_lat.max(lat.abs());
         self.max_lon = self.max_lon.max(lon.abs());
@@ -245,6 +320,7 @@ impl Metrics {
         status: SolveStatus,
         solve_time: Duration,
         iterations: usize,
+        nodes: usize,
         q: &Quantized,
     ) {
         self.periods += 1;
@@ -262,43 +338,36 @@ impl Metrics {
             SolveStatus::Optimal => {}
             SolveStatus::Inaccurate => self.inaccurate += 1,
             SolveStatus::Fallback => self.fallbacks += 1,
-            SolveStatus::Infeasible | SolveStatus::TimeLimit => self.failures += 1,
+            SolveStatus::Infeasible => self.failures += 1,
+            SolveStatus::TimeLimit => {
+                self.failures += 1;
+                self.time_limit_hits += 1;
+            }
         }
+        self.nodes.push(nodes as f64);
         let st = &q.stats;
         self.q_overflow += u64::from(st.overflowed);
+        self.q_clipped += u64::from(st.magnitude_limited > 0);
         self.q_magnitude_limited += u64::from(st.magnitude_limited);
         self.q_below_min += u64::from(st.below_min_on_time);
         self.q_fallbacks += u64::from(st.fallback);
         self.q_time_us.push(st.solve_time.as_secs_f64() * 1e6);
         self.wheel_hourly
             .push((rec.t_s, Vector3::from(rec.wheel_rad_s).norm()));
-        self.accumulate_firings(q);
+        self.accumulate_firings(rec, q);
     }
 
-    /// Δv per thruster and of the net thrust per Hill axis over the period's firings.
-    fn accumulate_firings(&mut self, q: &Quantized) {
-        let fir = &q.schedule.firings;
-        for f in fir {
-            let d = f.t_off - f.t_on;
-            self.dv_thruster[f.thruster] += f.thrust * d / self.mass;
-            self.on_time[f.thruster] += d;
+    /// Δv, on-time and pulses per thruster, and the net Δv per Hill axis, of a period.
+    fn accumulate_firings(&mut self, rec: &PeriodRecord, q: &Quantized) {
+        for f in &q.schedule.firings {
+            self.on_time[f.thruster] += f.t_off - f.t_on;
             self.pulses[f.thruster] += 1;
         }
-        // Net force per constant segment, resolved in the Hill frame at the nominal attitude.
-        let mut breaks: Vec<f64> = fir.iter().flat_map(|f| [f.t_on, f.t_off]).collect();
-        breaks.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-        breaks.dedup();
-        let c_hd = NominalOrbit::c_dh().transpose();
-        for w in breaks.windows(2) {
-            let mid = 0.5 * (w[0] + w[1]);
-            let mut force = Vector3::zeros();
-            for f in fir.iter().filter(|f| f.t_on <= mid && mid < f.t_off) {
-                force += self.geometry.force(f.thruster, f.thrust, f.gamma);
-            }
-            let fh = c_hd * force;
-            for j in 0..3 {
-                self.dv_hill[j] += fh[j].abs() * (w[1] - w[0]) / self.mass;
-            }
+        for i in 0..N_THRUSTERS {
+            self.dv_thruster[i] += rec.dv_thruster_m_s[i];
+        }
+        for j in 0..3 {
+            self.dv_hill[j] += rec.dv_hill_m_s[j];
         }
     }
 
@@ -329,6 +398,7 @@ impl Metrics {
         let mut solve = self.solve_us.clone();
         let mut qt = self.q_time_us.clone();
         let mut it: Vec<f64> = self.iterations.iter().map(|&i| i as f64).collect();
+        let mut nodes = self.nodes.clone();
         let total: f64 = self.dv_thruster.iter().sum();
         MetricsSummary {
             delta_v_m_s: DeltaV {
@@ -371,10 +441,14 @@ impl Metrics {
                 failures: self.failures,
                 fallbacks: self.fallbacks,
                 inaccurate: self.inaccurate,
+                time_limit_hits: self.time_limit_hits,
+                nodes_median: percentile(&mut nodes, 50.0),
+                nodes_p99: percentile(&mut nodes, 99.0),
             },
             quantizer_stats: QuantizerSummary {
                 periods: self.periods,
                 overflowed_periods: self.q_overflow,
+                clipped_periods: self.q_clipped,
                 magnitude_limited: self.q_magnitude_limited,
                 below_min_on_time: self.q_below_min,
                 fallbacks: self.q_fallbacks,
@@ -393,6 +467,38 @@ impl Metrics {
             },
         }
     }
+}
+
+/// Δv of one period's firings: per thruster `Σ f (t_off − t_on) / m`, and per Hill axis
+/// `∫ |f_net,h_j| / m dt` with the net force of the thrusters on at each instant resolved at
+/// the nominal attitude (m/s).
+pub fn delta_v_split(
+    firings: &[geokeep_model::truth::Firing],
+    geometry: &Geometry,
+    mass: f64,
+) -> ([f64; N_THRUSTERS], [f64; 3]) {
+    let mut thruster = [0.0; N_THRUSTERS];
+    let mut hill = [0.0; 3];
+    for f in firings {
+        thruster[f.thruster] += f.thrust * (f.t_off - f.t_on) / mass;
+    }
+    // Net force per constant segment, resolved in the Hill frame at the nominal attitude.
+    let mut breaks: Vec<f64> = firings.iter().flat_map(|f| [f.t_on, f.t_off]).collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let c_hd = NominalOrbit::c_dh().transpose();
+    for w in breaks.windows(2) {
+        let mid = 0.5 * (w[0] + w[1]);
+        let mut force = Vector3::zeros();
+        for f in firings.iter().filter(|f| f.t_on <= mid && mid < f.t_off) {
+            force += geometry.force(f.thruster, f.thrust, f.gamma);
+        }
+        let fh = c_hd * force;
+        for j in 0..3 {
+            hill[j] += fh[j].abs() * (w[1] - w[0]) / mass;
+        }
+    }
+    (thruster, hill)
 }
 
 /// The peak of |v| between samples, when the middle of three consecutive samples `(t, v)` of
@@ -442,7 +548,7 @@ fn trend_per_day(pts: &[(f64, f64)]) -> f64 {
 }
 
 /// Δv figures (m/s) over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeltaV {
     /// Σ over thrusters of ∫ f/m dt.
     pub total: f64,
@@ -456,7 +562,7 @@ pub struct DeltaV {
 }
 
 /// Station-keeping figures over the scored window, on the truth at every integration step.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StationKeeping {
     /// max |latitude| (deg).
     pub max_abs_lat_deg: f64,
@@ -474,7 +580,7 @@ pub struct StationKeeping {
 }
 
 /// Attitude figures over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Attitude {
     /// max |δθ_i| (deg), with the peak between integration steps recovered from the
     /// parabola through the three samples around each local maximum.
@@ -488,7 +594,7 @@ pub struct Attitude {
 }
 
 /// Wheel figures over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Wheels {
     /// max over axes and time of |γ̇_i| (rad/s).
     pub max_abs_speed_rad_s: f64,
@@ -499,7 +605,7 @@ pub struct Wheels {
 }
 
 /// Firing counts over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Firings {
     /// On-intervals per thruster.
     pub pulses_per_thruster: [u64; N_THRUSTERS],
@@ -508,7 +614,7 @@ pub struct Firings {
 }
 
 /// Controller statistics over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Solver {
     /// Steps.
     pub solves: u64,
@@ -526,15 +632,23 @@ pub struct Solver {
     pub fallbacks: u64,
     /// Steps solved to reduced accuracy.
     pub inaccurate: u64,
+    /// Steps that ended on the solver's time limit (counted in `failures` too).
+    pub time_limit_hits: u64,
+    /// Median branch-and-bound nodes per step (0 for controllers without branching).
+    pub nodes_median: f64,
+    /// 99th percentile of the nodes per step.
+    pub nodes_p99: f64,
 }
 
 /// Quantizer statistics over the scored window.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QuantizerSummary {
     /// Periods.
     pub periods: u64,
     /// Periods whose on-times overflowed and were scaled or clipped.
     pub overflowed_periods: u64,
+    /// Periods in which at least one thruster command was limited to f_max.
+    pub clipped_periods: u64,
     /// Thruster commands limited to f_max.
     pub magnitude_limited: u64,
     /// On-times dropped or rounded for the minimum on-time.
@@ -548,7 +662,7 @@ pub struct QuantizerSummary {
 /// One-step prediction error of the linear model over the scored periods (measured minus
 /// predicted at the end of each period, with the commanded u): model mismatch plus, for the
 /// on-off quantizers, quantization error.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PredictionError {
     /// RMS of the δr_h error (m).
     pub rms_dr_h_m: [f64; 3],
@@ -561,7 +675,7 @@ pub struct PredictionError {
 }
 
 /// All scored metrics.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MetricsSummary {
     /// Δv.
     pub delta_v_m_s: DeltaV,

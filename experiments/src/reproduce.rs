@@ -6,7 +6,7 @@
 //! | case | what changes from the base configuration |
 //! |---|---|
 //! | `continuous` | ideal throttle (the paper's §III), `Q_r` per km² |
-//! | `continuous-si` | the same with every weight in SI (`Q_r` per m², geokeep's default) |
+//! | `continuous-si` | the literal SI reading: every weight per m² (`position_unit = "m"`) |
 //! | `no-torque-penalty` | `R_torque = 0` |
 //! | `pwm` | sequential PWM, N_p = 5 (§IV) |
 //! | `sk-only` | station keeping alone: gimbals fixed at γ̄, no attitude or momentum terms |
@@ -16,8 +16,8 @@
 //! **Why `Q_r` per km for the paper's cases.** The paper does not give the units behind Q. On
 //! the linear model, km reproduces the paper's 84.3 m/s/yr (84.2); SI (m) holds the station
 //! within 2 % of its window at 4.4× the Δv (4.9× over a year on the truth) and drives the
-//! attitude to its bound. SI stays the
-//! default configuration; `continuous-si` reports it beside the paper.
+//! attitude to its bound. km is the default configuration; `continuous-si` reports the
+//! literal SI reading beside the paper.
 //!
 //! **`sk-only`.** The paper quotes ≈ 55 m/s/yr out of plane for station keeping alone. Here
 //! that is the MPC with every gimbal fixed at its nominal angle γ̄ (the thrust line through
@@ -28,13 +28,15 @@
 //! and the wheels would run away (≈ 7·10⁴ rad/s in a year).
 
 use crate::config::Config;
-use crate::report::{write_report, PaperFigure, PaperMetric, ReportCase, ReportError};
+use crate::report::{
+    read_runs, write_report_with_runs, CaseRun, PaperFigure, PaperMetric, ReportCase, ReportError,
+};
 use crate::run::{run, write_atomic, write_outputs, RunError, Summary};
 use crate::simulate::Protocol;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_quantizers::QuantizerKind;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use thiserror::Error;
@@ -129,7 +131,8 @@ pub fn paper_cases(base: &Config) -> Vec<Case> {
         },
         Case {
             name: "continuous-si",
-            description: "QP MPC, ideal throttle, every weight in SI (Q_r per m²)",
+            description: "the literal SI reading: QP MPC, ideal throttle, every weight per m² \
+                          (position_unit = \"m\")",
             config: si,
             paper: dv("annual Δv", 84.3, total, band),
         },
@@ -212,8 +215,25 @@ pub struct Reproduction {
     pub wall_time_s: f64,
 }
 
+/// `DIR/reproduce.json`: what a reproduction ran, so that its report can be written again
+/// from the directory alone ([`write_reproduction_report`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`crate::summary::SCHEMA_VERSION`] of the writer.
+    pub schema_version: u32,
+    /// Simulated days of every case.
+    pub days: f64,
+    /// Scored days of every case.
+    pub scored_days: f64,
+    /// Wall time of the whole reproduction (s).
+    pub wall_time_s: f64,
+    /// The cases, in order, with their paper figures and failures.
+    pub cases: Vec<ReportCase>,
+}
+
 /// Runs `cases` in parallel on the current rayon pool, writes each into `dir/<case>/`, then
-/// the report. `progress(case index, fraction)` is called from the worker threads.
+/// `dir/reproduce.json` and the report. `progress(case index, fraction)` is called from the
+/// worker threads.
 pub fn reproduce(
     dir: &Path,
     cases: &[Case],
@@ -249,43 +269,91 @@ pub fn reproduce(
             }
         })
         .collect();
-    let report_cases: Vec<ReportCase> = cases
-        .iter()
-        .zip(&outcomes)
-        .map(|(c, o)| ReportCase {
-            name: c.name.into(),
-            description: c.description.into(),
-            paper: c.paper.clone(),
-            failed: o.error.clone(),
-        })
-        .collect();
+    let manifest = Manifest {
+        schema_version: crate::summary::SCHEMA_VERSION,
+        days: protocol.days,
+        scored_days: protocol.scored_days,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        cases: cases
+            .iter()
+            .zip(&outcomes)
+            .map(|(c, o)| ReportCase {
+                name: c.name.into(),
+                description: c.description.into(),
+                paper: c.paper.clone(),
+                failed: o.error.clone(),
+                path: None,
+            })
+            .collect(),
+    };
     write_atomic(&dir.join("reproduce.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &report_cases)?;
+        serde_json::to_writer_pretty(&mut *w, &manifest)?;
         writeln!(w)
     })?;
-    let wall = start.elapsed().as_secs_f64();
-    let preamble = preamble(cases, protocol, wall);
-    let notes = checks(cases, &outcomes);
-    let report = write_report(
-        dir,
-        "geokeep: reproduction of Zlotnik, Di Cairano & Weiss (CCTA 2017)",
-        &preamble,
-        &report_cases,
-        &notes,
-    )?;
+    let report = write_reproduction_report(dir)?;
     Ok(Reproduction {
         cases: outcomes,
         report,
-        wall_time_s: wall,
+        wall_time_s: manifest.wall_time_s,
     })
+}
+
+/// Writes `dir/report.md` of a finished reproduction from `dir/reproduce.json` and the case
+/// directories alone, without running anything (`geokeep report DIR`).
+pub fn write_reproduction_report(dir: &Path) -> Result<PathBuf, ReproduceError> {
+    let path = dir.join("reproduce.json");
+    let text = std::fs::read_to_string(&path).map_err(|source| ReportError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| ReportError::Json {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let runs = read_runs(dir, &manifest.cases)?;
+    let finished: Vec<Finished> = manifest
+        .cases
+        .iter()
+        .zip(&runs)
+        .filter_map(|(c, r)| {
+            r.as_ref().map(|r| Finished {
+                name: &c.name,
+                run: r,
+            })
+        })
+        .collect();
+    let preamble = preamble(&manifest, &finished);
+    let notes = checks(&manifest, &finished);
+    Ok(write_report_with_runs(
+        dir,
+        "geokeep: reproduction of Zlotnik, Di Cairano & Weiss (CCTA 2017)",
+        &preamble,
+        &manifest.cases,
+        &runs,
+        &notes,
+    )?)
 }
 
 use std::io::Write as _;
 
-fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
-    let base = cases.first().map(|c| &c.config);
+/// A finished case of a reproduction, as read back from its directory.
+struct Finished<'a> {
+    name: &'a str,
+    run: &'a CaseRun,
+}
+
+impl Finished<'_> {
+    fn summary(&self) -> &Summary {
+        &self.run.summary
+    }
+    fn config(&self) -> &Config {
+        &self.run.config
+    }
+}
+
+fn preamble(manifest: &Manifest, finished: &[Finished]) -> String {
     let mut s = String::new();
-    if let Some(c) = base {
+    if let Some(c) = finished.first().map(Finished::config) {
         s.push_str(&format!(
             "Scenario `{}`, epoch {} (an assumption: the paper gives none), station at {}° E. \
              {} days simulated, the last {} scored. Control period {} s, horizon {}. \
@@ -294,8 +362,8 @@ fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
             c.scenario.name,
             c.scenario.epoch_utc,
             c.scenario.station_longitude_deg,
-            protocol.days,
-            protocol.scored_days,
+            manifest.days,
+            manifest.scored_days,
             c.controller.dt_s,
             c.controller.qp_mpc.horizon,
             c.integrator.step_s,
@@ -312,38 +380,30 @@ fn preamble(cases: &[Case], protocol: Protocol, wall: f64) -> String {
         ));
     }
     s.push_str(
-        "The paper does not give the units behind Q. Its cases are run here with Q_r per km², \
-         which reproduces its Δv on the linear model; `continuous-si` is the same case with \
-         every weight in SI (geokeep's default).\n\n",
+        "The paper does not give the units behind Q. Its cases are run with Q_r per km² \
+         (`position_unit = \"km\"`, geokeep's default), which reproduces its Δv; \
+         `continuous-si` is the literal SI reading (Q_r per m²) of the same case.\n\n",
     );
     s.push_str(&format!(
         "The {} cases ran in parallel in {:.1} s of wall time.\n",
-        cases.len(),
-        wall
+        manifest.cases.len(),
+        manifest.wall_time_s
     ));
     s
 }
 
-/// The finished case called `name`, with its summary.
-fn finished<'a>(
-    cases: &'a [Case],
-    outcomes: &'a [CaseOutcome],
-    name: &str,
-) -> Option<(&'a Case, &'a Summary)> {
-    cases
-        .iter()
-        .zip(outcomes)
-        .find(|(c, _)| c.name == name)
-        .and_then(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
+/// The finished case called `name`.
+fn get<'a>(finished: &'a [Finished<'a>], name: &str) -> Option<&'a Finished<'a>> {
+    finished.iter().find(|f| f.name == name)
 }
 
 /// The paper's claims, evaluated on the summaries.
-fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
-    let get = |name: &str| finished(cases, outcomes, name).map(|(_, s)| s);
+fn checks(manifest: &Manifest, finished: &[Finished]) -> String {
+    let sum = |name: &str| get(finished, name).map(Finished::summary);
     let yes = |b: bool| if b { "yes" } else { "**no**" };
     let pct = |f: f64| format!("{:.3} %", 100.0 * f);
     let mut rows: Vec<[String; 3]> = Vec::new();
-    if let Some(c) = get("continuous") {
+    if let Some(c) = sum("continuous") {
         let m = &c.metrics;
         rows.push([
             "continuous: zero time outside ±0.01° lat/lon on the truth".into(),
@@ -372,7 +432,7 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
             ),
             yes(growth < 0.1 * w.max_abs_speed_rad_s).into(),
         ]);
-        if let Some(n) = get("no-torque-penalty") {
+        if let Some(n) = sum("no-torque-penalty") {
             let dn = n.metrics.delta_v_m_s.total_per_year;
             rows.push([
                 "no-torque-penalty: Δv higher than continuous (paper 87.35 vs 84.3)".into(),
@@ -380,27 +440,47 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
                 yes(dn > d).into(),
             ]);
         }
-        if let Some(p) = get("pwm") {
+        if let Some(p) = sum("pwm") {
             let dp = p.metrics.delta_v_m_s.total_per_year;
             rows.push([
                 "pwm: annual Δv within ±15 % of continuous".into(),
                 format!("{dp:.2} vs {d:.2} m/s ({:+.1} %)", 100.0 * (dp / d - 1.0)),
                 yes((dp / d - 1.0).abs() <= 0.15).into(),
             ]);
+            let sk = &p.metrics.station_keeping;
             rows.push([
-                "pwm: window \"mostly\" kept (time outside, station / attitude)".into(),
+                "pwm: station window \"mostly\" kept (time outside on the truth / at the samples)"
+                    .into(),
                 format!(
                     "{} / {}",
-                    pct(p.metrics.station_keeping.time_outside_fraction),
-                    pct(p.metrics.attitude.time_outside_fraction)
+                    pct(sk.time_outside_fraction),
+                    pct(sk.samples_outside_fraction)
                 ),
-                "—".into(),
+                yes(sk.time_outside_fraction <= 0.01).into(),
+            ]);
+            let att = &p.metrics.attitude;
+            rows.push([
+                "pwm: attitude kept within its limit, **at the control samples**".into(),
+                format!(
+                    "{} of the samples outside",
+                    pct(att.samples_outside_fraction)
+                ),
+                yes(att.samples_outside_fraction == 0.0).into(),
+            ]);
+            rows.push([
+                "pwm: attitude kept within its limit, **on the truth** (every integration step)"
+                    .into(),
+                format!(
+                    "{} of the time outside, peak {:.4}°",
+                    pct(att.time_outside_fraction),
+                    att.max_abs_err_deg.iter().fold(0.0_f64, |a, &b| a.max(b))
+                ),
+                yes(att.time_outside_fraction == 0.0).into(),
             ]);
         }
     }
-    if let Some(s) = get("sk-only") {
-        let years = s.days_scored / 365.25;
-        let oop = s.metrics.delta_v_m_s.hill_net[2] / years.max(1e-9);
+    if let Some(s) = sum("sk-only") {
+        let oop = s.out_of_plane_per_year_m_s();
         rows.push([
             "sk-only: out-of-plane Δv ≈ 55 m/s".into(),
             format!("{oop:.2} m/s/yr"),
@@ -413,15 +493,19 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
     for r in rows {
         s.push_str(&format!("| {} | {} | {} |\n", r[0], r[1], r[2]));
     }
-    s.push_str(&findings(cases, outcomes));
-    let failed: Vec<_> = outcomes.iter().filter(|o| o.error.is_some()).collect();
+    s.push_str(&findings(finished));
+    let failed: Vec<_> = manifest
+        .cases
+        .iter()
+        .filter(|c| c.failed.is_some())
+        .collect();
     if !failed.is_empty() {
         s.push_str("\n### Cases that did not finish\n\n");
-        for o in failed {
+        for c in failed {
             s.push_str(&format!(
                 "- `{}`: {}\n",
-                o.name,
-                o.error.as_deref().unwrap_or("")
+                c.name,
+                c.failed.as_deref().unwrap_or("")
             ));
         }
     }
@@ -430,19 +514,15 @@ fn checks(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
 
 /// What the figures say beyond hit or miss: where a window was left and why, and how the
 /// cases compare with each other and with the paper.
-fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
-    let get = |name: &str| finished(cases, outcomes, name);
+fn findings(finished: &[Finished]) -> String {
     let mut notes: Vec<String> = Vec::new();
-    for (c, s) in cases
-        .iter()
-        .zip(outcomes)
-        .filter_map(|(c, o)| o.summary.as_ref().map(|s| (c, s)))
-    {
+    for f in finished {
+        let s = f.summary();
         let sk = &s.metrics.station_keeping;
         if sk.time_outside_fraction == 0.0 {
             continue;
         }
-        let w = &c.config.windows;
+        let w = &f.config().windows;
         let r_bar = geokeep_model::constants::geo_radius();
         let excess_m = |max_deg: f64, w_deg: f64| (max_deg - w_deg).max(0.0).to_radians() * r_bar;
         let excess = excess_m(sk.max_abs_lat_deg, w.latitude_deg)
@@ -464,7 +544,7 @@ fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
         notes.push(format!(
             "`{}` leaves the station window {:.3} % of the time ({:.1} h over {} days), by at \
              most {:.1} m ({:.6}° latitude, {:.6}° longitude); {}.",
-            c.name,
+            f.name,
             100.0 * sk.time_outside_fraction,
             hours,
             s.days_scored,
@@ -486,49 +566,51 @@ fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
                 .into(),
         );
     }
-    if let (Some((_, c)), Some((_, p))) = (get("continuous"), get("pwm")) {
+    if let (Some(c), Some(p)) = (get(finished, "continuous"), get(finished, "pwm")) {
         let (dc, dp) = (
-            c.metrics.delta_v_m_s.total_per_year,
-            p.metrics.delta_v_m_s.total_per_year,
+            c.summary().metrics.delta_v_m_s.total_per_year,
+            p.summary().metrics.delta_v_m_s.total_per_year,
         );
+        let att = &p.summary().metrics.attitude;
+        let window = p
+            .config()
+            .windows
+            .attitude_deg
+            .iter()
+            .fold(0.0_f64, |a, &b| a.max(b));
         notes.push(format!(
             "PWM costs {:+.1} % against the continuous case (the paper: 79.82 against 84.3, \
              −5.3 %). The PWM pulses put the gimbal at each thruster's commanded angle only while \
-             it fires, so the torque arrives as impulses: the attitude error reaches {:.3}° \
-             (window {:.2}°) and is outside {:.2} % of the time.",
+             it fires, so the torque arrives as impulses: at the control samples the attitude is \
+             outside its ±{window:.2}° window {:.3} % of the time, but between them, on the \
+             truth, the error reaches {:.3}° and is outside {:.2} % of the time (the shaded \
+             bands of Fig. 5).",
             100.0 * (dp / dc - 1.0),
-            p.metrics
-                .attitude
-                .max_abs_err_deg
-                .iter()
-                .fold(0.0_f64, |a, &b| a.max(b)),
-            c_window(cases, "pwm"),
-            100.0 * p.metrics.attitude.time_outside_fraction,
+            100.0 * att.samples_outside_fraction,
+            att.max_abs_err_deg.iter().fold(0.0_f64, |a, &b| a.max(b)),
+            100.0 * att.time_outside_fraction,
         ));
     }
-    if let (Some((_, c)), Some((_, si))) = (get("continuous"), get("continuous-si")) {
+    if let (Some(c), Some(si)) = (get(finished, "continuous"), get(finished, "continuous-si")) {
+        let sk = &si.summary().metrics.station_keeping;
         notes.push(format!(
             "With every weight in SI the MPC holds the station to {:.5}° and spends {:.1} m/s/yr, \
              {:.1}× the km case: the paper's Δv is only reached with Q_r per km².",
-            si.metrics
-                .station_keeping
-                .max_abs_lat_deg
-                .max(si.metrics.station_keeping.max_abs_lon_deg),
-            si.metrics.delta_v_m_s.total_per_year,
-            si.metrics.delta_v_m_s.total_per_year / c.metrics.delta_v_m_s.total_per_year
+            sk.max_abs_lat_deg.max(sk.max_abs_lon_deg),
+            si.summary().metrics.delta_v_m_s.total_per_year,
+            si.summary().metrics.delta_v_m_s.total_per_year
+                / c.summary().metrics.delta_v_m_s.total_per_year
         ));
     }
-    if let Some((_, s)) = get("sk-only") {
+    if let Some(s) = get(finished, "sk-only") {
         notes.push(format!(
             "`sk-only` has no momentum management: its wheels integrate the SRP torque and reach \
              {:.1} rad/s (the managed cases stay below {:.1} rad/s).",
-            s.metrics.wheels.max_abs_speed_rad_s,
-            cases
+            s.summary().metrics.wheels.max_abs_speed_rad_s,
+            finished
                 .iter()
-                .zip(outcomes)
-                .filter(|(c, _)| c.name != "sk-only")
-                .filter_map(|(_, o)| o.summary.as_ref())
-                .map(|s| s.metrics.wheels.max_abs_speed_rad_s)
+                .filter(|f| f.name != "sk-only")
+                .map(|f| f.summary().metrics.wheels.max_abs_speed_rad_s)
                 .fold(0.0_f64, f64::max)
         ));
     }
@@ -540,19 +622,4 @@ fn findings(cases: &[Case], outcomes: &[CaseOutcome]) -> String {
         s.push_str(&format!("- {n}\n"));
     }
     s
-}
-
-/// The largest attitude window of a case (deg).
-fn c_window(cases: &[Case], name: &str) -> f64 {
-    cases
-        .iter()
-        .find(|c| c.name == name)
-        .map(|c| {
-            c.config
-                .windows
-                .attitude_deg
-                .iter()
-                .fold(0.0_f64, |a, &b| a.max(b))
-        })
-        .unwrap_or(0.0)
 }

@@ -6,7 +6,6 @@
 //! `summary.json` last: a run is done exactly when its summary exists.
 
 use crate::config::{Config, ControllerKind};
-use crate::metrics::MetricsSummary;
 use crate::scenario::Scenario;
 use crate::simulate::{simulate, Protocol, RunOutput, SimulationError};
 use geokeep_controllers::controller::{Controller, ControllerError};
@@ -14,7 +13,6 @@ use geokeep_controllers::lqr::LqrController;
 use geokeep_controllers::qp_mpc::QpMpc;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
-use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::Path;
@@ -47,29 +45,7 @@ pub enum RunError {
     },
 }
 
-/// The summary written to `summary.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// Controller name.
-    pub controller: String,
-    /// Quantizer name.
-    pub quantizer: String,
-    /// Scenario name.
-    pub scenario: String,
-    /// Epoch (UTC).
-    pub epoch_utc: String,
-    /// SHA-256 of the resolved configuration TOML.
-    pub config_hash: String,
-    /// Simulated days.
-    pub days_simulated: f64,
-    /// Scored days (at the end).
-    pub days_scored: f64,
-    /// The scored metrics.
-    #[serde(flatten)]
-    pub metrics: MetricsSummary,
-    /// Wall time of the run (s).
-    pub wall_time_s: f64,
-}
+pub use crate::summary::Summary;
 
 /// SHA-256 (hex) of a configuration's resolved TOML.
 pub fn config_hash(cfg: &Config) -> String {
@@ -118,7 +94,14 @@ pub fn run(
         protocol,
         progress,
     )?;
+    let metrics = out.metrics.summary();
+    let warnings = crate::summary::warnings(
+        &metrics,
+        cfg.spacecraft.wheel_max_speed_rad_s,
+        crate::summary::WarningThresholds::default(),
+    );
     let summary = Summary {
+        schema_version: crate::summary::SCHEMA_VERSION,
         controller: cfg.controller.kind.as_str().into(),
         quantizer: cfg.quantizer.kind.as_str().into(),
         scenario: cfg.scenario.name.clone(),
@@ -126,7 +109,8 @@ pub fn run(
         config_hash: config_hash(cfg),
         days_simulated: protocol.days,
         days_scored: protocol.scored_days.min(protocol.days),
-        metrics: out.metrics.summary(),
+        metrics,
+        warnings,
         wall_time_s: start.elapsed().as_secs_f64(),
     };
     Ok((summary, out))
@@ -159,31 +143,7 @@ pub fn write_outputs(
         w.write_all(cfg.to_toml().as_bytes())
     })?;
     write_atomic(&dir.join("timeseries.csv"), |w| {
-        writeln!(
-            w,
-            "t_s,lat_deg,lon_deg,dr_h1_m,dr_h2_m,dr_h3_m,att_err_1_deg,att_err_2_deg,att_err_3_deg,\
-             wheel_1_rad_s,wheel_2_rad_s,wheel_3_rad_s,u1_sin_N,u1_cos_N,u2_sin_N,u2_cos_N,\
-             u3_sin_N,u3_cos_N,u4_sin_N,u4_cos_N,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,\
-             gamma_1_deg,gamma_2_deg,gamma_3_deg,gamma_4_deg,on_time_1_s,on_time_2_s,\
-             on_time_3_s,on_time_4_s,dv_cum_m_s,status"
-        )?;
-        for r in &out.periods {
-            let mut line = format!("{},{:.9e},{:.9e}", r.t_s, r.lat_deg, r.lon_deg);
-            for v in r
-                .dr_h_m
-                .iter()
-                .chain(&r.att_err_deg)
-                .chain(&r.wheel_rad_s)
-                .chain(&r.u)
-                .chain(&r.thrust_cmd_n)
-                .chain(&r.gamma_cmd_deg)
-                .chain(&r.on_time_s)
-            {
-                line.push_str(&format!(",{v:.9e}"));
-            }
-            writeln!(w, "{line},{:.9e},{}", r.dv_cum_m_s, r.status.as_str())?;
-        }
-        Ok(())
+        crate::timeseries::write(w, &out.periods)
     })?;
     write_atomic(&dir.join("firings.csv"), |w| {
         writeln!(w, "thruster,t_on_s,t_off_s,gamma_deg,thrust_N")?;

@@ -50,6 +50,18 @@ impl Protocol {
             scored_days: 365.0,
         }
     }
+
+    /// `days` simulated with the scored span the paper would use: its 365 days when the run
+    /// has at least its 425, otherwise the same fraction of the run (365/425 ≈ 85.9 %).
+    pub fn scored_by_default(days: f64) -> Self {
+        let paper = Self::paper();
+        let scored_days = if days >= paper.days {
+            paper.scored_days
+        } else {
+            days * paper.scored_days / paper.days
+        };
+        Self { days, scored_days }
+    }
 }
 
 /// Everything a run produces.
@@ -109,6 +121,7 @@ pub fn simulate(
         let scored = t >= t_score;
         let mut rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, &q);
         rec.dv_cum_m_s = dv_cum;
+        metrics.begin_period(rec.envelope);
         dv_cum += q
             .schedule
             .firings
@@ -122,9 +135,17 @@ pub fn simulate(
         if !x.0.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::NonFinite(t + dt));
         }
+        rec.envelope = metrics.period_envelope();
         let measured = linear.linear_state(truth, t + dt, &x);
         if scored {
-            metrics.record_period(&rec, cmd.status, solve_time, cmd.stats.iterations, &q);
+            metrics.record_period(
+                &rec,
+                cmd.status,
+                solve_time,
+                cmd.stats.iterations,
+                cmd.stats.nodes,
+                &q,
+            );
             let predicted = linear.step(&x_lin, &cmd.u, &forecast[0]);
             metrics.record_prediction(&(measured - predicted));
         }

@@ -8,6 +8,7 @@ use geokeep_experiments::report::{
 };
 use geokeep_experiments::run;
 use geokeep_experiments::simulate::Protocol;
+use geokeep_experiments::summary::SummaryError;
 use geokeep_quantizers::QuantizerKind;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -97,6 +98,7 @@ fn case(name: &str, description: &str, paper: Option<PaperFigure>) -> ReportCase
         description: description.into(),
         paper,
         failed: None,
+        path: None,
     }
 }
 
@@ -120,6 +122,7 @@ fn cases(paper: [Option<PaperFigure>; 2]) -> Vec<ReportCase> {
             description: "QP MPC, MILP quantizer".into(),
             paper: None,
             failed: Some("HiGHS time limit on period 3".into()),
+            path: None,
         },
     ]
 }
@@ -165,22 +168,45 @@ fn report_lists_every_case_and_links_drawn_svgs() {
             &rest[..rest.find(')').unwrap()]
         })
         .collect();
-    // Figs. 2–5 for both runs, and the Δv accumulation.
-    assert_eq!(links.len(), 9, "{links:?}");
-    for name in ["continuous", "pwm"] {
-        for fig in ["fig2_", "fig3_", "fig4_", "fig5_"] {
-            assert!(
-                links.iter().any(|l| l.contains(fig) && l.contains(name)),
-                "{fig} {name}: {links:?}"
-            );
-        }
+    // Figs. 2–4 of the first case, Fig. 5 of the PWM case, and the Δv of every case.
+    assert_eq!(links.len(), 5, "{links:?}");
+    for (fig, name) in [
+        ("fig2_", "continuous"),
+        ("fig3_", "continuous"),
+        ("fig4_", "continuous"),
+        ("fig5_", "pwm"),
+        ("delta_v_all", ""),
+    ] {
+        assert!(
+            links.iter().any(|l| l.contains(fig) && l.contains(name)),
+            "{fig} {name}: {links:?}"
+        );
     }
     assert!(!links.iter().any(|l| l.contains("milp")));
+    // The headings are numbered as the paper's, in order.
+    let order: Vec<usize> = ["### Fig. 2", "### Fig. 3", "### Fig. 4", "### Fig. 5"]
+        .iter()
+        .map(|h| md.find(h).unwrap_or_else(|| panic!("{h} missing")))
+        .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{order:?}");
+    // Both window figures of every case, on the truth and at the samples.
+    let header = md
+        .lines()
+        .find(|l| l.starts_with("| Case | Days scored"))
+        .unwrap();
+    for col in [
+        "SK outside, truth",
+        "SK outside, samples",
+        "Att. outside, truth",
+    ] {
+        assert!(header.contains(col), "{header}");
+    }
+    assert!(md.contains("## Warnings"));
     for link in links {
         let svg = std::fs::read_to_string(dir.join(link)).unwrap();
         assert!(svg.starts_with("<svg"), "{link}");
         assert!(svg.contains("<text"), "{link}");
-        assert!(svg.contains("time (days)"), "{link}: axis label drawn");
+        assert!(svg.contains("time (days"), "{link}: axis label drawn");
         assert!(svg.len() < 1_000_000, "{link}: {} bytes", svg.len());
     }
     // No temporary file is left behind.
@@ -243,12 +269,15 @@ fn missing_summary_key_names_the_file_and_the_key() {
     });
     let err = write_report(&dir, "t", "", &cases([None, None]), "").unwrap_err();
     assert!(
-        matches!(&err, ReportError::MissingKey { key, .. } if key == "solver.p99_solve_us"),
+        matches!(&err, ReportError::Summary(SummaryError::Parse { .. })),
         "{err:?}"
     );
     let text = err.to_string();
     assert!(text.contains("pwm/summary.json"), "{text}");
-    assert!(text.contains("solver.p99_solve_us"), "{text}");
+    assert!(
+        text.contains("solver") && text.contains("p99_solve_us"),
+        "{text}"
+    );
     assert!(!dir.join("report.md").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

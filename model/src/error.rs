@@ -77,3 +77,67 @@ pub fn require_finite(field: &str, values: &[f64]) -> Result<(), ConfigError> {
     }
     Ok(())
 }
+
+/// A configuration type with one `validate` step that names the field and the bad value.
+pub trait Validate {
+    /// Checks every field; `prefix` is the dotted TOML path of the value (`"controller"`).
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError>;
+}
+
+/// A value that passed its [`Validate::validate`], in the spirit of linfa's `ParamGuard`: the
+/// only ways to make one are [`Checked::new`] and [`Checked::new_ref`], so a constructor that
+/// takes a `Checked` parameter never validates again, and cannot be handed an unchecked value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Checked<T>(T);
+
+impl<T: Validate> Checked<T> {
+    /// Validates `value` (its fields named under `prefix`).
+    pub fn new(value: T, prefix: &str) -> Result<Self, ConfigError> {
+        value.validate(prefix)?;
+        Ok(Self(value))
+    }
+}
+
+impl<'a, T: Validate> Checked<&'a T> {
+    /// Validates a borrowed value.
+    pub fn new_ref(value: &'a T, prefix: &str) -> Result<Self, ConfigError> {
+        value.validate(prefix)?;
+        Ok(Self(value))
+    }
+}
+
+impl<T> Checked<T> {
+    /// A borrowed view of the checked value.
+    pub fn as_ref(&self) -> Checked<&T> {
+        Checked(&self.0)
+    }
+
+    /// The value, unchecked from now on.
+    pub fn into_inner(self) -> T {
+        self.0
+    }
+}
+
+impl<'a, T> Checked<&'a T> {
+    /// A checked part of a checked value: validating a value validates its parts, so a field
+    /// of a checked configuration is checked too. `part` must return a part of its argument
+    /// (for example `|c| &c.weights`).
+    pub fn map<U>(self, part: impl FnOnce(&'a T) -> &'a U) -> Checked<&'a U> {
+        Checked(part(self.0))
+    }
+
+    /// An owned copy of the checked value.
+    pub fn cloned(self) -> Checked<T>
+    where
+        T: Clone,
+    {
+        Checked(self.0.clone())
+    }
+}
+
+impl<T> std::ops::Deref for Checked<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}

@@ -55,6 +55,10 @@ pub struct SpacecraftConfig {
     pub wheel_radius_m: f64,
     /// Reaction-wheel height (m); enters only the transverse inertia, reported for completeness.
     pub wheel_height_m: f64,
+    /// Speed limit of each wheel (rad/s), against which a run's wheel speeds and their trend
+    /// are judged. **Assumption** (the paper gives none): 6000 rpm, the top speed of common
+    /// GEO-class wheels (e.g. Honeywell HR16, Rockwell Collins RSI 68).
+    pub wheel_max_speed_rad_s: f64,
     /// On-off thrust of each thruster `f_max` (N).
     pub f_max_n: f64,
     /// Attachment point of the north assembly relative to the centre of mass, `r_p^{a_n c}` (m).
@@ -81,6 +85,7 @@ impl Default for SpacecraftConfig {
             wheel_mass_kg: 20.0,
             wheel_radius_m: 0.75,
             wheel_height_m: 0.2,
+            wheel_max_speed_rad_s: 6000.0 * std::f64::consts::TAU / 60.0,
             f_max_n: 0.1,
             assembly_base_north_m: [-2.0, 0.0, 0.75],
             assembly_base_south_m: [-2.0, 0.0, -0.75],
@@ -116,6 +121,7 @@ impl SpacecraftConfig {
         require_positive(&f("wheel_mass_kg"), self.wheel_mass_kg)?;
         require_positive(&f("wheel_radius_m"), self.wheel_radius_m)?;
         require_positive(&f("wheel_height_m"), self.wheel_height_m)?;
+        require_positive(&f("wheel_max_speed_rad_s"), self.wheel_max_speed_rad_s)?;
         require_positive(&f("f_max_n"), self.f_max_n)?;
         require_finite(&f("assembly_base_north_m"), &self.assembly_base_north_m)?;
         require_finite(&f("assembly_base_south_m"), &self.assembly_base_south_m)?;

@@ -1,4 +1,6 @@
-//! SVG figures of the report: stacked time-series panels drawn with `plotters`' SVG backend.
+//! SVG plotting primitives: stacked panels of curves, bands and scatter points drawn with
+//! `plotters`' SVG backend. The report assembles its figures from these; this module knows
+//! nothing of runs or reports.
 //!
 //! This module is the display edge: panel data are already in display units (days, degrees,
 //! kilometres, millinewtons). Text is written as SVG `<text>` elements and laid out with
@@ -8,11 +10,33 @@
 //! per column ([`envelope`]): every extreme survives, and a year of hourly data stays a small
 //! file.
 
-use crate::report::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// A figure could not be drawn or written.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// Drawing failed.
+    #[error("{}: drawing failed: {message}", .path.display())]
+    Draw {
+        /// The figure's file.
+        path: PathBuf,
+        /// The drawing error.
+        message: String,
+    },
+    /// Writing the file failed.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The figure's file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+}
 
 /// Width of one panel, its legend column included (px).
 pub const PANEL_WIDTH_PX: u32 = 1150;
@@ -37,6 +61,7 @@ pub const PALETTE: [RGBColor; 8] = [
 const LIMIT_COLOUR: RGBColor = RGBColor(214, 39, 40);
 const SHADE_COLOUR: RGBColor = RGBColor(120, 160, 220);
 const SHADE_ALPHA: f64 = 0.15;
+const BAND_ALPHA: f64 = 0.3;
 const MARK_COLOUR: RGBColor = RGBColor(90, 90, 90);
 const FONT: &str = "sans-serif";
 
@@ -49,6 +74,25 @@ pub struct Curve {
     pub colour: usize,
     /// The samples `(x, y)`, sorted by `x`; non-finite samples are skipped.
     pub points: Vec<(f64, f64)>,
+    /// An optional band `(x, low, high)` drawn shaded behind the curve in its colour: the
+    /// range the quantity covered around each sample (e.g. its extremes within each control
+    /// period), so that excursions between samples are seen. Sorted by `x`.
+    pub band: Vec<(f64, f64, f64)>,
+    /// Legend text of the band (empty: no legend entry).
+    pub band_label: String,
+}
+
+impl Curve {
+    /// A curve without a band.
+    pub fn new(label: impl Into<String>, colour: usize, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            label: label.into(),
+            colour,
+            points,
+            band: Vec::new(),
+            band_label: String::new(),
+        }
+    }
 }
 
 /// One panel: axes, curves and the marks drawn behind them.
@@ -148,6 +192,46 @@ pub fn envelope(points: &[(f64, f64)], (x0, x1): (f64, f64), bins: usize) -> Vec
     out
 }
 
+/// The outline of a band `(x, low, high)` inside `[x0, x1]` as a polygon: the upper edge left
+/// to right, then the lower edge back. With more samples than `bins` pixel columns, each
+/// column keeps the lowest low and the highest high of its samples, so no extreme is lost.
+pub fn band_polygon(
+    band: &[(f64, f64, f64)],
+    (x0, x1): (f64, f64),
+    bins: usize,
+) -> Vec<(f64, f64)> {
+    let inside: Vec<(f64, f64, f64)> = band
+        .iter()
+        .copied()
+        .filter(|&(x, lo, hi)| {
+            x.is_finite() && lo.is_finite() && hi.is_finite() && x >= x0 && x <= x1
+        })
+        .collect();
+    let bins = bins.max(1);
+    let reduced: Vec<(f64, f64, f64)> = if inside.len() <= bins || x1 <= x0 {
+        inside
+    } else {
+        let bin_of = |x: f64| (((x - x0) / (x1 - x0) * bins as f64) as usize).min(bins - 1);
+        let mut out: Vec<(f64, f64, f64)> = Vec::with_capacity(bins);
+        let mut last_bin = usize::MAX;
+        for (x, lo, hi) in inside {
+            let b = bin_of(x);
+            match out.last_mut() {
+                Some(o) if b == last_bin => {
+                    o.1 = o.1.min(lo);
+                    o.2 = o.2.max(hi);
+                }
+                _ => out.push((x, lo, hi)),
+            }
+            last_bin = b;
+        }
+        out
+    };
+    let mut polygon: Vec<(f64, f64)> = reduced.iter().map(|b| (b.0, b.2)).collect();
+    polygon.extend(reduced.iter().rev().map(|b| (b.0, b.1)));
+    polygon
+}
+
 /// A vertical range covering `values` with a 5 % margin, never empty.
 fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -195,14 +279,14 @@ pub fn render(
     panels: &[Panel],
     columns: usize,
     panel_height_px: u32,
-) -> Result<usize, ReportError> {
+) -> Result<usize, PlotError> {
     let columns = columns.clamp(1, panels.len().max(1));
     let rows = panels.len().div_ceil(columns).max(1);
     let size = (
         PANEL_WIDTH_PX * columns as u32,
         TITLE_HEIGHT_PX + panel_height_px * rows as u32,
     );
-    let plot_err = |e: &dyn std::fmt::Display| ReportError::Plot {
+    let plot_err = |e: &dyn std::fmt::Display| PlotError::Draw {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
@@ -218,7 +302,12 @@ pub fn render(
         }
         root.present().map_err(|e| plot_err(&e))?;
     }
-    crate::report::write_atomic(path, svg.as_bytes())?;
+    crate::atomic::write_with(path, |w| std::io::Write::write_all(w, svg.as_bytes())).map_err(
+        |source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    )?;
     Ok(svg.len())
 }
 
@@ -228,6 +317,7 @@ enum Mark {
     Line(RGBColor),
     Dashed(RGBColor),
     Shade,
+    Band(RGBColor),
 }
 
 /// Draws one panel into `area`: the plot on the left, its legend in a column on the right
@@ -244,11 +334,18 @@ fn draw_panel<DB: DrawingBackend>(
         (panel.x_range.0, panel.x_range.0 + 1.0)
     };
     let in_x = |p: &&(f64, f64)| p.0 >= x0 && p.0 <= x1;
+    let in_band = |b: &&(f64, f64, f64)| b.0 >= x0 && b.0 <= x1;
     let (y0, y1) = y_range(
         panel
             .curves
             .iter()
             .flat_map(|c| c.points.iter().filter(in_x).map(|p| p.1))
+            .chain(
+                panel
+                    .curves
+                    .iter()
+                    .flat_map(|c| c.band.iter().filter(in_band).flat_map(|b| [b.1, b.2])),
+            )
             .chain(panel.limits.iter().copied()),
     );
     let mut chart = ChartBuilder::on(&plot_area)
@@ -313,6 +410,19 @@ fn draw_panel<DB: DrawingBackend>(
     if !panel.limits.is_empty() && !panel.limit_label.is_empty() {
         legend.push((&panel.limit_label, Mark::Dashed(LIMIT_COLOUR)));
     }
+    for curve in panel.curves.iter().filter(|c| !c.band.is_empty()) {
+        let colour = PALETTE[curve.colour % PALETTE.len()];
+        let polygon = band_polygon(&curve.band, (x0, x1), bins);
+        if polygon.len() >= 3 {
+            chart.draw_series(std::iter::once(Polygon::new(
+                polygon,
+                colour.mix(BAND_ALPHA).filled(),
+            )))?;
+        }
+        if !curve.band_label.is_empty() {
+            legend.push((&curve.band_label, Mark::Band(colour)));
+        }
+    }
     for curve in &panel.curves {
         let colour = PALETTE[curve.colour % PALETTE.len()];
         let points = envelope(&curve.points, (x0, x1), bins);
@@ -341,6 +451,10 @@ fn draw_panel<DB: DrawingBackend>(
             Mark::Shade => legend_area.draw(&Rectangle::new(
                 [(4, y - 7), (28, y + 7)],
                 SHADE_COLOUR.mix(2.0 * SHADE_ALPHA).filled(),
+            ))?,
+            Mark::Band(c) => legend_area.draw(&Rectangle::new(
+                [(4, y - 7), (28, y + 7)],
+                c.mix(2.0 * BAND_ALPHA).filled(),
             ))?,
         }
         legend_area.draw(&Text::new(label.to_string(), (36, y), text.clone()))?;
@@ -374,6 +488,19 @@ mod tests {
             envelope(&points, (0.5, 3.0), 100),
             vec![(2.0, 3.0), (3.0, 4.0)]
         );
+    }
+
+    #[test]
+    fn band_polygon_keeps_the_extremes_of_each_column() {
+        let band: Vec<(f64, f64, f64)> = (0..1000)
+            .map(|i| (i as f64, -1.0, if i == 517 { 5.0 } else { 1.0 }))
+            .collect();
+        let p = band_polygon(&band, (0.0, 999.0), 100);
+        assert!(p.len() <= 200);
+        assert!(p.iter().any(|q| q.1 == 5.0), "the spike survives");
+        assert_eq!(p.first().unwrap().0, 0.0);
+        assert_eq!(p.last().unwrap().0, 0.0);
+        assert!(band_polygon(&[], (0.0, 1.0), 10).is_empty());
     }
 
     #[test]

@@ -1,0 +1,299 @@
+//! The registry of controllers: one line per controller in [`controllers!`] gives its
+//! configuration kind (`controller.kind`), its name on the command line and in outputs, its
+//! settings table (`[controller.<field>]`), the "known: …" list of error messages and help
+//! texts, and its constructor. Adding a controller is one new file (the controller, its
+//! settings type and a [`Registered`] impl) plus one registration line below.
+
+use crate::controller::{Controller, ControllerError};
+use crate::qp_mpc::StateBounds;
+use crate::weights::MpcWeights;
+use geokeep_model::error::{require_positive, Checked, ConfigError, Validate};
+use geokeep_model::linear::LinearModel;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
+use std::sync::Arc;
+
+/// What every controller is built from.
+#[derive(Debug, Clone)]
+pub struct BuildContext<'a> {
+    /// The shared linear model (eq. 7).
+    pub model: &'a Arc<LinearModel>,
+    /// The cost weights shared by every controller (eq. 10).
+    pub weights: Checked<&'a MpcWeights>,
+    /// The soft state bounds (SI), already adapted to the sampling ([`BoundsMode`]).
+    pub bounds: StateBounds,
+}
+
+/// A controller that configuration can choose.
+pub trait Registered: Controller + Send + Sized + 'static {
+    /// The name in configuration files, on the command line and in outputs (`"qp-mpc"`).
+    const NAME: &'static str;
+    /// One line for help texts.
+    const HELP: &'static str;
+    /// The settings table `[controller.<field>]`; `Default` is the paper's (or the
+    /// documented) choice.
+    type Settings: Validate + Default + Clone + PartialEq + Debug + Serialize + DeserializeOwned;
+
+    /// Number of forecast steps the controller will ask for with these settings (0 when it
+    /// uses no forecast): it sizes the forecast and the ephemeris span of a run.
+    fn horizon(settings: &Self::Settings) -> usize;
+
+    /// Builds the controller.
+    fn build(
+        ctx: &BuildContext<'_>,
+        settings: Checked<&Self::Settings>,
+    ) -> Result<Self, ControllerError>;
+}
+
+/// How the station windows become the controller's sampled position bounds: they hold at
+/// its samples only, once per Δt, while the windows are judged on the truth at every
+/// integration step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundsMode {
+    /// The windows themselves (eq. 10 as printed). Between samples the orbit-rate motion
+    /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.86 % at
+    /// Δt = 1 h).
+    Window,
+    /// Position bounds tightened so that the motion between samples stays within the window:
+    /// scaled by `cos(nΔt/2)` for the orbit-rate motion, less the bend the largest
+    /// perturbation acceleration can add within the period. Attitude bounds are the windows.
+    Intersample,
+}
+
+impl BoundsMode {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Window => "window",
+            Self::Intersample => "intersample",
+        }
+    }
+}
+
+macro_rules! controllers {
+    ($( $variant:ident => $field:ident : $ty:ty ),+ $(,)?) => {
+        /// Which controller runs (`controller.kind`), one variant per registered controller.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum ControllerKind {
+            $(
+                #[doc = concat!("[`", stringify!($ty), "`]")]
+                $variant,
+            )+
+        }
+
+        impl ControllerKind {
+            /// Every registered controller, in registration order.
+            pub const ALL: &'static [ControllerKind] = &[$(ControllerKind::$variant),+];
+
+            /// The configuration and command-line name.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(ControllerKind::$variant => <$ty as Registered>::NAME,)+
+                }
+            }
+
+            /// One line of help.
+            pub fn help(self) -> &'static str {
+                match self {
+                    $(ControllerKind::$variant => <$ty as Registered>::HELP,)+
+                }
+            }
+        }
+
+        /// The outer-loop controller: its kind, sampling period, weights and bounds shared by
+        /// every controller, and one settings table per registered controller.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct ControllerConfig {
+            /// Which controller runs.
+            pub kind: ControllerKind,
+            /// Control period Δt (s); the paper uses 1 h.
+            pub dt_s: f64,
+            /// Cost weights (shared by the MPCs, their terminal cost and the LQR).
+            pub weights: MpcWeights,
+            /// How the station windows become the controller's sampled position bounds.
+            pub bounds: BoundsMode,
+            /// Bound the attitude error (eq. 10's ±0.02°). Off only for station keeping alone.
+            pub attitude_bounds: bool,
+            $(
+                #[doc = concat!("Settings of `", stringify!($field), "` ([`", stringify!($ty), "`]).")]
+                pub $field: <$ty as Registered>::Settings,
+            )+
+        }
+
+        impl Default for ControllerConfig {
+            fn default() -> Self {
+                Self {
+                    kind: ControllerKind::QpMpc,
+                    dt_s: 3600.0,
+                    weights: MpcWeights::default(),
+                    bounds: BoundsMode::Intersample,
+                    attitude_bounds: true,
+                    $($field: Default::default(),)+
+                }
+            }
+        }
+
+        impl ControllerConfig {
+            /// Forecast steps the configured controller needs.
+            pub fn horizon(&self) -> usize {
+                match self.kind {
+                    $(ControllerKind::$variant => <$ty as Registered>::horizon(&self.$field),)+
+                }
+            }
+
+            fn validate_settings(&self, prefix: &str) -> Result<(), ConfigError> {
+                $(self.$field.validate(&format!("{prefix}.{}", stringify!($field)))?;)+
+                Ok(())
+            }
+        }
+
+        /// Builds the configured controller on `model` with the given soft state bounds.
+        pub fn build(
+            cfg: Checked<&ControllerConfig>,
+            model: &Arc<LinearModel>,
+            bounds: StateBounds,
+        ) -> Result<Box<dyn Controller + Send>, ControllerError> {
+            let ctx = BuildContext {
+                model,
+                weights: cfg.map(|c| &c.weights),
+                bounds,
+            };
+            Ok(match cfg.kind {
+                $(ControllerKind::$variant => {
+                    Box::new(<$ty as Registered>::build(&ctx, cfg.map(|c| &c.$field))?)
+                })+
+            })
+        }
+    };
+}
+
+// The registered controllers: one line each.
+controllers! {
+    QpMpc => qp_mpc: crate::qp_mpc::QpMpc,
+    Lqr => lqr: crate::lqr::LqrController,
+}
+
+impl ControllerKind {
+    /// The registered names, comma-separated (for "known: …" messages).
+    pub fn known() -> String {
+        Self::ALL
+            .iter()
+            .map(|k| k.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Parses a configuration or command-line name; the error names `controller.kind`, the
+    /// value and the registered names.
+    pub fn parse(name: &str) -> Result<Self, ConfigError> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|k| k.as_str() == name)
+            .ok_or_else(|| {
+                ConfigError::invalid(
+                    "controller.kind",
+                    format!("\"{name}\""),
+                    format!("unknown controller (known: {})", Self::known()),
+                )
+            })
+    }
+}
+
+impl Default for ControllerKind {
+    fn default() -> Self {
+        ControllerKind::QpMpc
+    }
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl Serialize for ControllerKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for ControllerKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|k| k.as_str() == name)
+            .ok_or_else(|| {
+                serde::de::Error::custom(format!(
+                    "unknown controller \"{name}\" (known: {})",
+                    Self::known()
+                ))
+            })
+    }
+}
+
+impl Validate for ControllerConfig {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        require_positive(&format!("{prefix}.dt_s"), self.dt_s)?;
+        if self.dt_s < 60.0 || self.dt_s > 86_400.0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.dt_s"),
+                self.dt_s,
+                "must be between 60 s and one day",
+            ));
+        }
+        if self.bounds == BoundsMode::Intersample && self.dt_s > 6.0 * 3600.0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.dt_s"),
+                self.dt_s,
+                "must be at most 6 h with bounds = \"intersample\" (cos(nΔt/2) ≥ 0.7); \
+                 use bounds = \"window\" for longer periods",
+            ));
+        }
+        self.weights.validate(&format!("{prefix}.weights"))?;
+        self.validate_settings(prefix)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_names_list_the_registry() {
+        for &k in ControllerKind::ALL {
+            assert_eq!(ControllerKind::parse(k.as_str()).unwrap(), k);
+            let json = serde_json::to_string(&k).unwrap();
+            assert_eq!(serde_json::from_str::<ControllerKind>(&json).unwrap(), k);
+            assert!(!k.help().is_empty());
+        }
+        let e = ControllerKind::parse("pid").unwrap_err().to_string();
+        assert!(e.contains("controller.kind") && e.contains("pid"), "{e}");
+        assert!(e.contains(&ControllerKind::known()), "{e}");
+        let e = serde_json::from_str::<ControllerKind>("\"pid\"").unwrap_err();
+        assert!(e.to_string().contains("qp-mpc"), "{e}");
+    }
+
+    #[test]
+    fn defaults_validate_and_the_horizon_follows_the_kind() {
+        let c = ControllerConfig::default();
+        c.validate("controller").unwrap();
+        assert_eq!(c.horizon(), 15);
+        let lqr = ControllerConfig {
+            kind: ControllerKind::Lqr,
+            ..ControllerConfig::default()
+        };
+        assert_eq!(lqr.horizon(), 0);
+        let bad = ControllerConfig {
+            dt_s: 30.0,
+            ..ControllerConfig::default()
+        };
+        let e = bad.validate("controller").unwrap_err().to_string();
+        assert!(e.contains("controller.dt_s") && e.contains("30"), "{e}");
+    }
+}

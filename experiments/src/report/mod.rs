@@ -1,0 +1,366 @@
+//! The report generator: reads finished run directories (see [`crate::run`]) and writes
+//! `report.md` with SVG figures under `figures/`.
+//!
+//! - [`read`]: typed reading of a run directory (`summary.json` through
+//!   [`crate::summary::Summary`], `timeseries.csv` through [`crate::timeseries::TimeSeries`],
+//!   `config.toml` through [`crate::config::Config`]);
+//! - [`tables`]: the Markdown tables;
+//! - [`figures`]: the figures, numbered as the paper's (Fig. 2–5), then the extra ones;
+//! - this module: assembling and writing the report ([`write_report`], [`write_run_report`]).
+//!
+//! Quantities are SI inside (s, m, rad, N); degrees, days, kilometres and millinewtons appear
+//! only in the files read and in the tables and figures written. Every file is written to a
+//! temporary name in its directory and renamed into place, `report.md` last.
+
+pub mod figures;
+pub mod read;
+pub mod tables;
+
+use crate::plot::PlotError;
+use crate::summary::SummaryError;
+use crate::timeseries::TimeSeriesError;
+use figures::FigureEntry;
+pub use read::CaseRun;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// One case of a report: a run directory and what the paper says of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportCase {
+    /// Name of the case, e.g. `"continuous"`; its run directory is `<report dir>/<name>/`
+    /// unless `path` says otherwise.
+    pub name: String,
+    /// One line for the tables, e.g. `"QP MPC, ideal throttle"`.
+    pub description: String,
+    /// The paper's figure this case is compared with, if any.
+    pub paper: Option<PaperFigure>,
+    /// `Some(reason)` when the run did not finish: the case is listed, not read or plotted.
+    pub failed: Option<String>,
+    /// The run directory relative to the report directory, when it is not `name`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathBuf>,
+}
+
+impl ReportCase {
+    /// The run directory of the case inside the report directory `dir`.
+    pub fn run_dir(&self, dir: &Path) -> PathBuf {
+        match &self.path {
+            Some(p) => dir.join(p),
+            None => dir.join(&self.name),
+        }
+    }
+}
+
+/// A figure the paper reports, and how close geokeep must come to it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PaperFigure {
+    /// What the figure is, e.g. `"annual Δv"` or `"out-of-plane Δv"`.
+    pub label: String,
+    /// Which geokeep number it is compared with.
+    pub metric: PaperMetric,
+    /// The paper's value (m/s per year), e.g. 84.3.
+    pub value_m_s_per_year: f64,
+    /// Relative half-width of the acceptance band, e.g. `Some(0.20)` for "within ±20 %".
+    pub band_fraction: Option<f64>,
+}
+
+impl PaperFigure {
+    /// Whether `value_m_s_per_year` lies within the band around the paper's value
+    /// (`|value / paper − 1| ≤ band`); `None` without a band or when either value is not a
+    /// finite number or the paper's value is zero.
+    pub fn within_band(&self, value_m_s_per_year: f64) -> Option<bool> {
+        let band = self.band_fraction?;
+        let ratio = tables::ratio(value_m_s_per_year, self.value_m_s_per_year)?;
+        Some((ratio - 1.0).abs() <= band)
+    }
+}
+
+/// The geokeep number a [`PaperFigure`] is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PaperMetric {
+    /// Total Δv of all thrusters per Julian year over the scored window
+    /// (`delta_v_m_s.total_per_year`).
+    TotalDeltaV,
+    /// Net cross-track (out-of-plane) Δv, `delta_v_m_s.hill_net[2]`, scaled to a Julian year
+    /// by the scored days.
+    OutOfPlaneDeltaV,
+}
+
+impl PaperMetric {
+    /// A short description for the tables.
+    pub fn description(self) -> &'static str {
+        match self {
+            PaperMetric::TotalDeltaV => "total Δv per year",
+            PaperMetric::OutOfPlaneDeltaV => "out-of-plane Δv per year",
+        }
+    }
+}
+
+/// Why a report could not be written.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A `summary.json` could not be read.
+    #[error(transparent)]
+    Summary(#[from] SummaryError),
+    /// A `timeseries.csv` could not be read.
+    #[error(transparent)]
+    TimeSeries(#[from] TimeSeriesError),
+    /// A `config.toml` could not be read.
+    #[error("{}: {message}", .path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Another JSON file of the directory is malformed.
+    #[error("{}: {message}", .path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// A case name is not a plain directory name.
+    #[error("case name {0:?} is not a plain directory name")]
+    BadCaseName(String),
+    /// The directory holds no finished run.
+    #[error("{}: not a run directory (no summary.json), a reproduction (no reproduce.json) or a grid (no grid.toml)", .0.display())]
+    NotAResultDirectory(PathBuf),
+}
+
+/// Writes `bytes` to `path` atomically ([`crate::atomic::write_with`]).
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    crate::atomic::write_with(path, |w| w.write_all(bytes)).map_err(|source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads the runs of `cases` that did not fail.
+pub fn read_runs(dir: &Path, cases: &[ReportCase]) -> Result<Vec<Option<CaseRun>>, ReportError> {
+    for case in cases {
+        let n = case.name.as_str();
+        if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\']) {
+            return Err(ReportError::BadCaseName(case.name.clone()));
+        }
+    }
+    cases
+        .iter()
+        .map(|c| match c.failed {
+            Some(_) => Ok(None),
+            None => CaseRun::read(&c.run_dir(dir)).map(Some),
+        })
+        .collect()
+}
+
+/// Draws the figures: Fig. 2–4 of the first finished case, Fig. 5 of the first other finished
+/// case with the PWM quantizer, an overview of every other finished case, and the Δv of every
+/// case when there are several.
+fn draw_figures(
+    dir: &Path,
+    cases: &[ReportCase],
+    runs: &[Option<CaseRun>],
+) -> Result<Vec<FigureEntry>, ReportError> {
+    let done: Vec<(&ReportCase, &CaseRun)> = cases
+        .iter()
+        .zip(runs)
+        .filter_map(|(c, r)| r.as_ref().map(|r| (c, r)))
+        .collect();
+    let Some(&(main_case, main_run)) = done.first() else {
+        return Ok(Vec::new());
+    };
+    let fig_dir = dir.join("figures");
+    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
+        path: fig_dir.clone(),
+        source,
+    })?;
+    let mut out = vec![
+        figures::overview(&fig_dir, Some(2), main_case, main_run)?,
+        figures::thrust_and_gimbal(&fig_dir, main_case, main_run)?,
+        figures::delta_v_split(&fig_dir, main_case, main_run)?,
+    ];
+    let pwm = done
+        .iter()
+        .skip(1)
+        .find(|(_, r)| r.summary.quantizer == "pwm")
+        .copied();
+    if let Some((c, r)) = pwm {
+        out.push(figures::overview(&fig_dir, Some(5), c, r)?);
+    }
+    for &(c, r) in done.iter().skip(1) {
+        if pwm.is_some_and(|(p, _)| p.name == c.name) {
+            continue;
+        }
+        out.push(figures::overview(&fig_dir, None, c, r)?);
+    }
+    if done.len() > 1 {
+        out.push(figures::delta_v_all(&fig_dir, &done)?);
+    }
+    Ok(out)
+}
+
+/// Writes `<dir>/report.md` and its figures under `<dir>/figures/` from the run directories of
+/// the cases that did not fail, and returns the path of `report.md`.
+///
+/// The report holds `# {title}`, `preamble_md` verbatim, a table of the paper's figures
+/// against geokeep's, a table of constraints and resources (each window figure on the truth
+/// and at the samples), the warnings of every case, the figures with captions and `notes_md`
+/// verbatim. Every file is written atomically, `report.md` last.
+pub fn write_report(
+    dir: &Path,
+    title: &str,
+    preamble_md: &str,
+    cases: &[ReportCase],
+    notes_md: &str,
+) -> Result<PathBuf, ReportError> {
+    let runs = read_runs(dir, cases)?;
+    write_report_with_runs(dir, title, preamble_md, cases, &runs, notes_md)
+}
+
+/// [`write_report`] with the runs already read ([`read_runs`]).
+pub fn write_report_with_runs(
+    dir: &Path,
+    title: &str,
+    preamble_md: &str,
+    cases: &[ReportCase],
+    runs: &[Option<CaseRun>],
+    notes_md: &str,
+) -> Result<PathBuf, ReportError> {
+    let figures_written = draw_figures(dir, cases, runs)?;
+    let mut md = format!("# {title}\n\n");
+    md.push_str(preamble_md);
+    if !preamble_md.ends_with('\n') {
+        md.push('\n');
+    }
+    if cases.len() > 1 || cases.iter().any(|c| c.paper.is_some()) {
+        md.push_str("\n## Paper vs geokeep\n\n");
+        md.push_str(
+            "Paper figures against geokeep's over the scored window, in m/s per Julian year. \
+             The band column says whether geokeep's value lies within the stated relative band \
+             around the paper's.\n\n",
+        );
+        md.push_str(&tables::paper_table(cases, runs));
+    }
+    md.push_str("\n## Constraints and resources\n\n");
+    md.push_str(
+        "Over the scored window of each case. SK: station keeping (latitude or longitude \
+         outside its window). \"Truth\": the fraction of time outside, judged on the nonlinear \
+         truth at every integration step; \"samples\": the fraction of control samples \
+         outside, which is all a discrete-time controller sees. Attitude errors about the body \
+         axes p1, p2, p3; wheel trend: least-squares slope of the wheel speed magnitude; \
+         solve: wall time of one controller step.\n\n",
+    );
+    md.push_str(&tables::resources_table(cases, runs));
+    md.push_str("\n## Warnings\n\n");
+    md.push_str(
+        "Each run checks its own health (the thresholds are in each sentence); a warning \
+         marks a configuration whose figures should not be read as a working design.\n\n",
+    );
+    let warnings = tables::warnings_list(cases, runs);
+    md.push_str(if warnings.is_empty() {
+        "No finished case.\n"
+    } else {
+        &warnings
+    });
+    md.push_str("\n## Figures\n\n");
+    if figures_written.is_empty() {
+        md.push_str("No finished case to plot.\n");
+    } else {
+        md.push_str(
+            "Numbered as the paper's. A series with more samples than its plot has pixel \
+             columns is drawn as the minimum and maximum of each column, so every extreme is \
+             kept.\n",
+        );
+        for f in &figures_written {
+            let _ = write!(
+                md,
+                "\n### {}\n\n![{}](figures/{})\n\n{}\n",
+                f.heading,
+                f.heading.replace('`', ""),
+                f.file,
+                f.caption
+            );
+        }
+    }
+    md.push('\n');
+    md.push_str(notes_md);
+    if !notes_md.ends_with('\n') {
+        md.push('\n');
+    }
+    let path = dir.join("report.md");
+    write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+/// Writes `report.md` of a single run directory (`geokeep report DIR` on a `run`'s output).
+pub fn write_run_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    let run = CaseRun::read(dir)?;
+    let s = &run.summary;
+    let case = ReportCase {
+        name: format!("{}+{}", s.controller, s.quantizer),
+        description: format!(
+            "{} + {}, scenario `{}`, epoch {}",
+            s.controller, s.quantizer, s.scenario, s.epoch_utc
+        ),
+        paper: None,
+        failed: None,
+        path: Some(PathBuf::from(".")),
+    };
+    let preamble = format!(
+        "One run: controller `{}`, quantizer `{}`, scenario `{}`, epoch {}; {} days \
+         simulated, the last {} scored. Configuration hash `{}`.\n",
+        s.controller,
+        s.quantizer,
+        s.scenario,
+        s.epoch_utc,
+        tables::plain(s.days_simulated),
+        tables::plain(s.days_scored),
+        s.config_hash
+    );
+    let title = format!("geokeep run: {} + {}", s.controller, s.quantizer);
+    write_report_with_runs(dir, &title, &preamble, &[case], &[Some(run)], "")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_metric_names_are_kebab_case() {
+        let json = serde_json::to_string(&PaperMetric::OutOfPlaneDeltaV).unwrap();
+        assert_eq!(json, "\"out-of-plane-delta-v\"");
+        let m: PaperMetric = serde_json::from_str("\"total-delta-v\"").unwrap();
+        assert_eq!(m, PaperMetric::TotalDeltaV);
+    }
+
+    #[test]
+    fn band_is_relative_to_the_paper_value() {
+        let f = PaperFigure {
+            label: "annual Δv".into(),
+            metric: PaperMetric::TotalDeltaV,
+            value_m_s_per_year: 100.0,
+            band_fraction: Some(0.2),
+        };
+        assert_eq!(f.within_band(119.0), Some(true));
+        assert_eq!(f.within_band(81.0), Some(true));
+        assert_eq!(f.within_band(121.0), Some(false));
+        assert_eq!(f.within_band(f64::NAN), None);
+    }
+}

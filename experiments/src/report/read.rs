@@ -1,0 +1,51 @@
+//! Typed reading of a finished run directory: `summary.json` through [`Summary`],
+//! `timeseries.csv` through [`TimeSeries`] and `config.toml` through [`Config`].
+
+use super::ReportError;
+use crate::config::Config;
+use crate::summary::Summary;
+use crate::timeseries::TimeSeries;
+use geokeep_model::constants::DAY_S;
+use std::path::Path;
+
+/// A finished run: its summary, time series and resolved configuration.
+#[derive(Debug, Clone)]
+pub struct CaseRun {
+    /// `summary.json`.
+    pub summary: Summary,
+    /// `timeseries.csv`.
+    pub series: TimeSeries,
+    /// `config.toml`.
+    pub config: Config,
+}
+
+impl CaseRun {
+    /// Reads the run directory `dir`.
+    pub fn read(dir: &Path) -> Result<Self, ReportError> {
+        let config_path = dir.join("config.toml");
+        let config = Config::from_file(&config_path).map_err(|e| ReportError::Config {
+            path: config_path,
+            message: e.to_string(),
+        })?;
+        Ok(Self {
+            summary: Summary::read(&dir.join("summary.json"))?,
+            series: TimeSeries::read(&dir.join("timeseries.csv"))?,
+            config,
+        })
+    }
+
+    /// Simulated span (s).
+    pub fn simulated_s(&self) -> f64 {
+        self.summary.days_simulated * DAY_S
+    }
+
+    /// Scored span (s).
+    pub fn scored_s(&self) -> f64 {
+        self.summary.days_scored * DAY_S
+    }
+
+    /// Start of the scored window (s from the start of the run).
+    pub fn scored_start_s(&self) -> f64 {
+        (self.simulated_s() - self.scored_s()).max(0.0)
+    }
+}

@@ -1,0 +1,256 @@
+//! The summary of a finished run (`summary.json`): one Rust type, written and read back through
+//! serde, with a schema version, and the health warnings derived from it.
+//!
+//! A run is finished exactly when its `summary.json` exists (it is written last, atomically).
+//! Readers (the report, the grid) go through [`Summary::read`], so a renamed or missing key is a
+//! compile error here and a clear error message there, never a silent default.
+
+use crate::metrics::MetricsSummary;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Version of the `summary.json` layout. Version 1 (no `schema_version` key) was written before
+/// warnings were added; version 2 adds `schema_version` and `warnings`.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The summary written to `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// [`SCHEMA_VERSION`] of the writer.
+    pub schema_version: u32,
+    /// Controller name (`controller.kind`).
+    pub controller: String,
+    /// Quantizer name (`quantizer.kind`).
+    pub quantizer: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Epoch (UTC).
+    pub epoch_utc: String,
+    /// SHA-256 of the resolved configuration TOML.
+    pub config_hash: String,
+    /// Simulated days.
+    pub days_simulated: f64,
+    /// Scored days (at the end).
+    pub days_scored: f64,
+    /// The scored metrics.
+    #[serde(flatten)]
+    pub metrics: MetricsSummary,
+    /// Plain sentences, empty when the run is healthy ([`warnings`]).
+    pub warnings: Vec<String>,
+    /// Wall time of the run (s).
+    pub wall_time_s: f64,
+}
+
+/// Why a summary could not be read.
+#[derive(Debug, Error)]
+pub enum SummaryError {
+    /// The file could not be read.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not valid JSON, a missing key or a value of the wrong type.
+    #[error("{}: {message}", .path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The key path and the parser's message, e.g. `solver: missing field "p99_solve_us"`.
+        message: String,
+    },
+    /// Written by an incompatible version of geokeep.
+    #[error("{}: schema_version = {found}, this geokeep reads version {SCHEMA_VERSION}", .path.display())]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// The version found (0 when the key is absent).
+        found: u32,
+    },
+}
+
+impl Summary {
+    /// Reads and checks `summary.json` at `path`. Keys the type does not know are ignored (a
+    /// newer minor addition); a missing or mistyped key is an error that names the key path.
+    pub fn read(path: &Path) -> Result<Self, SummaryError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SummaryError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text, path)
+    }
+
+    /// Parses the text of a `summary.json` (`path` is for messages only).
+    pub fn from_json(text: &str, path: &Path) -> Result<Self, SummaryError> {
+        let parse = |message: String| SummaryError::Parse {
+            path: path.to_path_buf(),
+            message,
+        };
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let found = value
+            .get("schema_version")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0) as u32;
+        if found != SCHEMA_VERSION {
+            return Err(SummaryError::Version {
+                path: path.to_path_buf(),
+                found,
+            });
+        }
+        let located = |e: serde_path_to_error::Error<serde_json::Error>| {
+            let at = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            parse(if at == "." || at.is_empty() {
+                inner
+            } else {
+                format!("{at}: {inner}")
+            })
+        };
+        // The metrics are flattened into the top level, which hides the key path of an error
+        // inside them: read them on their own first, so that a missing `solver.p99_solve_us`
+        // is reported as such.
+        serde_path_to_error::deserialize::<_, MetricsSummary>(value.clone()).map_err(located)?;
+        serde_path_to_error::deserialize(value).map_err(located)
+    }
+
+    /// Net out-of-plane Δv over the scored window, scaled to a Julian year (m/s per year).
+    pub fn out_of_plane_per_year_m_s(&self) -> f64 {
+        per_year(self.metrics.delta_v_m_s.hill_net[2], self.days_scored)
+    }
+}
+
+/// `value` accumulated over `days` scaled to one Julian year (NaN for an empty span).
+pub fn per_year(value: f64, days: f64) -> f64 {
+    if days > 0.0 {
+        value * 365.25 / days
+    } else {
+        f64::NAN
+    }
+}
+
+/// The thresholds behind [`warnings`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarningThresholds {
+    /// Fraction of scored periods in which the quantizer overflowed or clipped.
+    pub quantizer_periods: f64,
+    /// Fraction of scored time outside the station window.
+    pub station_time: f64,
+    /// Fraction of scored time outside the attitude window.
+    pub attitude_time: f64,
+    /// Fraction of steps with solver failures or fallbacks.
+    pub solver_steps: f64,
+}
+
+impl Default for WarningThresholds {
+    fn default() -> Self {
+        Self {
+            quantizer_periods: 0.05,
+            station_time: 0.01,
+            attitude_time: 0.01,
+            solver_steps: 0.01,
+        }
+    }
+}
+
+/// The health warnings of a run: plain sentences naming the figure and its threshold, empty
+/// when healthy. `wheel_limit_rad_s` is the wheels' speed limit
+/// (`spacecraft.wheel_max_speed_rad_s`).
+pub fn warnings(m: &MetricsSummary, wheel_limit_rad_s: f64, th: WarningThresholds) -> Vec<String> {
+    let mut out = Vec::new();
+    let pct = |f: f64| format!("{:.3} %", 100.0 * f);
+    let q = &m.quantizer_stats;
+    if q.periods > 0 {
+        let overflow = q.overflowed_periods as f64 / q.periods as f64;
+        let clipped = q.clipped_periods as f64 / q.periods as f64;
+        if overflow > th.quantizer_periods {
+            out.push(format!(
+                "the quantizer overflowed (on-times did not fit and were scaled) in {} of the \
+                 scored periods ({} of {}), above the {} threshold",
+                pct(overflow),
+                q.overflowed_periods,
+                q.periods,
+                pct(th.quantizer_periods)
+            ));
+        }
+        if clipped > th.quantizer_periods {
+            out.push(format!(
+                "the quantizer clipped a command to f_max in {} of the scored periods ({} of \
+                 {}), above the {} threshold",
+                pct(clipped),
+                q.clipped_periods,
+                q.periods,
+                pct(th.quantizer_periods)
+            ));
+        }
+        let qf = q.fallbacks as f64 / q.periods as f64;
+        if qf > th.solver_steps {
+            out.push(format!(
+                "the quantizer fell back to a simpler rule in {} of the scored periods, above \
+                 the {} threshold",
+                pct(qf),
+                pct(th.solver_steps)
+            ));
+        }
+    }
+    let sk = m.station_keeping.time_outside_fraction;
+    if sk > th.station_time {
+        out.push(format!(
+            "{} of the scored time was outside the station window on the truth (max |lat| \
+             {:.5}°, max |lon| {:.5}°), above the {} threshold",
+            pct(sk),
+            m.station_keeping.max_abs_lat_deg,
+            m.station_keeping.max_abs_lon_deg,
+            pct(th.station_time)
+        ));
+    }
+    let att = m.attitude.time_outside_fraction;
+    if att > th.attitude_time {
+        let peak = m
+            .attitude
+            .max_abs_err_deg
+            .iter()
+            .fold(0.0_f64, |a, &b| a.max(b));
+        out.push(format!(
+            "{} of the scored time was outside the attitude window on the truth (peak error \
+             {peak:.4}°), above the {} threshold",
+            pct(att),
+            pct(th.attitude_time)
+        ));
+    }
+    let w = &m.wheels;
+    if w.max_abs_speed_rad_s > wheel_limit_rad_s {
+        out.push(format!(
+            "the wheel speed reached {:.1} rad/s, beyond the wheels' limit of {:.1} rad/s",
+            w.max_abs_speed_rad_s, wheel_limit_rad_s
+        ));
+    } else {
+        let in_a_year = w.final_abs_speed_rad_s + w.trend_rad_s_per_day.max(0.0) * 365.25;
+        if in_a_year > wheel_limit_rad_s {
+            out.push(format!(
+                "the wheel-speed trend of {:+.4} rad/s per day would take the wheels from {:.1} \
+                 to {:.1} rad/s in a year, beyond their limit of {:.1} rad/s",
+                w.trend_rad_s_per_day, w.final_abs_speed_rad_s, in_a_year, wheel_limit_rad_s
+            ));
+        }
+    }
+    let s = &m.solver;
+    if s.solves > 0 {
+        let bad = (s.failures + s.fallbacks) as f64 / s.solves as f64;
+        if bad > th.solver_steps {
+            out.push(format!(
+                "the controller's solver failed or fell back in {} of the scored steps ({} \
+                 failures, {} fallbacks of {}), above the {} threshold",
+                pct(bad),
+                s.failures,
+                s.fallbacks,
+                s.solves,
+                pct(th.solver_steps)
+            ));
+        }
+    }
+    out
+}
