@@ -39,9 +39,9 @@ pub enum PlotError {
 }
 
 /// Width of one panel, its legend column included (px).
-pub const PANEL_WIDTH_PX: u32 = 1150;
+pub const PANEL_WIDTH_PX: u32 = 1200;
 /// Width of the legend column on the right of each panel (px).
-const LEGEND_WIDTH_PX: u32 = 170;
+const LEGEND_WIDTH_PX: u32 = 220;
 /// Usual height of one panel (px).
 pub const PANEL_HEIGHT_PX: u32 = 300;
 /// Height of the figure title band (px).

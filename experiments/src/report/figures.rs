@@ -81,12 +81,12 @@ fn banded(
     range_s: (f64, f64),
 ) -> Curve {
     let mut c = Curve::new(
-        format!("{label} at the control samples"),
+        format!("{label}, samples"),
         colour,
         samples(&run.series.t_s, v, scale, range_s),
     );
     c.band = period_band(run, env, scale, range_s);
-    c.band_label = format!("{label}, range within each period");
+    c.band_label = format!("{label}, range in period");
     c
 }
 
@@ -247,7 +247,11 @@ pub fn overview(
     let stem = file_stem(&case.name);
     let (heading, file) = match number {
         Some(n) => (
-            format!("Fig. {n}: one year of `{}`", case.name),
+            format!(
+                "Fig. {n}: the scored {} days of `{}`",
+                plain(run.summary.days_scored),
+                case.name
+            ),
             format!("fig{n}_{stem}.svg"),
         ),
         None => (
