@@ -9,6 +9,7 @@ pub mod attitude;
 pub mod constants;
 pub mod ephemeris;
 pub mod error;
+pub mod firing;
 pub mod forces;
 pub mod linear;
 pub mod precession;

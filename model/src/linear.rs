@@ -77,11 +77,12 @@ use crate::constants::MU_EARTH;
 use crate::error::{require_positive, ConfigError};
 use crate::rotation::{c1, c2, c3, skew, small_angles_321};
 use crate::spacecraft::{Geometry, N_THRUSTERS};
-use crate::truth::{NominalOrbit, StateVec, ThrustInput, TruthModel, TruthState};
+use crate::truth::idx as truth_idx;
+use crate::truth::{NominalOrbit, StateLayout, StateVec, ThrustInput, TruthModel, TruthState};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 /// Dimension of the linear state.
-pub const NX: usize = 21;
+pub const NX: usize = StateLayout::LINEAR.dim;
 /// Dimension of the input.
 pub const NU: usize = 8;
 /// Dimension of the disturbance (Hill-frame perturbation acceleration).
@@ -100,29 +101,26 @@ pub type MatB = SMatrix<f64, NX, NU>;
 /// Disturbance matrix (21×3).
 pub type MatBw = SMatrix<f64, NX, NW>;
 
-/// Offsets of the state blocks in `x`.
+/// Offsets of the state blocks in `x`: [`StateLayout::LINEAR`], the block order of the truth
+/// state with the small angles δθ in place of the quaternion.
 pub mod idx {
+    use crate::truth::StateLayout;
+
     /// δr_h (m).
-    pub const DR: usize = 0;
+    pub const DR: usize = StateLayout::LINEAR.position;
     /// δṙ_h (m/s).
-    pub const DV: usize = 3;
+    pub const DV: usize = StateLayout::LINEAR.velocity;
     /// δθ (rad).
-    pub const DTHETA: usize = 6;
+    pub const DTHETA: usize = StateLayout::LINEAR.attitude;
     /// δω (rad/s).
-    pub const DOMEGA: usize = 9;
+    pub const DOMEGA: usize = StateLayout::LINEAR.rate;
     /// γ̇ (rad/s).
-    pub const WHEEL: usize = 12;
+    pub const WHEEL: usize = StateLayout::LINEAR.wheels;
     /// x̂_d (observer state; first components in N m).
-    pub const XD: usize = 15;
+    pub const XD: usize = StateLayout::LINEAR.observer;
     /// `(name, offset, length)` of every block, in order.
-    pub const BLOCKS: [(&str, usize, usize); 6] = [
-        ("dr_h", DR, 3),
-        ("dv_h", DV, 3),
-        ("dtheta", DTHETA, 3),
-        ("domega", DOMEGA, 3),
-        ("wheel", WHEEL, 3),
-        ("xd", XD, 6),
-    ];
+    pub const BLOCKS: [(&str, usize, usize); 6] =
+        StateLayout::LINEAR.blocks(["dr_h", "dv_h", "dtheta", "domega", "wheel", "xd"]);
 }
 
 const STATE_NAMES: [&str; NX] = [
@@ -410,18 +408,18 @@ impl LinearModel {
         let v = vn + c_gh * (dv + w_h.cross(&dr));
         let c_pg = c1(th.x) * c2(th.y) * c3(th.z) * c_dg;
         let mut s = StateVec::zeros();
-        s.fixed_rows_mut::<3>(0).copy_from(&r);
-        s.fixed_rows_mut::<3>(3).copy_from(&v);
+        s.fixed_rows_mut::<3>(truth_idx::R).copy_from(&r);
+        s.fixed_rows_mut::<3>(truth_idx::V).copy_from(&v);
         let q = quat_from_dcm(&c_pg);
         for i in 0..4 {
-            s[6 + i] = q[i];
+            s[truth_idx::Q + i] = q[i];
         }
         debug_assert!((dcm_from_quat(&q) - c_pg).norm() < 1e-12);
-        s.fixed_rows_mut::<3>(10)
+        s.fixed_rows_mut::<3>(truth_idx::OMEGA)
             .copy_from(&(truth.nominal.omega_d() + dw));
-        s.fixed_rows_mut::<3>(13)
+        s.fixed_rows_mut::<3>(truth_idx::WHEEL)
             .copy_from(&x.fixed_rows::<3>(idx::WHEEL));
-        s.fixed_rows_mut::<6>(16)
+        s.fixed_rows_mut::<6>(truth_idx::XD)
             .copy_from(&x.fixed_rows::<6>(idx::XD));
         TruthState(s)
     }

@@ -10,6 +10,7 @@ use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, InputVector, LinearModel, MatA, MatB, StateVector, NU, NX};
 use geokeep_model::rotation::{c1, c2, skew, vee_antisym};
 use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_model::truth::idx as truth_idx;
 use geokeep_model::truth::{ThrustInput, TruthModel};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -53,8 +54,8 @@ fn f_lin(
     let c_hg = truth.nominal.c_hg(t);
     let r = xs.r();
     let v = xs.v();
-    let rdot: Vector3<f64> = f.fixed_rows::<3>(0).into();
-    let vdot: Vector3<f64> = f.fixed_rows::<3>(3).into();
+    let rdot: Vector3<f64> = f.fixed_rows::<3>(truth_idx::R).into();
+    let vdot: Vector3<f64> = f.fixed_rows::<3>(truth_idx::V).into();
     let dr = c_hg * (r - rn);
     // d/dt δr_h = Ċ_hg (r − r̄) + C_hg (ṙ − v̄),  Ċ_hg = −ω_h^× C_hg
     let dr_dot = -wx * dr + c_hg * (rdot - vn);
@@ -63,7 +64,7 @@ fn f_lin(
     // Attitude: Ċ_pg from the quaternion rate (dcm_from_quat is quadratic: central difference
     // along q̇ is exact up to rounding).
     let q = xs.q();
-    let qd = [f[6], f[7], f[8], f[9]];
+    let qd = [0, 1, 2, 3].map(|i| f[truth_idx::Q + i]);
     let h = 100.0;
     let qp = [0, 1, 2, 3].map(|i| q[i] + h * qd[i]);
     let qm = [0, 1, 2, 3].map(|i| q[i] - h * qd[i]);
@@ -81,11 +82,11 @@ fn f_lin(
     out.fixed_rows_mut::<3>(idx::DV).copy_from(&dv_dot);
     out.fixed_rows_mut::<3>(idx::DTHETA).copy_from(&th_dot);
     out.fixed_rows_mut::<3>(idx::DOMEGA)
-        .copy_from(&f.fixed_rows::<3>(10));
+        .copy_from(&f.fixed_rows::<3>(truth_idx::OMEGA));
     out.fixed_rows_mut::<3>(idx::WHEEL)
-        .copy_from(&f.fixed_rows::<3>(13));
+        .copy_from(&f.fixed_rows::<3>(truth_idx::WHEEL));
     out.fixed_rows_mut::<6>(idx::XD)
-        .copy_from(&f.fixed_rows::<6>(16));
+        .copy_from(&f.fixed_rows::<6>(truth_idx::XD));
     out
 }
 
@@ -293,8 +294,8 @@ fn mapping_round_trip_and_nominal_is_zero() {
         ..Default::default()
     };
     let x0 = lin.linear_state(&truth, 0.0, &truth.initial_state(&init));
-    assert!((x0.fixed_rows::<3>(0) - Vector3::new(100.0, -200.0, 300.0)).norm() < 1e-7);
-    assert!((x0.fixed_rows::<3>(3) - Vector3::new(0.01, 0.02, -0.03)).norm() < 1e-10);
+    assert!((x0.fixed_rows::<3>(idx::DR) - Vector3::new(100.0, -200.0, 300.0)).norm() < 1e-7);
+    assert!((x0.fixed_rows::<3>(idx::DV) - Vector3::new(0.01, 0.02, -0.03)).norm() < 1e-10);
 }
 
 /// Closed-form Clohessy–Wiltshire state-transition matrix (x radial, y along-track, z normal).
@@ -520,10 +521,10 @@ fn one_step_prediction_matches_the_truth() {
     truth.propagate(&mut xs, t0, t0 + 3600.0, &[], |_, _| {});
     let x1 = lin.linear_state(&truth, t0 + 3600.0, &xs);
     let pred = lin.step(&x0, &InputVector::zeros(), &lin.forcing(&truth, t0));
-    let pos_err = (x1.fixed_rows::<3>(0) - pred.fixed_rows::<3>(0)).norm();
-    let vel_err = (x1.fixed_rows::<3>(3) - pred.fixed_rows::<3>(3)).norm();
+    let pos_err = (x1.fixed_rows::<3>(idx::DR) - pred.fixed_rows::<3>(idx::DR)).norm();
+    let vel_err = (x1.fixed_rows::<3>(idx::DV) - pred.fixed_rows::<3>(idx::DV)).norm();
     let without = lin.step(&x0, &InputVector::zeros(), &StateVector::zeros());
-    let pos_err_nof = (x1.fixed_rows::<3>(0) - without.fixed_rows::<3>(0)).norm();
+    let pos_err_nof = (x1.fixed_rows::<3>(idx::DR) - without.fixed_rows::<3>(idx::DR)).norm();
     println!(
         "1 h prediction: position error {pos_err:.3e} m (without forcing {pos_err_nof:.3e} m), \
          velocity error {vel_err:.3e} m/s"

@@ -1,0 +1,410 @@
+//! The fixed-step RK4 integrator: single-rate, or multi-rate (the orbit with long steps, the
+//! attitude, wheels and observer with short sub-steps inside each), always stopping exactly at
+//! every thruster switch time.
+
+use super::field::{AttitudeContext, Drive, ThrustInput, TimeContext};
+use super::state::{as_array_mut, att, att_quat, idx, StateVec, TruthState, ATT_DIM, TRUTH_DIM};
+use super::{Firing, TruthModel};
+use crate::attitude::dcm_rows_from_quat;
+use crate::spacecraft::N_THRUSTERS;
+use nalgebra::Vector3;
+
+impl TruthModel {
+    /// One classical RK4 step of length `h` from `t`, with the quaternion renormalised.
+    #[inline]
+    pub fn rk4_step(&self, t: f64, x: &mut StateVec, h: f64, u: &ThrustInput) {
+        let tc0 = self.time_context(t);
+        let tch = self.time_context(t + 0.5 * h);
+        let tc1 = self.time_context(t + h);
+        self.rk4_core(&tc0, &tch, &tc1, as_array_mut(x), h, &self.drive(u));
+    }
+
+    /// One RK4 step over `[tc0.t, tc1.t]` with midpoint context `tch`; the quaternion is
+    /// renormalised.
+    #[inline(always)]
+    fn rk4_core(
+        &self,
+        tc0: &TimeContext,
+        tch: &TimeContext,
+        tc1: &TimeContext,
+        x: &mut [f64; TRUTH_DIM],
+        h: f64,
+        u: &Drive,
+    ) {
+        let hh = 0.5 * h;
+        let mut y = [0.0; TRUTH_DIM];
+        let mut acc = [0.0; TRUTH_DIM];
+        let k1 = self.field(tc0, x, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + hh * k1[i];
+        }
+        let k2 = self.field(tch, &y, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + hh * k2[i];
+            acc[i] = k1[i] + 2.0 * k2[i];
+        }
+        let k3 = self.field(tch, &y, u);
+        for i in 0..TRUTH_DIM {
+            y[i] = x[i] + h * k3[i];
+            acc[i] += 2.0 * k3[i];
+        }
+        let k4 = self.field(tc1, &y, u);
+        let h6 = h / 6.0;
+        for i in 0..TRUTH_DIM {
+            x[i] += h6 * (acc[i] + k4[i]);
+        }
+        let q = idx::Q;
+        let n =
+            (x[q] * x[q] + x[q + 1] * x[q + 1] + x[q + 2] * x[q + 2] + x[q + 3] * x[q + 3]).sqrt();
+        let inv = 1.0 / n;
+        for v in &mut x[idx::Q..idx::OMEGA] {
+            *v *= inv;
+        }
+    }
+
+    /// One RK4 step of the attitude part over `h` with the attitude contexts at its start,
+    /// midpoint and end; the quaternion is renormalised.
+    #[inline(always)]
+    fn attitude_rk4(&self, ac: [&AttitudeContext; 3], y: &mut [f64; ATT_DIM], h: f64, u: &Drive) {
+        let hh = 0.5 * h;
+        let mut z = [0.0; ATT_DIM];
+        let mut acc = [0.0; ATT_DIM];
+        let k1 = self.attitude_field(ac[0], y, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + hh * k1[i];
+        }
+        let k2 = self.attitude_field(ac[1], &z, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + hh * k2[i];
+            acc[i] = k1[i] + 2.0 * k2[i];
+        }
+        let k3 = self.attitude_field(ac[1], &z, u);
+        for i in 0..ATT_DIM {
+            z[i] = y[i] + h * k3[i];
+            acc[i] += 2.0 * k3[i];
+        }
+        let k4 = self.attitude_field(ac[2], &z, u);
+        let h6 = h / 6.0;
+        for i in 0..ATT_DIM {
+            y[i] += h6 * (acc[i] + k4[i]);
+        }
+        let q = att::Q;
+        let n =
+            (y[q] * y[q] + y[q + 1] * y[q + 1] + y[q + 2] * y[q + 2] + y[q + 3] * y[q + 3]).sqrt();
+        let inv = 1.0 / n;
+        for v in &mut y[att::Q..att::OMEGA] {
+            *v *= inv;
+        }
+    }
+
+    /// Integrates from `t0` to `t1` with the given firings (absolute times; intervals outside
+    /// `[t0, t1]` are ignored). Steps never straddle a switch time. `observe(t, x)` is called
+    /// after every (attitude) step, not at `t0`; within a multi-rate orbit step the position
+    /// and velocity it sees are the cubic Hermite interpolant of the step's end points.
+    pub fn propagate(
+        &self,
+        x: &mut TruthState,
+        t0: f64,
+        t1: f64,
+        firings: &[Firing],
+        mut observe: impl FnMut(f64, &TruthState),
+    ) {
+        debug_assert!(t1 >= t0);
+        let mut breaks: Vec<f64> = Vec::with_capacity(2 * firings.len() + 2);
+        breaks.push(t0);
+        for f in firings {
+            debug_assert!(f.thruster < N_THRUSTERS);
+            for tb in [f.t_on, f.t_off] {
+                if tb > t0 && tb < t1 {
+                    breaks.push(tb);
+                }
+            }
+        }
+        breaks.push(t1);
+        breaks.sort_by(|a, b| a.partial_cmp(b).expect("finite switch times"));
+        breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let mut buffer = Vec::new();
+        for seg in breaks.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            if b - a <= 0.0 {
+                continue;
+            }
+            let u = self.drive(&self.thrust_at(firings, 0.5 * (a + b)));
+            self.segment(x, a, b, &u, &mut buffer, &mut observe);
+        }
+    }
+
+    /// One segment between switch times, compiled for AVX where the CPU has it. AVX only
+    /// changes the instruction encoding (three-operand forms, wider registers), never the
+    /// arithmetic: no fused multiply-add, no reassociation, so results are bit-identical.
+    fn segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (detected at run time just above).
+            return unsafe { self.segment_avx(x, a, b, u, buffer, observe) };
+        }
+        self.segment_body(x, a, b, u, buffer, observe)
+    }
+
+    /// [`TruthModel::segment_body`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn segment_avx(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        self.segment_body(x, a, b, u, buffer, observe)
+    }
+
+    #[inline(always)]
+    fn segment_body(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        if self.single_rate {
+            self.single_rate_segment(x, a, b, u, observe);
+        } else {
+            self.multirate_segment(x, a, b, u, buffer, observe);
+        }
+    }
+
+    /// Single-rate RK4 over `[a, b]` (no switch inside).
+    #[inline(always)]
+    fn single_rate_segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        let n = ((b - a) / self.step - 1e-9).ceil().max(1.0) as usize;
+        let h = (b - a) / n as f64;
+        // The midpoint's nominal angle by one exact rotation from the step's start; the end
+        // point's from the sine and cosine of its own angle (no accumulation).
+        let half = (0.5 * h * self.nominal.rate).sin_cos();
+        let mut th = self.nominal.angle(a).sin_cos();
+        let mut tc = self.time_context_with(a, th);
+        for k in 0..n {
+            let t_end = if k + 1 == n {
+                b
+            } else {
+                a + (k + 1) as f64 * h
+            };
+            let hk = t_end - tc.t;
+            let th_mid = if k + 1 == n {
+                self.nominal.angle(tc.t + 0.5 * hk).sin_cos()
+            } else {
+                rotate(th, half)
+            };
+            let tch = self.time_context_with(tc.t + 0.5 * hk, th_mid);
+            th = self.nominal.angle(t_end).sin_cos();
+            let tc1 = self.time_context_with(t_end, th);
+            // Steps of equal length; the end context carries over to the next step.
+            self.rk4_core(&tc, &tch, &tc1, as_array_mut(&mut x.0), hk, u);
+            tc = tc1;
+            observe(t_end, x);
+        }
+    }
+
+    /// Multi-rate RK4 over `[a, b]` (no switch inside): orbit steps of at most `orbit_step`,
+    /// each split into an even number of attitude sub-steps of at most `step`.
+    #[inline(always)]
+    fn multirate_segment(
+        &self,
+        x: &mut TruthState,
+        a: f64,
+        b: f64,
+        u: &Drive,
+        buffer: &mut Vec<[f64; ATT_DIM]>,
+        observe: &mut impl FnMut(f64, &TruthState),
+    ) {
+        let len = b - a;
+        // At least two attitude steps of `step` per orbit step.
+        let orbit_step = self.orbit_step.max(2.0 * self.step);
+        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
+        let big = len / n_orbit as f64;
+        let mut m = (big / self.step - 1e-9).ceil().max(1.0) as usize;
+        m += m % 2;
+        let h = big / m as f64;
+        // Nominal-angle rotations by j h / 2 (j = 0..=2m) from the start of an orbit step.
+        let rot: Vec<(f64, f64)> = (0..=2 * m)
+            .map(|j| (0.5 * j as f64 * h * self.nominal.rate).sin_cos())
+            .collect();
+        buffer.resize(m, [0.0; ATT_DIM]);
+        let mut tc0 = self.time_context(a);
+        for k in 0..n_orbit {
+            let t0 = tc0.t;
+            let t1 = if k + 1 == n_orbit {
+                b
+            } else {
+                a + (k + 1) as f64 * big
+            };
+            let hb = t1 - t0;
+            let hs = hb / m as f64;
+            let xs = as_array_mut(&mut x.0);
+            let r0 = Vector3::new(xs[idx::R], xs[idx::R + 1], xs[idx::R + 2]);
+            let v0 = Vector3::new(xs[idx::V], xs[idx::V + 1], xs[idx::V + 2]);
+            let mut y: [f64; ATT_DIM] = xs[idx::Q..].try_into().expect("attitude part");
+
+            // Orbit stage 1 (also the predictor's acceleration).
+            let c0 = dcm_rows_from_quat(&att_quat(&y));
+            let (a0, f0) = self.orbit_accel(&tc0.terms, &r0, &c0, u);
+            let predict = |tau: f64| r0 + v0 * tau + a0 * (0.5 * tau * tau);
+
+            // Attitude sub-steps; the quaternion at the orbit step's midpoint and end.
+            let mut ac0 = self.attitude_context(tc0.dg_sin_cos, &r0, &f0);
+            let mut q_mid = [0.0; 4];
+            for (j, slot) in buffer.iter_mut().enumerate() {
+                let tm = (j as f64 + 0.5) * hs;
+                let te = if j + 1 == m { hb } else { (j + 1) as f64 * hs };
+                let dg_m = rotate(tc0.dg_sin_cos, rot[2 * j + 1]);
+                let dg_e = rotate(tc0.dg_sin_cos, rot[2 * j + 2]);
+                let acm = self.attitude_context_at(t0 + tm, dg_m, &predict(tm));
+                let ace = self.attitude_context_at(t0 + te, dg_e, &predict(te));
+                self.attitude_rk4([&ac0, &acm, &ace], &mut y, hs, u);
+                *slot = y;
+                if 2 * (j + 1) == m {
+                    q_mid = att_quat(&y);
+                }
+                ac0 = ace;
+            }
+
+            // Orbit stages 2–4 with the attitude at their times.
+            let tch = self.time_context(t0 + 0.5 * hb);
+            let tc1 = self.time_context(t1);
+            let c_mid = dcm_rows_from_quat(&q_mid);
+            let c_end = dcm_rows_from_quat(&att_quat(&y));
+            let hh = 0.5 * hb;
+            let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
+            let (a2, _) = self.orbit_accel(&tch.terms, &r2, &c_mid, u);
+            let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
+            let (a3, _) = self.orbit_accel(&tch.terms, &r3, &c_mid, u);
+            let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
+            let (a4, _) = self.orbit_accel(&tc1.terms, &r4, &c_end, u);
+            let h6 = hb / 6.0;
+            let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
+            let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+
+            // Observe every sub-step: position and velocity from the cubic Hermite
+            // interpolant of the orbit step's end points, exact at its end.
+            for (j, slot) in buffer.iter().enumerate() {
+                let (t, r, v) = if j + 1 == m {
+                    (t1, r1, v1)
+                } else {
+                    let s = (j + 1) as f64 / m as f64;
+                    let (r, v) = hermite(&r0, &v0, &r1, &v1, hb, s);
+                    (t0 + (j + 1) as f64 * hs, r, v)
+                };
+                let xs = as_array_mut(&mut x.0);
+                xs[idx::R..idx::V].copy_from_slice(r.as_slice());
+                xs[idx::V..idx::Q].copy_from_slice(v.as_slice());
+                xs[idx::Q..].copy_from_slice(slot);
+                observe(t, x);
+            }
+            tc0 = tc1;
+        }
+    }
+}
+
+/// `(sin(α + β), cos(α + β))` from `(sin α, cos α)` and `(sin β, cos β)`.
+#[inline(always)]
+fn rotate(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0)
+}
+
+/// Cubic Hermite interpolation over a step of length `h` with end points `(r0, v0)` and
+/// `(r1, v1)`: position and velocity at the fraction `s` of the step.
+#[inline]
+fn hermite(
+    r0: &Vector3<f64>,
+    v0: &Vector3<f64>,
+    r1: &Vector3<f64>,
+    v1: &Vector3<f64>,
+    h: f64,
+    s: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (s2, s3) = (s * s, s * s * s);
+    let r = r0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + v0 * (h * (s3 - 2.0 * s2 + s))
+        + r1 * (3.0 * s2 - 2.0 * s3)
+        + v1 * (h * (s3 - s2));
+    let v = (r1 - r0) * ((6.0 * s - 6.0 * s2) / h)
+        + v0 * (3.0 * s2 - 4.0 * s + 1.0)
+        + v1 * (3.0 * s2 - 2.0 * s);
+    (r, v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::model;
+    use super::*;
+    use crate::attitude::AttitudeLoopConfig;
+    use crate::forces::PerturbationConfig;
+    use crate::truth::InitialStateConfig;
+
+    #[test]
+    fn avx_and_generic_segments_are_bit_identical() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            for single_rate in [false, true] {
+                let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+                m.single_rate = single_rate;
+                let init = InitialStateConfig {
+                    j2_equilibrium: false,
+                    attitude_error_deg: [0.1, -0.1, 0.2],
+                    ..Default::default()
+                };
+                let u = m.drive(&ThrustInput {
+                    force_p: Vector3::new(0.01, -0.1, 0.05),
+                    torque_p: Vector3::new(1e-3, 2e-4, -5e-4),
+                });
+                let (mut x, mut y) = (m.initial_state(&init), m.initial_state(&init));
+                let (mut bx, mut by) = (Vec::new(), Vec::new());
+                let (mut ox, mut oy) = (Vec::new(), Vec::new());
+                m.segment_body(
+                    &mut x,
+                    0.0,
+                    7_000.3,
+                    &u,
+                    &mut bx,
+                    &mut |_, s: &TruthState| ox.push(s.0),
+                );
+                // SAFETY: AVX was detected above.
+                unsafe {
+                    m.segment_avx(
+                        &mut y,
+                        0.0,
+                        7_000.3,
+                        &u,
+                        &mut by,
+                        &mut |_, s: &TruthState| oy.push(s.0),
+                    )
+                };
+                assert_eq!(ox, oy);
+                assert_eq!(x.0, y.0);
+            }
+        }
+    }
+}
