@@ -371,7 +371,7 @@ pub fn quat_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
     let tr = c.trace();
     let cands = [tr, c[(0, 0)], c[(1, 1)], c[(2, 2)]];
     let k = (0..4)
-        .max_by(|&a, &b| cands[a].partial_cmp(&cands[b]).unwrap())
+        .max_by(|&a, &b| cands[a].total_cmp(&cands[b]))
         .unwrap();
     let (e1, e2, e3, n);
     match k {
@@ -430,6 +430,14 @@ mod tests {
         let hughes = Matrix3::identity() * (n * n - e.dot(&e)) + 2.0 * e * e.transpose()
             - 2.0 * n * skew(&e);
         assert!((dcm_from_quat(&q) - hughes).norm() < 1e-15);
+    }
+
+    #[test]
+    fn quat_from_dcm_propagates_nan_instead_of_panicking() {
+        let mut c = c1(0.7) * c2(0.2) * c3(-1.9);
+        c[(1, 1)] = f64::NAN;
+        let q = quat_from_dcm(&c);
+        assert!(q.iter().any(|v| v.is_nan()), "{q:?}");
     }
 
     #[test]

@@ -83,7 +83,7 @@ impl FiringSchedule {
             }
         }
         // Offs before ons at the same instant: back-to-back firings do not overlap.
-        events.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap().then(a.1.cmp(&b.1)));
+        events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let (mut cur, mut max) = (0i32, 0i32);
         for (_, d) in events {
             cur += d;

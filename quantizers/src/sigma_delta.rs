@@ -156,11 +156,7 @@ impl SigmaDelta {
         let mut left = budget - bits.iter().sum::<f64>();
         let mut order: [usize; N_THRUSTERS] = std::array::from_fn(|i| i);
         // Largest remainder first; the sort is stable, so ties keep the thruster order.
-        order.sort_by(|&a, &b| {
-            (want[b] - bits[b])
-                .partial_cmp(&(want[a] - bits[a]))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
+        order.sort_by(|&a, &b| (want[b] - bits[b]).total_cmp(&(want[a] - bits[a])));
         for &i in &order {
             if left < 1.0 {
                 break;

@@ -121,7 +121,7 @@ impl TruthModel {
             }
         }
         breaks.push(t1);
-        breaks.sort_by(|a, b| a.partial_cmp(b).expect("finite switch times"));
+        breaks.sort_by(f64::total_cmp);
         breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         let mut buffer = Vec::new();
         for seg in breaks.windows(2) {
