@@ -39,11 +39,17 @@ enum Command {
     /// Reproduce the paper: its cases in parallel, each in DIR/<case>/, and DIR/report.md
     /// with the figures of its Fig. 2–5 and a paper-vs-geokeep table.
     Reproduce(ReproduceArgs),
-    /// Write DIR/report.md and its figures again from the finished outputs of a `run` or
-    /// `reproduce` directory, without running anything.
+    /// Write DIR/report.md and its figures again from the finished outputs of a `run`,
+    /// `reproduce` or `grid` directory, without running anything.
     Report {
-        /// A `run` or `reproduce` output directory.
+        /// A `run`, `reproduce` or `grid` output directory.
         dir: PathBuf,
+    },
+    /// Experiment grids: a TOML spec of axes over any configuration field, run in parallel,
+    /// resumable, splittable into shards (Slurm job arrays), merged into grid.csv and a report.
+    Grid {
+        #[command(subcommand)]
+        action: GridAction,
     },
     /// The linear model (eq. 7) and the controller matrices.
     Model {
@@ -64,6 +70,42 @@ enum Command {
 enum ConfigAction {
     /// Print the resolved configuration as TOML.
     Show(ConfigSource),
+}
+
+#[derive(Subcommand, Debug)]
+enum GridAction {
+    /// Run the cells of SPEC, each into DIR/cells/<id>/; a rerun skips the finished cells.
+    /// Without --shard, merges at the end (grid.csv, report.md).
+    Run(GridRunArgs),
+    /// Check that every cell of the grid in DIR is finished (lists the missing and the failed),
+    /// then write DIR/grid.csv and DIR/report.md. Exits non-zero if any cell is missing or
+    /// failed.
+    Merge {
+        /// A grid directory (holds grid.toml).
+        dir: PathBuf,
+    },
+    /// Print the finished / failed / missing counts of the grid in DIR.
+    Status {
+        /// A grid directory (holds grid.toml).
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+struct GridRunArgs {
+    /// The grid spec (TOML).
+    spec: PathBuf,
+    /// Output directory (shared by the shards of one grid).
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (default: SLURM_CPUS_PER_TASK under Slurm, otherwise one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only shard K of N (1-based, round-robin over the cells: `K/N`), or `slurm` for
+    /// task SLURM_ARRAY_TASK_ID of SLURM_ARRAY_TASK_COUNT (an array submitted with
+    /// --array=1-N).
+    #[arg(long)]
+    shard: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -263,6 +305,11 @@ fn run(cli: Cli) -> Result<()> {
             eprintln!("wrote {}", path.display());
             Ok(())
         }
+        Command::Grid { action } => match action {
+            GridAction::Run(args) => grid_run(args),
+            GridAction::Merge { dir } => grid_merge(&dir),
+            GridAction::Status { dir } => grid_status(&dir),
+        },
         Command::Ephemeris { epoch } => {
             let e = parse_utc(&epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
             let (sun, moon) = sun_moon_j2000(&e);
@@ -281,7 +328,9 @@ fn run(cli: Cli) -> Result<()> {
 /// Rewrites the report of a `reproduce` or `run` directory from its files.
 fn regenerate_report(dir: &Path) -> Result<PathBuf> {
     use geokeep_experiments::report::{write_run_report, ReportError};
-    if dir.join("reproduce.json").exists() {
+    if geokeep_experiments::grid::Manifest::path(dir).exists() {
+        Ok(geokeep_experiments::grid::merge(dir)?.report)
+    } else if dir.join("reproduce.json").exists() {
         Ok(geokeep_experiments::reproduce::write_reproduction_report(
             dir,
         )?)
@@ -402,6 +451,171 @@ fn reproduce(args: ReproduceArgs) -> Result<()> {
     if warned && args.fail_on_warning {
         return Err(Finished(EXIT_WARNINGS).into());
     }
+    Ok(())
+}
+
+fn grid_run(args: GridRunArgs) -> Result<()> {
+    use geokeep_experiments::grid::{run::default_jobs, run_grid, Grid, GridEvent, Shard};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let env = |name: &str| std::env::var(name).ok();
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s, env)?,
+        None => Shard::All,
+    };
+    if args.jobs == Some(0) {
+        bail!("--jobs = 0: must be at least 1");
+    }
+    let grid = Grid::load(&args.spec)?;
+    let jobs = args.jobs.unwrap_or_else(|| default_jobs(env));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("starting the worker threads")?;
+    let total = grid
+        .cells
+        .iter()
+        .filter(|c| shard.contains(c.index))
+        .count();
+    let which = match shard {
+        Shard::All => String::new(),
+        Shard::Part { k, n } => format!(" (shard {k}/{n})"),
+    };
+    eprintln!(
+        "grid {}{which}: {total} of {} cells, {} days each, {jobs} worker thread{}",
+        grid.spec.name,
+        grid.cells.len(),
+        grid.protocol.days,
+        if jobs == 1 { "" } else { "s" }
+    );
+    let pb = ProgressBar::new(1000 * total as u64);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] elapsed {elapsed_precise}, eta {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(format!("0/{total} cells"));
+    let done = AtomicUsize::new(0);
+    let width = total.to_string().len();
+    let events = |e: GridEvent<'_>| match e {
+        GridEvent::Progress { per_mille } => pb.inc(per_mille),
+        GridEvent::Finished { cell, outcome } => {
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            pb.set_message(format!("{n}/{total} cells"));
+            let what = match &outcome.result {
+                Ok(s) => {
+                    let m = &s.metrics;
+                    format!(
+                        "Δv {:.2} m/s/yr, outside station {:.3} %, attitude {:.3} %; {}",
+                        m.delta_v_m_s.total_per_year,
+                        100.0 * m.station_keeping.time_outside_fraction,
+                        100.0 * m.attitude.time_outside_fraction,
+                        if outcome.skipped {
+                            "finished earlier".to_string()
+                        } else {
+                            format!("{:.1} s", outcome.wall_time_s)
+                        }
+                    )
+                }
+                Err(e) => format!("FAILED: {}", e.lines().next().unwrap_or("")),
+            };
+            pb.suspend(|| eprintln!("[{n:>width$}/{total}] {}: {what}", cell.id));
+            if outcome.skipped {
+                pb.reset_eta();
+            }
+        }
+    };
+    let ran = pool.install(|| run_grid(&grid, &args.out, shard, &events))?;
+    pb.finish_and_clear();
+    let failed = ran.failed();
+    let skipped = ran.outcomes.iter().filter(|o| o.skipped).count();
+    eprintln!(
+        "{} cells run, {skipped} finished earlier, {failed} failed, in {:.1} s",
+        ran.outcomes.len() - skipped,
+        ran.wall_time_s
+    );
+    match shard {
+        Shard::All => {
+            let merged = geokeep_experiments::grid::merge(&args.out)?;
+            eprintln!(
+                "wrote {} and {}",
+                merged.csv.display(),
+                merged.report.display()
+            );
+        }
+        Shard::Part { .. } => eprintln!(
+            "merge the shards with: geokeep grid merge {}",
+            args.out.display()
+        ),
+    }
+    if failed > 0 {
+        bail!(
+            "{failed} of {} cells failed (see their error.txt under {})",
+            ran.outcomes.len(),
+            args.out.join("cells").display()
+        );
+    }
+    Ok(())
+}
+
+fn grid_merge(dir: &Path) -> Result<()> {
+    let merged = geokeep_experiments::grid::merge(dir)?;
+    let status = &merged.status;
+    print_leftovers(status);
+    eprintln!(
+        "wrote {} and {}",
+        merged.csv.display(),
+        merged.report.display()
+    );
+    let failed = status.failed();
+    if failed > 0 {
+        let ids = status.ids(|s| matches!(s, geokeep_experiments::grid::CellState::Failed(_)));
+        bail!(
+            "{failed} of {} cells failed: {}",
+            status.states.len(),
+            ids.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn print_leftovers(status: &geokeep_experiments::grid::GridStatus) {
+    if !status.leftovers.is_empty() {
+        eprintln!(
+            "note: {} director{} under cells/ belong to no cell of this spec (left over from an \
+             earlier one; not in the table): {}",
+            status.leftovers.len(),
+            if status.leftovers.len() == 1 {
+                "y"
+            } else {
+                "ies"
+            },
+            status.leftovers.join(", ")
+        );
+    }
+}
+
+fn grid_status(dir: &Path) -> Result<()> {
+    use geokeep_experiments::grid::CellState;
+    let status = geokeep_experiments::grid::status(dir)?;
+    println!(
+        "{}: {} cells: {} finished, {} failed, {} missing",
+        status.manifest.name,
+        status.states.len(),
+        status.finished(),
+        status.failed(),
+        status.missing()
+    );
+    for (label, ids) in [
+        ("failed", status.ids(|s| matches!(s, CellState::Failed(_)))),
+        ("missing", status.ids(|s| matches!(s, CellState::Missing))),
+    ] {
+        if !ids.is_empty() {
+            println!("{label}: {}", ids.join(", "));
+        }
+    }
+    print_leftovers(&status);
     Ok(())
 }
 

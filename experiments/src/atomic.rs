@@ -4,10 +4,45 @@
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
+/// What marks a temporary name: `.<name>.tmp-<host>-<pid>-<counter>`.
+const TEMP_MARK: &str = ".tmp-";
+
+/// Whether a file name is one of [`write_with`]'s temporary names (left by an interrupted
+/// write).
+pub fn is_temporary_name(name: &str) -> bool {
+    name.starts_with('.') && name.contains(TEMP_MARK)
+}
+
+/// This machine's host name, reduced to characters safe in a file name (`host` when it cannot
+/// be read).
+fn host_name() -> &'static str {
+    static NAME: OnceLock<String> = OnceLock::new();
+    NAME.get_or_init(|| {
+        let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .or_else(|| std::env::var("COMPUTERNAME").ok())
+            .unwrap_or_default();
+        let safe: String = raw
+            .trim()
+            .chars()
+            .filter(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_'))
+            .collect();
+        if safe.is_empty() {
+            "host".into()
+        } else {
+            safe
+        }
+    })
+}
 
 /// Writes `path` through `body` into a temporary file beside it, syncs it and renames it into
 /// place; on any error the temporary file is removed and `path` is untouched. The temporary
-/// name carries the process id and a counter, so parallel writers never collide.
+/// name carries the host name, the process id and a counter, so parallel writers never
+/// collide, even processes on different machines that share a file system (and may have equal
+/// process ids), such as the shards of a grid.
 pub fn write_with<E: From<std::io::Error>>(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<std::fs::File>) -> Result<(), E>,
@@ -22,7 +57,8 @@ pub fn write_with<E: From<std::io::Error>>(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(
-        ".{name}.tmp{}-{}",
+        ".{name}{TEMP_MARK}{}-{}-{}",
+        host_name(),
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
@@ -38,4 +74,31 @@ pub fn write_with<E: From<std::io::Error>>(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_names_carry_the_host_and_are_recognised() {
+        let dir = std::env::temp_dir().join(format!("geokeep-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("x.txt");
+        let seen = std::cell::RefCell::new(Vec::new());
+        write_with::<std::io::Error>(&path, |_| {
+            for e in std::fs::read_dir(&dir)? {
+                seen.borrow_mut()
+                    .push(e?.file_name().to_string_lossy().into_owned());
+            }
+            Ok(())
+        })
+        .unwrap();
+        let seen = seen.into_inner();
+        assert_eq!(seen.len(), 1, "{seen:?}");
+        assert!(is_temporary_name(&seen[0]), "{}", seen[0]);
+        assert!(seen[0].contains(host_name()), "{}", seen[0]);
+        assert!(!is_temporary_name("x.txt") && !is_temporary_name(".hidden"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -4,6 +4,7 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
+use crate::faults::FaultConfig;
 use geokeep_controllers::qp_mpc::{QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::MpcWeights;
 use geokeep_model::attitude::AttitudeLoopConfig;
@@ -229,6 +230,8 @@ pub struct Config {
     pub controller: ControllerConfig,
     /// The thrust quantizer.
     pub quantizer: QuantizerConfig,
+    /// Injected faults, a testing aid (off by default; [`crate::faults`]).
+    pub faults: FaultConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -342,6 +345,7 @@ impl Config {
         self.windows.validate("windows")?;
         self.controller.validate("controller")?;
         self.quantizer.validate("quantizer")?;
+        self.faults.validate("faults")?;
         Ok(())
     }
 }
@@ -403,7 +407,7 @@ pub fn intersample_bounds(
 }
 
 /// Deep-merges `over` into `base` (tables recursively, everything else replaced).
-fn merge(base: &mut toml::Table, over: toml::Table) {
+pub(crate) fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),

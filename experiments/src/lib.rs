@@ -6,6 +6,8 @@
 pub mod atomic;
 pub mod config;
 pub mod export;
+pub mod faults;
+pub mod grid;
 pub mod metrics;
 pub mod plot;
 pub mod propagate;

@@ -65,6 +65,20 @@ const BAND_ALPHA: f64 = 0.3;
 const MARK_COLOUR: RGBColor = RGBColor(90, 90, 90);
 const FONT: &str = "sans-serif";
 
+/// How a curve's samples are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Style {
+    /// A solid line through the samples.
+    #[default]
+    Line,
+    /// A marker at each sample (a scatter), no line.
+    Points,
+    /// A solid line with a marker at each sample.
+    LineAndPoints,
+    /// A dashed line with a marker at each sample (e.g. a front through chosen points).
+    DashedAndPoints,
+}
+
 /// One curve of a panel, in display units.
 #[derive(Debug, Clone)]
 pub struct Curve {
@@ -80,6 +94,10 @@ pub struct Curve {
     pub band: Vec<(f64, f64, f64)>,
     /// Legend text of the band (empty: no legend entry).
     pub band_label: String,
+    /// How the samples are drawn.
+    pub style: Style,
+    /// Text written beside each sample, by index into `points` (missing or empty: none).
+    pub point_labels: Vec<String>,
 }
 
 impl Curve {
@@ -91,7 +109,21 @@ impl Curve {
             points,
             band: Vec::new(),
             band_label: String::new(),
+            style: Style::Line,
+            point_labels: Vec::new(),
         }
+    }
+
+    /// The same curve drawn in `style`.
+    pub fn styled(mut self, style: Style) -> Self {
+        self.style = style;
+        self
+    }
+
+    /// The same curve with a text beside each sample.
+    pub fn labelled(mut self, labels: Vec<String>) -> Self {
+        self.point_labels = labels;
+        self
     }
 }
 
@@ -232,6 +264,12 @@ pub fn band_polygon(
     polygon
 }
 
+/// A range covering the finite `values` with a 5 % margin on each side, never empty: the
+/// horizontal range of a scatter.
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    y_range(values)
+}
+
 /// A vertical range covering `values` with a 5 % margin, never empty.
 fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -318,7 +356,13 @@ enum Mark {
     Dashed(RGBColor),
     Shade,
     Band(RGBColor),
+    Point(RGBColor),
+    LinePoint(RGBColor),
+    DashedPoint(RGBColor),
 }
+
+/// Radius of a sample marker (px).
+const POINT_RADIUS: i32 = 4;
 
 /// Draws one panel into `area`: the plot on the left, its legend in a column on the right
 /// (so it never hides data).
@@ -423,12 +467,49 @@ fn draw_panel<DB: DrawingBackend>(
             legend.push((&curve.band_label, Mark::Band(colour)));
         }
     }
+    let label_style =
+        TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Bottom));
     for curve in &panel.curves {
         let colour = PALETTE[curve.colour % PALETTE.len()];
-        let points = envelope(&curve.points, (x0, x1), bins);
-        chart.draw_series(LineSeries::new(points, colour.stroke_width(1)))?;
+        let mark = match curve.style {
+            Style::Line => {
+                let points = envelope(&curve.points, (x0, x1), bins);
+                chart.draw_series(LineSeries::new(points, colour.stroke_width(1)))?;
+                Mark::Line(colour)
+            }
+            Style::LineAndPoints => {
+                let points = envelope(&curve.points, (x0, x1), bins);
+                chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
+                Mark::LinePoint(colour)
+            }
+            Style::DashedAndPoints => {
+                let points: Vec<(f64, f64)> =
+                    curve.points.iter().copied().filter(|p| in_x(&p)).collect();
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
+                Mark::DashedPoint(colour)
+            }
+            Style::Points => Mark::Point(colour),
+        };
+        if curve.style != Style::Line {
+            chart.draw_series(
+                curve
+                    .points
+                    .iter()
+                    .filter(|p| in_x(p) && p.1.is_finite())
+                    .map(|&p| Circle::new(p, POINT_RADIUS, colour.filled())),
+            )?;
+        }
+        for (p, text) in curve.points.iter().zip(&curve.point_labels) {
+            if text.is_empty() || !in_x(&p) || !p.1.is_finite() || p.1 < y0 || p.1 > y1 {
+                continue;
+            }
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(*p)
+                    + Text::new(text.clone(), (POINT_RADIUS + 2, -2), label_style.clone()),
+            ))?;
+        }
         if !curve.label.is_empty() {
-            legend.push((&curve.label, Mark::Line(colour)));
+            legend.push((&curve.label, mark));
         }
     }
 
@@ -456,6 +537,20 @@ fn draw_panel<DB: DrawingBackend>(
                 [(4, y - 7), (28, y + 7)],
                 c.mix(2.0 * BAND_ALPHA).filled(),
             ))?,
+            Mark::Point(c) => legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?,
+            Mark::LinePoint(c) => {
+                legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?;
+                legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?
+            }
+            Mark::DashedPoint(c) => {
+                for x in [4, 19] {
+                    legend_area.draw(&PathElement::new(
+                        vec![(x, y), (x + 6, y)],
+                        c.stroke_width(2),
+                    ))?;
+                }
+                legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?
+            }
         }
         legend_area.draw(&Text::new(label.to_string(), (36, y), text.clone()))?;
     }

@@ -12,6 +12,7 @@ use geokeep_controllers::controller::{Controller, ControllerError};
 use geokeep_controllers::lqr::LqrController;
 use geokeep_controllers::qp_mpc::QpMpc;
 use geokeep_model::constants::DAY_S;
+use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::linear::LinearModel;
 use sha2::{Digest, Sha256};
 use std::io::Write;
@@ -72,19 +73,46 @@ pub fn build_controller(
     })
 }
 
+/// The span a run of `cfg` for `protocol` covers (s): the simulated days and the forecast of
+/// the last period's horizon.
+pub fn span_s(cfg: &Config, protocol: Protocol) -> f64 {
+    let horizon = cfg.controller.qp_mpc.horizon as f64;
+    protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s
+}
+
 /// Runs `cfg` for `protocol` and returns the summary and the raw output.
 pub fn run(
     cfg: &Config,
     protocol: Protocol,
     progress: impl FnMut(f64),
 ) -> Result<(Summary, RunOutput), RunError> {
+    run_with(cfg, protocol, None, progress)
+}
+
+/// [`run`] on a shared Sun/Moon table ([`Scenario::ephemeris`] of a configuration with the
+/// same [`Scenario::ephemeris_key`]); a table that is absent or does not cover the run is
+/// replaced by one of its own.
+pub fn run_with(
+    cfg: &Config,
+    protocol: Protocol,
+    ephemeris: Option<Arc<SunMoonTable>>,
+    progress: impl FnMut(f64),
+) -> Result<(Summary, RunOutput), RunError> {
     cfg.validate()?;
     let start = Instant::now();
-    let horizon = cfg.controller.qp_mpc.horizon as f64;
-    let span = protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s;
-    let sc = Scenario::new(cfg, span);
+    let span = span_s(cfg, protocol);
+    let fits = |t: &SunMoonTable| {
+        t.covers(span + DAY_S)
+            && t.node_step_s() == cfg.integrator.ephemeris_node_s
+            && geokeep_model::time::parse_utc(&cfg.scenario.epoch_utc).is_ok_and(|e| e == t.epoch())
+    };
+    let sc = match ephemeris {
+        Some(table) if fits(&table) => Scenario::with_ephemeris(cfg, table),
+        _ => Scenario::new(cfg, span),
+    };
     let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s)?);
-    let mut controller = build_controller(&sc, &linear, span)?;
+    let controller = build_controller(&sc, &linear, span)?;
+    let mut controller = crate::faults::wrap(controller, &cfg.faults);
     let mut quantizer = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry)?;
     let out = simulate(
         &sc,

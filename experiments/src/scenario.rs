@@ -29,21 +29,43 @@ impl Scenario {
     /// Builds a scenario covering `span_s` seconds after the epoch. The configuration must have
     /// passed [`Config::validate`].
     pub fn new(config: &Config, span_s: f64) -> Self {
+        Self::with_ephemeris(config, Arc::new(Self::ephemeris(config, span_s)))
+    }
+
+    /// The Sun/Moon table a scenario of `config` covering `span_s` seconds needs: from its
+    /// epoch, in its frame, with its node spacing. Configurations with the same
+    /// [`Scenario::ephemeris_key`] can share one table that covers the longest of their spans.
+    pub fn ephemeris(config: &Config, span_s: f64) -> SunMoonTable {
         let epoch = parse_utc(&config.scenario.epoch_utc).expect("validated epoch");
-        let frame = j2000_to_mean_of_epoch(&epoch);
         // One day of margin so that the last RK4 stages never leave the table.
-        let table = SunMoonTable::new(
+        SunMoonTable::new(
             epoch,
             span_s + DAY_S,
             config.integrator.ephemeris_node_s,
-            frame,
-        );
+            j2000_to_mean_of_epoch(&epoch),
+        )
+    }
+
+    /// What determines [`Scenario::ephemeris`] apart from its span: the epoch and the node
+    /// spacing (the frame follows from the epoch).
+    pub fn ephemeris_key(config: &Config) -> (String, u64) {
+        (
+            config.scenario.epoch_utc.clone(),
+            config.integrator.ephemeris_node_s.to_bits(),
+        )
+    }
+
+    /// Builds a scenario on a Sun/Moon table made by [`Scenario::ephemeris`] for a
+    /// configuration with the same [`Scenario::ephemeris_key`] (shared, read-only).
+    pub fn with_ephemeris(config: &Config, table: Arc<SunMoonTable>) -> Self {
+        let epoch = parse_utc(&config.scenario.epoch_utc).expect("validated epoch");
+        let frame = j2000_to_mean_of_epoch(&epoch);
         let truth = TruthModel::new(
             &config.spacecraft,
             &config.perturbations,
             &config.attitude_loop,
             &config.integrator,
-            Arc::new(table),
+            table,
             gmst_rad(&epoch),
             config.scenario.station_longitude_deg.to_radians(),
         );

@@ -31,6 +31,9 @@ pub enum SimulationError {
     /// The truth left the domain where the run means anything.
     #[error("the truth state became non-finite at t = {0} s")]
     NonFinite(f64),
+    /// An error injected by `faults.error_at_hour` (a testing aid, [`crate::faults`]).
+    #[error("injected fault at simulated hour {0} (faults.error_at_hour)")]
+    InjectedFault(f64),
 }
 
 /// Length of a run.
@@ -106,6 +109,7 @@ pub fn simulate(
     let mut x_lin = linear.linear_state(truth, 0.0, &x);
     for k in 0..periods {
         let t = k as f64 * dt;
+        scenario.config.faults.at_period(t, dt)?;
         let ctx = StepContext {
             t,
             x: &x_lin,

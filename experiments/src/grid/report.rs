@@ -1,0 +1,508 @@
+//! `DIR/report.md` of a grid, with SVG figures under `DIR/figures/`:
+//!
+//! - the table of cells (axes, status, Δv, time outside each window on the truth and at the
+//!   samples, attitude peak, wheels, fallbacks, warnings, wall time), the cells on the Pareto
+//!   front of (Δv, time outside the station window, time outside the attitude window) marked;
+//! - `pareto.svg`: Δv against the time outside the station window and against the time
+//!   outside the attitude window, every finished cell a point, the non-dominated cells of each
+//!   pair joined by the front line and labelled;
+//! - for each numeric axis (numbers, or epochs as years), `axis-<n>.svg`: Δv and both
+//!   violations against that axis, one line per combination of the other factors.
+//!
+//! Fractions of time are shown in per cent; the figures draw only finished cells.
+
+use super::merge::{GridStatus, Row};
+use super::spec::Factor;
+use super::GridError;
+use crate::plot::{self, Curve, Panel, Style};
+use crate::report::tables::{cell, pct, sig};
+use crate::report::ReportError;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The three objectives of a finished row: Δv per year, time outside the station window,
+/// time outside the attitude window (fractions).
+fn objectives(r: &Row) -> Option<[f64; 3]> {
+    Some([
+        r.get("dv_total_m_s_per_yr")?,
+        r.get("station_outside_time_fraction")?,
+        r.get("attitude_outside_time_fraction")?,
+    ])
+}
+
+/// Whether `a` dominates `b` (no worse in every objective, better in one), all minimised.
+fn dominates(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x <= y) && a.iter().zip(b).any(|(x, y)| x < y)
+}
+
+/// For each point, whether no other point dominates it (non-finite points are never on it).
+pub fn pareto_front(points: &[Vec<f64>]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|p| {
+            p.iter().all(|v| v.is_finite())
+                && !points
+                    .iter()
+                    .any(|q| q.iter().all(|v| v.is_finite()) && dominates(q, p))
+        })
+        .collect()
+}
+
+/// Writes `dir/report.md` and its figures; returns the path of `report.md`.
+pub fn write_grid_report(
+    dir: &Path,
+    status: &GridStatus,
+    rows: &[Row],
+) -> Result<PathBuf, GridError> {
+    let m = &status.manifest;
+    let factors = m.factors();
+    let paths = m.axis_paths();
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.measured.is_ok()).collect();
+    let failed: Vec<&Row> = rows.iter().filter(|r| r.measured.is_err()).collect();
+    let front3 = pareto_front(
+        &ok.iter()
+            .map(|r| objectives(r).map_or(vec![f64::NAN; 3], |o| o.to_vec()))
+            .collect::<Vec<_>>(),
+    );
+    let on_front = |r: &Row| {
+        ok.iter()
+            .position(|o| o.index == r.index)
+            .is_some_and(|i| front3[i])
+    };
+
+    let mut md = format!("# geokeep grid: {}\n\n", m.name);
+    let base = match (&m.base, &m.base_config) {
+        (_, Some(f)) => format!("the configuration file `{f}`"),
+        (Some(b), None) => format!("the built-in scenario `{b}`"),
+        (None, None) => "the built-in scenario `paper`".into(),
+    };
+    let _ = writeln!(
+        md,
+        "{} cells on {base}; each simulates {} days and scores the last {}: {} finished, {} \
+         failed. \
+         Window figures are measured on the nonlinear truth at every integration step \
+         (\"truth\") and at the control samples (\"samples\"); Δv is per Julian year over the \
+         scored window.\n",
+        rows.len(),
+        crate::report::tables::plain(m.days),
+        crate::report::tables::plain(m.scored_days),
+        ok.len(),
+        failed.len()
+    );
+    md.push_str("Axes (the last varies fastest):\n\n");
+    for f in &factors {
+        if f.zipped {
+            let _ = writeln!(
+                md,
+                "- together ([[zip]]): {}",
+                f.paths
+                    .iter()
+                    .enumerate()
+                    .map(|(j, p)| format!("`{p}` ∈ {{{}}}", level_list(f, j)))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+        } else {
+            let _ = writeln!(md, "- `{}` ∈ {{{}}}", f.paths[0], level_list(f, 0));
+        }
+    }
+    if !status.leftovers.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n{} director{} under `cells/` belong to no cell of this spec (left over from an \
+             earlier one) and are not in the table: {}.",
+            status.leftovers.len(),
+            if status.leftovers.len() == 1 {
+                "y"
+            } else {
+                "ies"
+            },
+            status
+                .leftovers
+                .iter()
+                .map(|l| format!("`{l}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+
+    md.push_str("\n## Cells\n\n");
+    md.push_str(
+        "★: on the Pareto front of (Δv, time outside the station window, time outside the \
+         attitude window), all minimised: no other cell is as good in all three and better in \
+         one.\n\n",
+    );
+    md.push_str(&cells_table(&paths, rows, &on_front));
+
+    let fig_dir = dir.join("figures");
+    std::fs::create_dir_all(&fig_dir).map_err(|e| GridError::io(&fig_dir, e))?;
+    md.push_str("\n## Figures\n");
+    if ok.is_empty() {
+        md.push_str("\nNo finished cell to plot.\n");
+    } else {
+        let pareto = pareto_figure(&fig_dir, &factors, &ok)?;
+        let _ = write!(
+            md,
+            "\n### Δv against the violations\n\n![Pareto](figures/{pareto})\n\nEvery finished \
+             cell is a point labelled by its number in the table (coloured by the first axis); \
+             the dashed line joins the non-dominated cells of each pair, which are labelled \
+             with their values.\n"
+        );
+        for (n, (fi, j)) in numeric_axes(&factors).into_iter().enumerate() {
+            let file = format!("axis-{}.svg", n + 1);
+            axis_figure(&fig_dir.join(&file), &factors, fi, j, &ok)?;
+            let _ = write!(
+                md,
+                "\n### Against `{}`\n\n![{}](figures/{file})\n\nOne line per combination of \
+                 the other axes.\n",
+                factors[fi].paths[j], factors[fi].paths[j]
+            );
+        }
+    }
+
+    if !failed.is_empty() {
+        md.push_str("\n## Failed cells\n\n");
+        for r in &failed {
+            let e = r.measured.as_ref().err().map(String::as_str).unwrap_or("");
+            let _ = writeln!(md, "- `{}` ({}): {}", r.id, cell(&r.label), cell(e));
+        }
+    }
+    md.push_str("\n## Warnings\n\n");
+    let warned: Vec<&&Row> = ok.iter().filter(|r| !r.warnings.is_empty()).collect();
+    if warned.is_empty() {
+        md.push_str("No finished cell has a health warning.\n");
+    } else {
+        for r in warned {
+            let _ = writeln!(md, "- `{}`:", r.id);
+            for w in &r.warnings {
+                let _ = writeln!(md, "  - {w}.");
+            }
+        }
+    }
+    let path = dir.join("report.md");
+    crate::report::write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+/// The levels of column `j` of a factor, for the text.
+fn level_list(f: &Factor, j: usize) -> String {
+    f.levels
+        .iter()
+        .map(|l| super::cell::display_value(&l[j]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The Markdown table of the cells.
+fn cells_table(paths: &[String], rows: &[Row], on_front: &dyn Fn(&Row) -> bool) -> String {
+    let mut header: Vec<String> = vec!["#".into(), "Cell".into()];
+    header.extend(paths.iter().map(|p| format!("`{p}`")));
+    header.extend(
+        [
+            "Status",
+            "Δv/yr (m/s)",
+            "Out-of-plane Δv/yr (m/s)",
+            "SK outside, truth / samples (%)",
+            "Att. outside, truth / samples (%)",
+            "Max att. error (deg)",
+            "Max wheel (rad/s)",
+            "Fallbacks",
+            "Warnings",
+            "Wall (s)",
+            "Front",
+        ]
+        .map(String::from),
+    );
+    let mut md = format!("| {} |\n|", header.join(" | "));
+    for i in 0..header.len() {
+        md.push_str(if i < 2 + paths.len() { "---|" } else { "---:|" });
+    }
+    md.push('\n');
+    for r in rows {
+        let mut fields: Vec<String> = vec![r.index.to_string(), format!("`{}`", r.id)];
+        fields.extend(
+            r.values
+                .iter()
+                .map(|v| cell(&super::cell::display_value(v))),
+        );
+        match &r.measured {
+            Ok(_) => {
+                let g = |n: &str| r.get(n).unwrap_or(f64::NAN);
+                fields.extend([
+                    "ok".into(),
+                    sig(g("dv_total_m_s_per_yr"), 4),
+                    sig(g("dv_out_of_plane_m_s_per_yr"), 4),
+                    format!(
+                        "{} / {}",
+                        pct(g("station_outside_time_fraction")),
+                        pct(g("station_outside_samples_fraction"))
+                    ),
+                    format!(
+                        "{} / {}",
+                        pct(g("attitude_outside_time_fraction")),
+                        pct(g("attitude_outside_samples_fraction"))
+                    ),
+                    sig(g("max_abs_att_err_deg"), 3),
+                    sig(g("wheel_max_rad_s"), 3),
+                    format!("{}", g("fallbacks")),
+                    format!("{}", g("warnings")),
+                    format!("{:.1}", g("wall_time_s")),
+                    if on_front(r) { "★" } else { "" }.into(),
+                ]);
+            }
+            Err(_) => {
+                fields.push("**failed**".into());
+                fields.extend((0..10).map(|_| "—".to_string()));
+            }
+        }
+        let _ = writeln!(md, "| {} |", fields.join(" | "));
+    }
+    md
+}
+
+/// The axes that get a figure of their own: `(factor, column)` whose values are all numbers,
+/// or all epochs, with at least two distinct values.
+fn numeric_axes(factors: &[Factor]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for (fi, f) in factors.iter().enumerate() {
+        for j in 0..f.paths.len() {
+            let xs: Option<Vec<f64>> = f.levels.iter().map(|l| axis_x(&l[j])).collect();
+            if let Some(mut xs) = xs {
+                xs.sort_by(f64::total_cmp);
+                xs.dedup();
+                if xs.len() >= 2 {
+                    out.push((fi, j));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A value's position on a numeric axis: the number, or an epoch in Julian years (TT).
+fn axis_x(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(f) if f.is_finite() => Some(*f),
+        toml::Value::String(s) => geokeep_model::time::parse_utc(s)
+            .ok()
+            .map(|e| 2000.0 + 100.0 * geokeep_model::time::tt_centuries_j2000(&e)),
+        _ => None,
+    }
+}
+
+/// The level of factor `fi` of a row (its values at the factor's columns).
+fn level_of(row: &Row, factors: &[Factor], fi: usize) -> Vec<toml::Value> {
+    let start: usize = factors[..fi].iter().map(|f| f.paths.len()).sum();
+    row.values[start..start + factors[fi].paths.len()].to_vec()
+}
+
+/// A short name for an axis path: its last segment.
+fn short(path: &str) -> &str {
+    path.rsplit('.').next().unwrap_or(path)
+}
+
+/// `pareto.svg`; returns its file name.
+fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<String, GridError> {
+    let file = "pareto.svg";
+    let objs: Vec<[f64; 3]> = ok
+        .iter()
+        .map(|r| objectives(r).unwrap_or([f64::NAN; 3]))
+        .collect();
+    // Colour by the level of the first factor (its first column names it).
+    let groups: Vec<(String, Vec<usize>)> = match factors.first() {
+        Some(f) => f
+            .levels
+            .iter()
+            .enumerate()
+            .map(|(l, level)| {
+                let name = f
+                    .paths
+                    .iter()
+                    .zip(level)
+                    .map(|(p, v)| format!("{} = {}", short(p), super::cell::display_value(v)))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let members = ok
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| level_of(r, factors, 0) == f.levels[l])
+                    .map(|(i, _)| i)
+                    .collect();
+                (name, members)
+            })
+            .collect(),
+        None => vec![("cells".into(), (0..ok.len()).collect())],
+    };
+    let mut panels = Vec::new();
+    for (k, what) in [(1, "station"), (2, "attitude")] {
+        let pts: Vec<(f64, f64)> = objs.iter().map(|o| (100.0 * o[k], o[0])).collect();
+        let front = pareto_front(&pts.iter().map(|p| vec![p.0, p.1]).collect::<Vec<_>>());
+        let x_range = plot::padded_range(pts.iter().map(|p| p.0).chain([0.0]));
+        let mut panel = Panel::new(
+            &format!("Δv against the time outside the {what} window"),
+            &format!("time outside the {what} window, on the truth (% of the scored time)"),
+            "Δv (m/s per year)",
+            x_range,
+        );
+        for (g, (name, members)) in groups.iter().enumerate() {
+            let mut points = Vec::new();
+            let mut labels = Vec::new();
+            for &i in members {
+                points.push(pts[i]);
+                labels.push(if front[i] {
+                    format!("{} {}", ok[i].index, ok[i].label)
+                } else {
+                    ok[i].index.to_string()
+                });
+            }
+            if !points.is_empty() {
+                panel.curves.push(
+                    Curve::new(name.clone(), g, points)
+                        .styled(Style::Points)
+                        .labelled(labels),
+                );
+            }
+        }
+        let mut line: Vec<(f64, f64)> = (0..pts.len())
+            .filter(|&i| front[i])
+            .map(|i| pts[i])
+            .collect();
+        line.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
+        panel
+            .curves
+            .push(Curve::new("Pareto front", groups.len(), line).styled(Style::DashedAndPoints));
+        panels.push(panel);
+    }
+    plot::render(
+        &fig_dir.join(file),
+        "Δv against the violations: every finished cell, the non-dominated ones joined",
+        &panels,
+        1,
+        420,
+    )
+    .map_err(ReportError::from)?;
+    Ok(file.into())
+}
+
+/// The figure of numeric axis `(fi, j)`: Δv and both violations against it, one line per
+/// combination of the other factors.
+fn axis_figure(
+    path: &Path,
+    factors: &[Factor],
+    fi: usize,
+    j: usize,
+    ok: &[&Row],
+) -> Result<(), GridError> {
+    let axis = &factors[fi].paths[j];
+    let start: usize = factors[..fi].iter().map(|f| f.paths.len()).sum();
+    let x_of = |r: &Row| axis_x(&r.values[start + j]);
+    // Lines: the rows grouped by their values of every other factor, in first-seen order.
+    let others: Vec<usize> = (0..factors.len()).filter(|&k| k != fi).collect();
+    let mut lines: Vec<(Vec<Vec<toml::Value>>, Vec<&Row>)> = Vec::new();
+    for r in ok {
+        let key: Vec<Vec<toml::Value>> = others.iter().map(|&k| level_of(r, factors, k)).collect();
+        match lines.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, members)) => members.push(r),
+            None => lines.push((key, vec![r])),
+        }
+    }
+    let name_of = |key: &[Vec<toml::Value>]| -> String {
+        let parts: Vec<String> = others
+            .iter()
+            .zip(key)
+            .flat_map(|(&k, level)| {
+                factors[k]
+                    .paths
+                    .iter()
+                    .zip(level)
+                    .map(|(p, v)| format!("{}={}", short(p), super::cell::display_value(v)))
+            })
+            .collect();
+        if parts.is_empty() {
+            "all cells".into()
+        } else {
+            parts.join(", ")
+        }
+    };
+    let is_epoch = factors[fi]
+        .levels
+        .iter()
+        .all(|l| matches!(l[j], toml::Value::String(_)));
+    let x_label = if is_epoch {
+        format!("{axis} (year)")
+    } else {
+        axis.clone()
+    };
+    let xs: Vec<f64> = ok.iter().filter_map(|r| x_of(r)).collect();
+    let x_range = plot::padded_range(xs.into_iter());
+    let specs: [(&str, &str, &str, f64); 3] = [
+        (
+            "dv_total_m_s_per_yr",
+            "Δv per year",
+            "Δv (m/s per year)",
+            1.0,
+        ),
+        (
+            "station_outside_time_fraction",
+            "Time outside the station window (truth)",
+            "% of the scored time",
+            100.0,
+        ),
+        (
+            "attitude_outside_time_fraction",
+            "Time outside the attitude window (truth)",
+            "% of the scored time",
+            100.0,
+        ),
+    ];
+    let mut panels = Vec::new();
+    for (column, title, y_label, scale) in specs {
+        let mut panel = Panel::new(title, &x_label, y_label, x_range);
+        for (n, (key, members)) in lines.iter().enumerate() {
+            let mut pts: Vec<(f64, f64)> = members
+                .iter()
+                .filter_map(|r| Some((x_of(r)?, scale * r.get(column)?)))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            panel
+                .curves
+                .push(Curve::new(name_of(key), n, pts).styled(Style::LineAndPoints));
+        }
+        panels.push(panel);
+    }
+    plot::render(path, &format!("Against {axis}"), &panels, 1, 320).map_err(ReportError::from)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_front_keeps_the_non_dominated_points() {
+        let p = |a: f64, b: f64| vec![a, b];
+        let pts = vec![
+            p(1.0, 5.0),
+            p(2.0, 2.0),
+            p(3.0, 2.0), // dominated by (2, 2)
+            p(5.0, 1.0),
+            p(2.0, 2.0), // equal to a front point: both stay
+            p(f64::NAN, 0.0),
+            p(6.0, 6.0),
+        ];
+        assert_eq!(
+            pareto_front(&pts),
+            [true, true, false, true, true, false, false]
+        );
+    }
+
+    #[test]
+    fn epochs_and_numbers_are_numeric_axes() {
+        assert_eq!(axis_x(&toml::Value::Float(2.5)), Some(2.5));
+        assert_eq!(axis_x(&toml::Value::Integer(3)), Some(3.0));
+        let y = axis_x(&toml::Value::String("2017-01-01T00:00:00Z".into())).unwrap();
+        assert!((y - 2017.0).abs() < 0.01, "{y}");
+        assert_eq!(axis_x(&toml::Value::String("pwm".into())), None);
+    }
+}
