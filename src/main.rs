@@ -538,6 +538,7 @@ fn grid_run(args: GridRunArgs) -> Result<()> {
     match shard {
         Shard::All => {
             let merged = geokeep_experiments::grid::merge(&args.out)?;
+            print_leftovers(&merged.status);
             eprintln!(
                 "wrote {} and {}",
                 merged.csv.display(),

@@ -75,8 +75,8 @@ pub enum Style {
     Points,
     /// A solid line with a marker at each sample.
     LineAndPoints,
-    /// A dashed line with a marker at each sample (e.g. a front through chosen points).
-    DashedAndPoints,
+    /// A dashed line, no markers (e.g. a front through points drawn by another curve).
+    Dashed,
 }
 
 /// One curve of a panel, in display units.
@@ -358,7 +358,6 @@ enum Mark {
     Band(RGBColor),
     Point(RGBColor),
     LinePoint(RGBColor),
-    DashedPoint(RGBColor),
 }
 
 /// Radius of a sample marker (px).
@@ -482,15 +481,15 @@ fn draw_panel<DB: DrawingBackend>(
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
                 Mark::LinePoint(colour)
             }
-            Style::DashedAndPoints => {
+            Style::Dashed => {
                 let points: Vec<(f64, f64)> =
                     curve.points.iter().copied().filter(|p| in_x(&p)).collect();
                 chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
-                Mark::DashedPoint(colour)
+                Mark::Dashed(colour)
             }
             Style::Points => Mark::Point(colour),
         };
-        if curve.style != Style::Line {
+        if matches!(curve.style, Style::Points | Style::LineAndPoints) {
             chart.draw_series(
                 curve
                     .points
@@ -540,15 +539,6 @@ fn draw_panel<DB: DrawingBackend>(
             Mark::Point(c) => legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?,
             Mark::LinePoint(c) => {
                 legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?;
-                legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?
-            }
-            Mark::DashedPoint(c) => {
-                for x in [4, 19] {
-                    legend_area.draw(&PathElement::new(
-                        vec![(x, y), (x + 6, y)],
-                        c.stroke_width(2),
-                    ))?;
-                }
                 legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?
             }
         }

@@ -144,9 +144,9 @@ pub fn write_grid_report(
         let _ = write!(
             md,
             "\n### Δv against the violations\n\n![Pareto](figures/{pareto})\n\nEvery finished \
-             cell is a point labelled by its number in the table (coloured by the first axis); \
-             the dashed line joins the non-dominated cells of each pair, which are labelled \
-             with their values.\n"
+             cell is a point labelled by its number (#) in the table, coloured by the first \
+             axis; the dashed line is the Pareto front of each pair, through the cells that no \
+             other cell beats in both (listed in the legend).\n"
         );
         for (n, (fi, j)) in numeric_axes(&factors).into_iter().enumerate() {
             let file = format!("axis-{}.svg", n + 1);
@@ -338,7 +338,8 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
     for (k, what) in [(1, "station"), (2, "attitude")] {
         let pts: Vec<(f64, f64)> = objs.iter().map(|o| (100.0 * o[k], o[0])).collect();
         let front = pareto_front(&pts.iter().map(|p| vec![p.0, p.1]).collect::<Vec<_>>());
-        let x_range = plot::padded_range(pts.iter().map(|p| p.0).chain([0.0]));
+        // At least 0–0.1 %, so that a panel of windows kept all the time is not a sliver.
+        let x_range = plot::padded_range(pts.iter().map(|p| p.0).chain([0.0, 0.1]));
         let mut panel = Panel::new(
             &format!("Δv against the time outside the {what} window"),
             &format!("time outside the {what} window, on the truth (% of the scored time)"),
@@ -346,16 +347,8 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
             x_range,
         );
         for (g, (name, members)) in groups.iter().enumerate() {
-            let mut points = Vec::new();
-            let mut labels = Vec::new();
-            for &i in members {
-                points.push(pts[i]);
-                labels.push(if front[i] {
-                    format!("{} {}", ok[i].index, ok[i].label)
-                } else {
-                    ok[i].index.to_string()
-                });
-            }
+            let points: Vec<(f64, f64)> = members.iter().map(|&i| pts[i]).collect();
+            let labels = members.iter().map(|&i| ok[i].index.to_string()).collect();
             if !points.is_empty() {
                 panel.curves.push(
                     Curve::new(name.clone(), g, points)
@@ -364,14 +357,22 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
                 );
             }
         }
-        let mut line: Vec<(f64, f64)> = (0..pts.len())
-            .filter(|&i| front[i])
-            .map(|i| pts[i])
-            .collect();
-        line.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
-        panel
-            .curves
-            .push(Curve::new("Pareto front", groups.len(), line).styled(Style::DashedAndPoints));
+        let mut on: Vec<usize> = (0..pts.len()).filter(|&i| front[i]).collect();
+        on.sort_by(|&a, &b| {
+            pts[a]
+                .0
+                .total_cmp(&pts[b].0)
+                .then(pts[b].1.total_cmp(&pts[a].1))
+        });
+        let names: Vec<String> = on.iter().map(|&i| ok[i].index.to_string()).collect();
+        panel.curves.push(
+            Curve::new(
+                format!("Pareto front: {}", names.join(", ")),
+                groups.len(),
+                on.iter().map(|&i| pts[i]).collect(),
+            )
+            .styled(Style::Dashed),
+        );
         panels.push(panel);
     }
     plot::render(

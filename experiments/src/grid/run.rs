@@ -292,6 +292,29 @@ mod tests {
     }
 
     #[test]
+    fn cells_of_one_epoch_share_one_ephemeris_table() {
+        let spec = super::super::GridSpec::from_toml_str(
+            "name = \"t\"\ndays = 2\n[axes]\n\"scenario.epoch_utc\" = \
+             [\"2017-01-01T00:00:00Z\", \"2027-01-01T00:00:00Z\"]\n\
+             \"quantizer.kind\" = [\"continuous\", \"pwm\"]\n\
+             \"controller.qp_mpc.horizon\" = [5, 30]\n",
+            Path::new("<test>"),
+        )
+        .unwrap();
+        let grid = Grid::resolve(spec, Path::new(".")).unwrap();
+        let cells: Vec<&Cell> = grid.cells.iter().collect();
+        let tables = ephemerides(&grid, &cells);
+        assert_eq!(tables.len(), 2, "one per epoch");
+        for c in &cells {
+            let t = &tables[&Scenario::ephemeris_key(&c.config)];
+            // Every cell's run, its longest horizon included, lies inside its table.
+            assert!(t.covers(crate::run::span_s(&c.config, grid.protocol)));
+        }
+        let longest = crate::run::span_s(&cells[1].config, grid.protocol);
+        assert!(tables.values().all(|t| t.covers(longest)));
+    }
+
+    #[test]
     fn slurm_shards_come_from_the_array_task() {
         let e = Shard::parse("slurm", env(&[])).unwrap_err().to_string();
         assert!(e.contains("SLURM_ARRAY_TASK_ID is not set"), "{e}");
