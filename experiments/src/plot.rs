@@ -75,8 +75,9 @@ pub enum Style {
     Points,
     /// A solid line with a marker at each sample.
     LineAndPoints,
-    /// A dashed line, no markers (e.g. a front through points drawn by another curve).
-    Dashed,
+    /// A dashed line with a ring around each sample (e.g. a front through points that
+    /// another curve draws).
+    DashedRings,
 }
 
 /// One curve of a panel, in display units.
@@ -358,10 +359,13 @@ enum Mark {
     Band(RGBColor),
     Point(RGBColor),
     LinePoint(RGBColor),
+    DashedRing(RGBColor),
 }
 
 /// Radius of a sample marker (px).
 const POINT_RADIUS: i32 = 4;
+/// Radius of a ring around a sample (px).
+const RING_RADIUS: i32 = 8;
 
 /// Draws one panel into `area`: the plot on the left, its legend in a column on the right
 /// (so it never hides data).
@@ -481,11 +485,16 @@ fn draw_panel<DB: DrawingBackend>(
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
                 Mark::LinePoint(colour)
             }
-            Style::Dashed => {
+            Style::DashedRings => {
                 let points: Vec<(f64, f64)> =
                     curve.points.iter().copied().filter(|p| in_x(&p)).collect();
+                chart.draw_series(
+                    points
+                        .iter()
+                        .map(|&p| Circle::new(p, RING_RADIUS, colour.stroke_width(2))),
+                )?;
                 chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
-                Mark::Dashed(colour)
+                Mark::DashedRing(colour)
             }
             Style::Points => Mark::Point(colour),
         };
@@ -537,6 +546,15 @@ fn draw_panel<DB: DrawingBackend>(
                 c.mix(2.0 * BAND_ALPHA).filled(),
             ))?,
             Mark::Point(c) => legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?,
+            Mark::DashedRing(c) => {
+                for x in [4, 22] {
+                    legend_area.draw(&PathElement::new(
+                        vec![(x, y), (x + 6, y)],
+                        c.stroke_width(2),
+                    ))?;
+                }
+                legend_area.draw(&Circle::new((16, y), RING_RADIUS - 2, c.stroke_width(2)))?
+            }
             Mark::LinePoint(c) => {
                 legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?;
                 legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?

@@ -55,7 +55,7 @@ stop_recorded() {
 stop_recorded
 rm -rf "$work"
 mkdir -p "$work"/{munge,state,spool,log,jobs}
-chmod 700 "$work/munge"
+chmod 711 "$work/munge"
 pids=()
 cleanup() {
   local status=$?
@@ -63,7 +63,7 @@ cleanup() {
   for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
   rm -f "$work/pids"
   if [ $status -ne 0 ]; then
-    for f in "$work"/log/*.log "$work"/jobs/*.out; do
+    for f in "$work"/log/* "$work"/jobs/*.out; do
       [ -f "$f" ] && { echo "--- $f" >&2; tail -n 30 "$f" >&2; }
     done
   fi
@@ -74,7 +74,7 @@ trap 'exit 130' INT TERM
 start() { # name, command...
   local name=$1
   shift
-  "$@" &
+  "$@" >"$work/log/$name.out" 2>&1 &
   pids+=($!)
   echo "$name $!" >>"$work/pids"
 }

@@ -145,8 +145,8 @@ pub fn write_grid_report(
             md,
             "\n### Δv against the violations\n\n![Pareto](figures/{pareto})\n\nEvery finished \
              cell is a point labelled by its number (#) in the table, coloured by the first \
-             axis; the dashed line is the Pareto front of each pair, through the cells that no \
-             other cell beats in both (listed in the legend).\n"
+             axis; the ringed cells joined by the dashed line are the Pareto front of each pair, \
+             the cells that no other cell beats in both (listed in the legend).\n"
         );
         for (n, (fi, j)) in numeric_axes(&factors).into_iter().enumerate() {
             let file = format!("axis-{}.svg", n + 1);
@@ -371,7 +371,7 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
                 groups.len(),
                 on.iter().map(|&i| pts[i]).collect(),
             )
-            .styled(Style::Dashed),
+            .styled(Style::DashedRings),
         );
         panels.push(panel);
     }
