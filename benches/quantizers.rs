@@ -8,6 +8,7 @@
 
 mod common;
 
+use geokeep_model::error::Checked;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -53,7 +54,8 @@ fn bench(c: &mut Criterion) {
             kind,
             ..QuantizerConfig::default()
         };
-        let mut q = build(&cfg, &geometry).expect("default configuration");
+        let checked = Checked::new_ref(&cfg, "quantizer").expect("default configuration");
+        let mut q = build(checked, &geometry).expect("default configuration");
 
         let mut times: Vec<f64> = cmds
             .iter()

@@ -3,10 +3,12 @@
 //! `γ_i = atan2(u_i,sin, u_i,cos)`. Several thrusters may fire at once and the two thrusters
 //! of an assembly may point differently — the reference the on-off quantizers are judged by.
 
+use crate::registry::{NoSettings, Registered};
 use crate::{
     check_input, magnitude_and_angle, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
+use geokeep_model::error::Checked;
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;
@@ -23,6 +25,17 @@ impl Continuous {
         Self {
             f_max: geometry.f_max,
         }
+    }
+}
+
+impl Registered for Continuous {
+    const NAME: &'static str = "continuous";
+    const HELP: &'static str = "ideal throttle of the paper's §III (every thruster at its \
+                                commanded thrust over the whole period)";
+    type Settings = NoSettings;
+
+    fn build(_settings: Checked<&NoSettings>, geometry: &Geometry) -> Result<Self, QuantizerError> {
+        Ok(Self::new(geometry))
     }
 }
 

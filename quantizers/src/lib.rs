@@ -11,9 +11,9 @@
 pub mod continuous;
 pub mod milp_exact;
 pub mod pwm;
+pub mod registry;
 pub mod sigma_delta;
 
-use geokeep_model::error::ConfigError;
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::Geometry;
 use serde::{Deserialize, Serialize};
@@ -112,106 +112,4 @@ pub fn limit_magnitude(u: &InputVector, i: usize, f_max: f64) -> ([f64; 2], bool
     }
 }
 
-/// Which quantizer to use (`quantizer.kind`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum QuantizerKind {
-    /// Ideal throttle ([`continuous::Continuous`]).
-    #[serde(rename = "continuous")]
-    Continuous,
-    /// Sequential PWM of the paper's §IV ([`pwm::SequentialPwm`]).
-    #[default]
-    #[serde(rename = "pwm")]
-    Pwm,
-    /// Impulse-domain error feedback ([`sigma_delta::SigmaDelta`]).
-    #[serde(rename = "sigma-delta")]
-    SigmaDelta,
-    /// Slot-assignment MILP solved by HiGHS ([`milp_exact::MilpExact`]).
-    #[serde(rename = "milp-exact")]
-    MilpExact,
-}
-
-impl QuantizerKind {
-    /// Every kind, in the order of the docs.
-    pub const ALL: [QuantizerKind; 4] = [
-        QuantizerKind::Continuous,
-        QuantizerKind::Pwm,
-        QuantizerKind::SigmaDelta,
-        QuantizerKind::MilpExact,
-    ];
-
-    /// The configuration name (`"continuous"`, `"pwm"`, `"sigma-delta"`, `"milp-exact"`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            QuantizerKind::Continuous => "continuous",
-            QuantizerKind::Pwm => "pwm",
-            QuantizerKind::SigmaDelta => "sigma-delta",
-            QuantizerKind::MilpExact => "milp-exact",
-        }
-    }
-
-    /// Parses a configuration name; the error names `quantizer.kind` and the value.
-    pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.as_str() == s)
-            .ok_or_else(|| {
-                ConfigError::invalid(
-                    "quantizer.kind",
-                    s,
-                    "must be one of continuous, pwm, sigma-delta, milp-exact",
-                )
-            })
-    }
-}
-
-impl std::fmt::Display for QuantizerKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-/// The `[quantizer]` configuration table: which quantizer, and the settings of each.
-/// `Default` is the paper's §IV: sequential PWM with `N_p = 5`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct QuantizerConfig {
-    /// The quantizer used.
-    pub kind: QuantizerKind,
-    /// Settings of `pwm`.
-    pub pwm: pwm::PwmConfig,
-    /// Settings of `sigma-delta`.
-    pub sigma_delta: sigma_delta::SigmaDeltaConfig,
-    /// Settings of `milp-exact`.
-    pub milp_exact: milp_exact::MilpExactConfig,
-}
-
-impl QuantizerConfig {
-    /// Checks every field (of every quantizer, used or not); `prefix` is the TOML path of
-    /// this table (e.g. `"quantizer"`).
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
-        self.pwm.validate(&format!("{prefix}.pwm"))?;
-        self.sigma_delta
-            .validate(&format!("{prefix}.sigma_delta"))?;
-        self.milp_exact.validate(&format!("{prefix}.milp_exact"))
-    }
-}
-
-/// Builds the configured quantizer for a spacecraft (validates the configuration first).
-pub fn build(
-    cfg: &QuantizerConfig,
-    geometry: &Geometry,
-) -> Result<Box<dyn Quantizer>, QuantizerError> {
-    cfg.validate("quantizer")?;
-    Ok(match cfg.kind {
-        QuantizerKind::Continuous => Box::new(continuous::Continuous::new(geometry)),
-        QuantizerKind::Pwm => Box::new(pwm::SequentialPwm::new(cfg.pwm.clone(), geometry)?),
-        QuantizerKind::SigmaDelta => Box::new(sigma_delta::SigmaDelta::new(
-            cfg.sigma_delta.clone(),
-            geometry,
-        )?),
-        QuantizerKind::MilpExact => Box::new(milp_exact::MilpExact::new(
-            cfg.milp_exact.clone(),
-            geometry,
-        )?),
-    })
-}
+pub use registry::{build, QuantizerConfig, QuantizerKind, Registered};

@@ -51,12 +51,13 @@
 //! and a solve that finishes, the output is deterministic (HiGHS is deterministic on one
 //! thread); only whether the time limit is reached depends on the machine.
 
+use crate::registry::Registered;
 use crate::pwm::{Overflow, PwmConfig, SequentialPwm};
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{require_non_negative, require_positive, ConfigError};
+use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative, require_positive};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;
@@ -116,9 +117,9 @@ impl Default for MilpExactConfig {
     }
 }
 
-impl MilpExactConfig {
+impl Validate for MilpExactConfig {
     /// Checks every field; `prefix` is the TOML path of this table.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         if !(1..=200).contains(&self.slots) {
             return Err(ConfigError::invalid(
                 format!("{prefix}.slots"),
@@ -194,17 +195,22 @@ pub struct MilpExact {
 type SlotTimes = Vec<[f64; N_THRUSTERS]>;
 
 impl MilpExact {
-    /// A MILP quantizer for `geometry`; validates `cfg`.
-    pub fn new(cfg: MilpExactConfig, geometry: &Geometry) -> Result<Self, QuantizerError> {
-        cfg.validate("quantizer.milp_exact")?;
+    /// A MILP quantizer for `geometry`.
+    pub fn new(cfg: Checked<MilpExactConfig>, geometry: &Geometry) -> Result<Self, QuantizerError> {
+        let cfg = cfg.into_inner();
+        // The fallback's settings are valid when the MILP's are (one pulse, the same minimum
+        // on-time); checking them costs nothing.
         let fallback = SequentialPwm::new(
-            PwmConfig {
-                pulses_per_period: 1,
-                min_on_time_s: cfg.min_on_time_s,
-                overflow: Overflow::Scale,
-            },
+            Checked::new(
+                PwmConfig {
+                    pulses_per_period: 1,
+                    min_on_time_s: cfg.min_on_time_s,
+                    overflow: Overflow::Scale,
+                },
+                "quantizer.milp_exact",
+            )?,
             geometry,
-        )?;
+        );
         Ok(Self {
             cfg,
             geometry: geometry.clone(),
@@ -401,6 +407,19 @@ fn slot_layout(
         }
     }
     out
+}
+
+impl Registered for MilpExact {
+    const NAME: &'static str = "milp-exact";
+    const HELP: &'static str = "per-period slot assignment by HiGHS, one thruster at a time";
+    type Settings = MilpExactConfig;
+
+    fn build(
+        settings: Checked<&MilpExactConfig>,
+        geometry: &Geometry,
+    ) -> Result<Self, QuantizerError> {
+        Self::new(settings.cloned(), geometry)
+    }
 }
 
 impl Quantizer for MilpExact {

@@ -23,11 +23,12 @@
 //!    rounded up; the thrusters after it move earlier. Each dropped thruster is counted once
 //!    in `below_min_on_time`.
 
+use crate::registry::Registered;
 use crate::{
     check_input, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{require_non_negative, ConfigError};
+use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;
@@ -66,9 +67,9 @@ impl Default for PwmConfig {
     }
 }
 
-impl PwmConfig {
+impl Validate for PwmConfig {
     /// Checks every field; `prefix` is the TOML path of this table.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         if self.pulses_per_period == 0 {
             return Err(ConfigError::invalid(
                 format!("{prefix}.pulses_per_period"),
@@ -88,13 +89,12 @@ pub struct SequentialPwm {
 }
 
 impl SequentialPwm {
-    /// A PWM for thrusters of `geometry.f_max` newtons; validates `cfg`.
-    pub fn new(cfg: PwmConfig, geometry: &Geometry) -> Result<Self, QuantizerError> {
-        cfg.validate("quantizer.pwm")?;
-        Ok(Self {
-            cfg,
+    /// A PWM for thrusters of `geometry.f_max` newtons.
+    pub fn new(cfg: Checked<PwmConfig>, geometry: &Geometry) -> Self {
+        Self {
+            cfg: cfg.into_inner(),
             f_max: geometry.f_max,
-        })
+        }
     }
 
     /// The configuration.
@@ -142,6 +142,17 @@ impl SequentialPwm {
             }
         }
         (tc, gamma, stats)
+    }
+}
+
+impl Registered for SequentialPwm {
+    const NAME: &'static str = "pwm";
+    const HELP: &'static str = "sequential PWM of the paper's §IV: N_p pulses per period, \
+                                thrusters one after another";
+    type Settings = PwmConfig;
+
+    fn build(settings: Checked<&PwmConfig>, geometry: &Geometry) -> Result<Self, QuantizerError> {
+        Ok(Self::new(settings.cloned(), geometry))
     }
 }
 

@@ -32,11 +32,12 @@
 //! delivered impulse therefore tracks the cumulative command within the bound. With `ρ ≥ q/Δt`
 //! (the default with `Δt ≥ q`) the bound never blocks a command below the bit from firing.
 
+use crate::registry::Registered;
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{require_non_negative, require_positive, ConfigError};
+use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative, require_positive};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;
@@ -62,9 +63,9 @@ impl Default for SigmaDeltaConfig {
     }
 }
 
-impl SigmaDeltaConfig {
+impl Validate for SigmaDeltaConfig {
     /// Checks every field; `prefix` is the TOML path of this table.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         require_non_negative(&format!("{prefix}.min_on_time_s"), self.min_on_time_s)?;
         require_positive(
             &format!("{prefix}.residual_limit_periods"),
@@ -89,17 +90,16 @@ pub struct SigmaDelta {
 const BIT_TOL: f64 = 1e-9;
 
 impl SigmaDelta {
-    /// A sigma-delta quantizer for `geometry`'s thrusters, with zero residuals; validates `cfg`.
-    pub fn new(cfg: SigmaDeltaConfig, geometry: &Geometry) -> Result<Self, QuantizerError> {
-        cfg.validate("quantizer.sigma_delta")?;
-        Ok(Self {
-            cfg,
+    /// A sigma-delta quantizer for `geometry`'s thrusters, with zero residuals.
+    pub fn new(cfg: Checked<SigmaDeltaConfig>, geometry: &Geometry) -> Self {
+        Self {
+            cfg: cfg.into_inner(),
             f_max: geometry.f_max,
             idle: std::array::from_fn(|i| idle_angle(geometry, i)),
             residual: [[0.0; 2]; N_THRUSTERS],
             discarded: InputVector::zeros(),
             clamps: 0,
-        })
+        }
     }
 
     /// Clears the residuals and the bookkeeping.
@@ -169,6 +169,19 @@ impl SigmaDelta {
         for i in 0..N_THRUSTERS {
             tau[i] = bits[i] * q;
         }
+    }
+}
+
+impl Registered for SigmaDelta {
+    const NAME: &'static str = "sigma-delta";
+    const HELP: &'static str = "impulse-domain error feedback, one thruster at a time";
+    type Settings = SigmaDeltaConfig;
+
+    fn build(
+        settings: Checked<&SigmaDeltaConfig>,
+        geometry: &Geometry,
+    ) -> Result<Self, QuantizerError> {
+        Ok(Self::new(settings.cloned(), geometry))
     }
 }
 

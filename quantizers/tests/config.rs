@@ -2,6 +2,7 @@
 
 mod common;
 
+use geokeep_model::error::{Checked, Validate};
 use geokeep_quantizers::{build, QuantizerConfig, QuantizerKind};
 
 #[test]
@@ -24,6 +25,15 @@ fn kinds_parse_and_serialise_by_name() {
     );
     assert!(toml::from_str::<QuantizerConfig>("kind = \"sigma_delta\"").is_err());
     assert!(toml::from_str::<QuantizerConfig>("knd = \"pwm\"").is_err());
+    // An unknown kind lists the registered ones.
+    let e = toml::from_str::<QuantizerConfig>("kind = \"dither\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(&QuantizerKind::known()), "{e}");
+    assert_eq!(QuantizerKind::known(), "continuous, pwm, sigma-delta, milp-exact");
+    for kind in QuantizerKind::ALL {
+        assert!(!kind.help().is_empty());
+    }
 }
 
 #[test]
@@ -34,7 +44,8 @@ fn default_is_the_paper_and_build_names_match() {
     c.validate("quantizer").unwrap();
     let g = common::geometry();
     for kind in QuantizerKind::ALL {
-        let q = build(&QuantizerConfig { kind, ..c.clone() }, &g).unwrap();
+        let cfg = QuantizerConfig { kind, ..c.clone() };
+        let q = build(Checked::new_ref(&cfg, "quantizer").unwrap(), &g).unwrap();
         assert_eq!(q.name(), kind.as_str());
     }
     let c: QuantizerConfig = toml::from_str(
@@ -45,6 +56,6 @@ fn default_is_the_paper_and_build_names_match() {
     assert_eq!(c.milp_exact.slots, 6);
     let mut bad = QuantizerConfig::default();
     bad.pwm.pulses_per_period = 0;
-    let e = build(&bad, &g).err().unwrap().to_string();
+    let e = Checked::new_ref(&bad, "quantizer").unwrap_err().to_string();
     assert!(e.contains("quantizer.pwm.pulses_per_period"), "{e}");
 }

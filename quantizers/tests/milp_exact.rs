@@ -3,6 +3,7 @@
 
 mod common;
 
+use geokeep_model::error::{Checked, Validate};
 use common::*;
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::milp_exact::{l1_mismatch, Formulation, MilpExact, MilpExactConfig};
@@ -11,19 +12,16 @@ use geokeep_quantizers::{Quantized, Quantizer};
 use std::f64::consts::FRAC_PI_2;
 
 fn milp(cfg: MilpExactConfig) -> MilpExact {
-    MilpExact::new(cfg, &geometry()).unwrap()
+    MilpExact::new(Checked::new(cfg, "quantizer.milp_exact").unwrap(), &geometry()).unwrap()
 }
 
 fn pwm1(min_on_time_s: f64) -> SequentialPwm {
-    SequentialPwm::new(
-        PwmConfig {
-            pulses_per_period: 1,
-            min_on_time_s,
-            ..PwmConfig::default()
-        },
-        &geometry(),
-    )
-    .unwrap()
+    let cfg = PwmConfig {
+        pulses_per_period: 1,
+        min_on_time_s,
+        ..PwmConfig::default()
+    };
+    SequentialPwm::new(Checked::new(cfg, "quantizer.pwm").unwrap(), &geometry())
 }
 
 fn check_milp(out: &Quantized, t0: f64, t_min: f64) {

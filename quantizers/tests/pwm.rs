@@ -3,13 +3,14 @@
 
 mod common;
 
+use geokeep_model::error::{Checked, Validate};
 use common::*;
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::pwm::{Overflow, PwmConfig, SequentialPwm};
 use geokeep_quantizers::Quantizer;
 
 fn pwm(cfg: PwmConfig) -> SequentialPwm {
-    SequentialPwm::new(cfg, &geometry()).unwrap()
+    SequentialPwm::new(Checked::new(cfg, "quantizer.pwm").unwrap(), &geometry())
 }
 
 #[test]

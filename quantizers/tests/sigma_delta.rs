@@ -2,6 +2,7 @@
 
 mod common;
 
+use geokeep_model::error::{Checked, Validate};
 use common::*;
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::sigma_delta::{SigmaDelta, SigmaDeltaConfig};
@@ -9,7 +10,10 @@ use geokeep_quantizers::Quantizer;
 use std::f64::consts::FRAC_PI_2;
 
 fn sd() -> SigmaDelta {
-    SigmaDelta::new(SigmaDeltaConfig::default(), &geometry()).unwrap()
+    SigmaDelta::new(
+        Checked::new(SigmaDeltaConfig::default(), "quantizer.sigma_delta").unwrap(),
+        &geometry(),
+    )
 }
 
 fn norm2(r: [f64; 2]) -> f64 {
@@ -211,7 +215,7 @@ fn config_is_validated() {
         min_on_time_s: f64::NAN,
         ..SigmaDeltaConfig::default()
     };
-    assert!(SigmaDelta::new(bad, &geometry()).is_err());
+    assert!(Checked::new(bad, "quantizer.sigma_delta").is_err());
     assert!(toml::from_str::<SigmaDeltaConfig>("min_on_time = 1.0").is_err());
     assert_eq!(sd().name(), "sigma-delta");
 }
