@@ -77,7 +77,7 @@ impl<'a, S: QpSolver> Runner<'a, S> {
         if let Mode::Cold = self.mode {
             self.solver.reset_warm_start();
         }
-        self.solver.solve_problem(p).expect("valid QP")
+        self.solver.solve(&p.data).expect("valid QP")
     }
 }
 
@@ -120,8 +120,8 @@ fn qp_backends(c: &mut Criterion) {
     let problems = sequence();
     let first = &problems[0];
     let (n, m) = (first.n(), first.m());
-    let setup_as = || ActiveSetSolver::setup(first, Default::default()).expect("active-set setup");
-    let setup_cl = || ClarabelSolver::setup(first, Default::default()).expect("clarabel setup");
+    let setup_as = || ActiveSetSolver::new(first, Default::default()).expect("active-set setup");
+    let setup_cl = || ClarabelSolver::new(first, Default::default()).expect("clarabel setup");
 
     println!(
         "QP sequence: {} problems, n = {n}, m = {m} (solve_time per solve, one pass)",

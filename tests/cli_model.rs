@@ -124,12 +124,12 @@ fn qp_sample_writes_checkable_qps() {
             "{obj} vs {rec}"
         );
         for i in 0..qp.n() {
-            assert!(x[i] >= qp.lb[i] - 1e-9 && x[i] <= qp.ub[i] + 1e-9);
+            assert!(x[i] >= qp.data.lb[i] - 1e-9 && x[i] <= qp.data.ub[i] + 1e-9);
         }
         let ax = &qp.a * &x;
         for i in 0..qp.m() {
             assert!(
-                ax[i] >= qp.bl[i] - 1e-6 && ax[i] <= qp.bu[i] + 1e-6,
+                ax[i] >= qp.data.bl[i] - 1e-6 && ax[i] <= qp.data.bu[i] + 1e-6,
                 "row {i}"
             );
         }

@@ -8,6 +8,7 @@
 //! horizon. A solver that fails to find a solution is an *outcome* ([`SolveStatus`]), reported
 //! in the [`Command`]; [`ControllerError`] is reserved for bugs and bad configuration.
 
+use crate::qp::QpError;
 use geokeep_model::error::ConfigError;
 use geokeep_model::linear::{InputVector, StateVector};
 use geokeep_model::riccati::RiccatiError;
@@ -127,7 +128,7 @@ pub enum ControllerError {
     NotInitialised,
     /// A back-end reported malformed input (a bug in the problem set-up).
     #[error("solver back-end: {0}")]
-    Backend(String),
+    Backend(#[from] QpError),
 }
 
 /// A receding-horizon (or static) feedback law on the linear model of eq. 7.

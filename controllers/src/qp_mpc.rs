@@ -25,8 +25,8 @@ use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
 use crate::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolution,
-    QpSolver, QpStatus, SocConstraint, INFINITY,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpProblem,
+    QpSolution, QpSolver, QpStatus, SocConstraint, INFINITY,
 };
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, ConfigError};
@@ -182,32 +182,22 @@ impl StateBounds {
 /// Number of bounded outputs per step with every window finite (the paper's).
 const NY: usize = 5;
 
-enum Backend {
-    ActiveSet(Box<ActiveSetSolver>),
-    Clarabel(Box<ClarabelSolver>),
-}
-
-impl Backend {
-    fn solve(
-        &mut self,
-        f: &DVector<f64>,
-        lb: &DVector<f64>,
-        ub: &DVector<f64>,
-        bl: &DVector<f64>,
-        bu: &DVector<f64>,
-    ) -> Result<QpSolution, ControllerError> {
-        let r = match self {
-            Backend::ActiveSet(s) => s.solve(f, lb, ub, bl, bu),
-            Backend::Clarabel(s) => s.solve(f, lb, ub, bl, bu),
-        };
-        r.map_err(|e| ControllerError::Backend(e.to_string()))
-    }
-
-    fn reset(&mut self) {
-        match self {
-            Backend::ActiveSet(s) => s.reset_warm_start(),
-            Backend::Clarabel(s) => s.reset_warm_start(),
-        }
+/// The command status of a step that uses its own solve: the solution when the QP solved,
+/// zero input when it did not and there is no plan to fall back on.
+fn command_status(status: QpStatus) -> SolveStatus {
+    match status {
+        QpStatus::Optimal => SolveStatus::Optimal,
+        QpStatus::Inaccurate => SolveStatus::Inaccurate,
+        QpStatus::Infeasible | QpStatus::AlmostInfeasible => SolveStatus::Infeasible,
+        QpStatus::DualInfeasible
+        | QpStatus::AlmostDualInfeasible
+        | QpStatus::MaxIterations
+        | QpStatus::MaxTime
+        | QpStatus::NumericalError
+        | QpStatus::InsufficientProgress
+        | QpStatus::Interrupted
+        | QpStatus::Unsolved
+        | QpStatus::Cutoff => SolveStatus::TimeLimit,
     }
 }
 
@@ -225,13 +215,13 @@ pub struct QpMpc {
     gamma: DMatrix<f64>,
     /// `2 Γᵀ Q̄` (8N × 21N): the linear term is this times the free response.
     lin: DMatrix<f64>,
-    /// The fixed QP data (H, A, lb, ub; f and row bounds are per step).
+    /// The QP: H, A and lb, ub are fixed; f and the row bounds are updated each step.
     problem: QpProblem,
     /// Number of soft-constraint rows (2 per output and step) at the top of A.
     n_soft_rows: usize,
     /// Terminal weight P (the DARE solution).
     p: SMatrix<f64, NX, NX>,
-    backend: Option<Backend>,
+    backend: Box<dyn QpSolver>,
     free: DVector<f64>,
     last_solution: Option<QpSolution>,
     plan: Option<DVector<f64>>,
@@ -246,6 +236,7 @@ impl std::fmt::Debug for QpMpc {
             .field("bounds", &self.bounds)
             .field("variables", &self.nv)
             .field("rows", &self.problem.m())
+            .field("backend", &self.backend.name())
             .finish()
     }
 }
@@ -401,29 +392,21 @@ impl QpMpc {
         }
         let problem = QpProblem {
             h,
-            f,
-            lb,
-            ub,
             a: arows,
-            bl,
-            bu,
             socs,
+            data: QpData { f, lb, ub, bl, bu },
         };
-        let backend = match config.backend {
+        let backend: Box<dyn QpSolver> = match config.backend {
             QpBackend::ActiveSet => {
                 let settings = ActiveSetSettings {
                     warm_start: config.warm_start,
                     ..ActiveSetSettings::default()
                 };
-                Backend::ActiveSet(Box::new(
-                    ActiveSetSolver::setup(&problem, settings)
-                        .map_err(|e| ControllerError::Backend(e.to_string()))?,
-                ))
+                Box::new(ActiveSetSolver::new(&problem, settings)?)
             }
-            QpBackend::Clarabel => Backend::Clarabel(Box::new(
-                ClarabelSolver::setup(&problem, ClarabelSettings::default())
-                    .map_err(|e| ControllerError::Backend(e.to_string()))?,
-            )),
+            QpBackend::Clarabel => {
+                Box::new(ClarabelSolver::new(&problem, ClarabelSettings::default())?)
+            }
         };
         Ok(Self {
             model,
@@ -437,7 +420,7 @@ impl QpMpc {
             problem,
             n_soft_rows,
             p,
-            backend: Some(backend),
+            backend,
             free: DVector::zeros(NX * n),
             last_solution: None,
             plan: None,
@@ -478,9 +461,7 @@ impl QpMpc {
 
     /// Forget warm-start information (the next solve is cold).
     pub fn reset_warm_start(&mut self) {
-        if let Some(b) = self.backend.as_mut() {
-            b.reset();
-        }
+        self.backend.reset_warm_start();
     }
 
     /// Updates the per-step data of the QP from the measured state and the forecast.
@@ -493,14 +474,15 @@ impl QpMpc {
         }
         let nu_all = NU * self.n;
         let fu = &self.lin * &self.free;
-        self.problem.f.rows_mut(0, nu_all).copy_from(&fu);
+        let data = &mut self.problem.data;
+        data.f.rows_mut(0, nu_all).copy_from(&fu);
         let ny = self.outputs.len();
         for k in 0..self.n {
             for (j, &(si, w)) in self.outputs.iter().enumerate() {
                 let y = self.free[NX * k + si] / w;
                 let up = 2 * (ny * k + j);
-                self.problem.bu[up] = 1.0 - y;
-                self.problem.bl[up + 1] = -1.0 - y;
+                data.bu[up] = 1.0 - y;
+                data.bl[up + 1] = -1.0 - y;
             }
         }
         debug_assert!(self.n_soft_rows == 2 * ny * self.n);
@@ -545,25 +527,15 @@ impl Controller for QpMpc {
         ctx.check(self.n)?;
         let start = Instant::now();
         self.update(ctx.x, ctx.forcing);
-        let backend = self
-            .backend
-            .as_mut()
-            .ok_or(ControllerError::NotInitialised)?;
-        let p = &self.problem;
-        let sol = backend.solve(&p.f, &p.lb, &p.ub, &p.bl, &p.bu)?;
+        let sol = self.backend.solve(&self.problem.data)?;
         let iterations = sol.iterations;
         let (u, status) = match sol.status {
-            QpStatus::Optimal | QpStatus::Inaccurate => {
-                let st = if sol.status == QpStatus::Optimal {
-                    SolveStatus::Optimal
-                } else {
-                    SolveStatus::Inaccurate
-                };
+            solved if solved.is_solved() => {
                 self.plan = Some(sol.x.clone());
                 self.plan_age = 0;
-                (self.first_move(&sol.x, 0), st)
+                (self.first_move(&sol.x, 0), command_status(solved))
             }
-            QpStatus::Infeasible | QpStatus::MaxIterations => {
+            failed => {
                 // Fall back to the next move of the last good plan, when there is one.
                 self.reset_warm_start();
                 let next = self.plan_age + 1;
@@ -573,14 +545,7 @@ impl Controller for QpMpc {
                         self.fallbacks += 1;
                         (self.first_move(&plan.clone(), next), SolveStatus::Fallback)
                     }
-                    _ => {
-                        let st = if sol.status == QpStatus::Infeasible {
-                            SolveStatus::Infeasible
-                        } else {
-                            SolveStatus::TimeLimit
-                        };
-                        (InputVector::zeros(), st)
-                    }
+                    _ => (InputVector::zeros(), command_status(failed)),
                 }
             }
         };

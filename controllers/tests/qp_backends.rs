@@ -3,8 +3,8 @@
 
 use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
 use geokeep_controllers::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpError, QpProblem,
-    QpSolution, QpSolver, QpStatus, SocConstraint,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpError,
+    QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -105,13 +105,9 @@ fn random_qp(rng: &mut SplitMix64, n: usize, m: usize, flavour: Flavour) -> QpPr
     let f = DVector::from_fn(n, |_, _| f_scale * rng.normal());
     QpProblem {
         h,
-        f,
-        lb,
-        ub,
         a,
-        bl,
-        bu,
         socs: Vec::new(),
+        data: QpData { f, lb, ub, bl, bu },
     }
 }
 
@@ -129,8 +125,8 @@ struct Kkt {
 
 fn kkt(p: &QpProblem, s: &QpSolution) -> Kkt {
     let x = &s.x;
-    let grad = &p.h * x + &p.f + &s.y_bounds + p.a.transpose() * &s.y_rows;
-    let gscale = 1.0 + inf_norm(&p.f) + inf_norm(&(&p.h * x));
+    let grad = &p.h * x + &p.data.f + &s.y_bounds + p.a.transpose() * &s.y_rows;
+    let gscale = 1.0 + inf_norm(&p.data.f) + inf_norm(&(&p.h * x));
     let mut k = Kkt {
         stationarity: inf_norm(&grad) / gscale,
         ..Kkt::default()
@@ -163,20 +159,20 @@ fn kkt(p: &QpProblem, s: &QpSolution) -> Kkt {
         k.complementarity = k.complementarity.max(c / gscale);
     };
     for i in 0..p.n() {
-        check(x[i], p.lb[i], p.ub[i], s.y_bounds[i]);
+        check(x[i], p.data.lb[i], p.data.ub[i], s.y_bounds[i]);
     }
     for j in 0..p.m() {
-        check(ax[j], p.bl[j], p.bu[j], s.y_rows[j]);
+        check(ax[j], p.data.bl[j], p.data.bu[j], s.y_rows[j]);
     }
     k
 }
 
 fn active_set(p: &QpProblem) -> ActiveSetSolver {
-    ActiveSetSolver::setup(p, ActiveSetSettings::default()).expect("active-set setup")
+    ActiveSetSolver::new(p, ActiveSetSettings::default()).expect("active-set setup")
 }
 
 fn clarabel(p: &QpProblem) -> ClarabelSolver {
-    ClarabelSolver::setup(p, ClarabelSettings::default()).expect("clarabel setup")
+    ClarabelSolver::new(p, ClarabelSettings::default()).expect("clarabel setup")
 }
 
 fn count_active(p: &QpProblem, x: &DVector<f64>) -> usize {
@@ -184,10 +180,10 @@ fn count_active(p: &QpProblem, x: &DVector<f64>) -> usize {
     let ax = &p.a * x;
     let near = |v: f64, b: f64| b.abs() < 1e30 && (v - b).abs() <= tol * (1.0 + b.abs());
     (0..p.n())
-        .filter(|&i| near(x[i], p.lb[i]) || near(x[i], p.ub[i]))
+        .filter(|&i| near(x[i], p.data.lb[i]) || near(x[i], p.data.ub[i]))
         .count()
         + (0..p.m())
-            .filter(|&j| near(ax[j], p.bl[j]) || near(ax[j], p.bu[j]))
+            .filter(|&j| near(ax[j], p.data.bl[j]) || near(ax[j], p.data.bu[j]))
             .count()
 }
 
@@ -217,8 +213,8 @@ fn backends_agree_on_random_qps() {
             _ => rng.int(1, n + n / 2),
         };
         let p = random_qp(&mut rng, n, m, flavour);
-        let sa = active_set(&p).solve_problem(&p).unwrap();
-        let sc = clarabel(&p).solve_problem(&p).unwrap();
+        let sa = active_set(&p).solve(&p.data).unwrap();
+        let sc = clarabel(&p).solve(&p.data).unwrap();
         let what = format!("QP {t} ({flavour:?}, n={n}, m={m})");
         if sa.status != QpStatus::Optimal {
             failures.push(format!(
@@ -297,7 +293,7 @@ fn solve_sequence<S: QpSolver>(
             if cold {
                 solver.reset_warm_start();
             }
-            solver.solve_problem(p).unwrap()
+            solver.solve(&p.data).unwrap()
         })
         .collect()
 }
@@ -343,12 +339,12 @@ fn warm_and_cold_agree_on_mpc_sequence() {
     for (t, p) in changed.iter_mut().enumerate() {
         if (40..100).contains(&t) {
             for i in 0..120 {
-                p.ub[i] = 0.06;
+                p.data.ub[i] = 0.06;
             }
         }
         if (80..100).contains(&t) {
             for i in [3, 11] {
-                p.ub[i] = 0.0;
+                p.data.ub[i] = 0.0;
             }
         }
     }
@@ -358,18 +354,18 @@ fn warm_and_cold_agree_on_mpc_sequence() {
     let p = &problems[7];
     let mut q = p.clone();
     q.h *= 1e4;
-    q.f *= 1e4;
+    q.data.f *= 1e4;
     for j in 0..q.m() {
         let s = 10f64.powi((j % 7) as i32 - 3);
         q.a.row_mut(j).scale_mut(s);
-        for b in [&mut q.bl[j], &mut q.bu[j]] {
+        for b in [&mut q.data.bl[j], &mut q.data.bu[j]] {
             if b.abs() < 1e30 {
                 *b *= s;
             }
         }
     }
-    let x = active_set(p).solve_problem(p).unwrap();
-    let y = active_set(&q).solve_problem(&q).unwrap();
+    let x = active_set(p).solve(&p.data).unwrap();
+    let y = active_set(&q).solve(&q.data).unwrap();
     assert_eq!(y.status, QpStatus::Optimal);
     assert!(
         inf_norm(&(&x.x - &y.x)) <= 1e-9,
@@ -382,8 +378,8 @@ fn warm_and_cold_agree_on_mpc_sequence() {
     let mut solver = active_set(&problems[0]);
     let mut reference = clarabel(&problems[0]);
     for (t, p) in problems.iter().enumerate().step_by(10) {
-        let sa = solver.solve_problem(p).unwrap();
-        let sc = reference.solve_problem(p).unwrap();
+        let sa = solver.solve(&p.data).unwrap();
+        let sc = reference.solve(&p.data).unwrap();
         let scale = inf_norm(&sc.x).max(1.0);
         assert!(
             inf_norm(&(&sa.x - &sc.x)) <= 1e-6 * scale,
@@ -410,18 +406,18 @@ fn warm_and_cold_agree_on_drifting_random_qps() {
         let base = random_qp(&mut rng, n, m, flavour);
         let df = DVector::from_fn(n, |_, _| rng.normal());
         let dg = DVector::from_fn(n, |_, _| rng.normal());
-        let amp = inf_norm(&base.f).max(1.0);
+        let amp = inf_norm(&base.data.f).max(1.0);
         let problems: Vec<QpProblem> = (0..60)
             .map(|t| {
                 let th = t as f64 * 0.05;
                 let mut p = base.clone();
-                p.f = &base.f + (&df * th.sin() + &dg * (1.0 - th.cos())) * (0.3 * amp);
+                p.data.f = &base.data.f + (&df * th.sin() + &dg * (1.0 - th.cos())) * (0.3 * amp);
                 // Slowly moving row bounds as well (equality rows stay consistent).
                 let shift = 0.02 * th.sin();
                 for j in 0..m {
-                    if p.bl[j] != p.bu[j] {
-                        p.bl[j] += shift;
-                        p.bu[j] += shift;
+                    if p.data.bl[j] != p.data.bu[j] {
+                        p.data.bl[j] += shift;
+                        p.data.bu[j] += shift;
                     }
                 }
                 p
@@ -440,15 +436,15 @@ fn infeasible_qps_are_reported_by_both() {
         let mut p = random_qp(&mut rng, n, m, Flavour::Interior);
         // Finite box, then one row asking for more than the box can give.
         for i in 0..n {
-            p.lb[i] = -1.0;
-            p.ub[i] = 1.0;
+            p.data.lb[i] = -1.0;
+            p.data.ub[i] = 1.0;
         }
         let j = rng.int(0, m - 1);
         let reach: f64 = p.a.row(j).iter().map(|v| v.abs()).sum();
-        p.bl[j] = reach + 0.5;
-        p.bu[j] = if t % 2 == 0 { reach + 1.0 } else { INF };
-        let sa = active_set(&p).solve_problem(&p).unwrap();
-        let sc = clarabel(&p).solve_problem(&p).unwrap();
+        p.data.bl[j] = reach + 0.5;
+        p.data.bu[j] = if t % 2 == 0 { reach + 1.0 } else { INF };
+        let sa = active_set(&p).solve(&p.data).unwrap();
+        let sc = clarabel(&p).solve(&p.data).unwrap();
         assert_eq!(sa.status, QpStatus::Infeasible, "QP {t}: active-set");
         assert_eq!(sc.status, QpStatus::Infeasible, "QP {t}: Clarabel");
     }
@@ -457,36 +453,33 @@ fn infeasible_qps_are_reported_by_both() {
     let mut p = random_qp(&mut rng, 20, 5, Flavour::Interior);
     let row = p.a.row(0).clone_owned();
     p.a = DMatrix::from_fn(6, 20, |i, j| if i < 5 { p.a[(i, j)] } else { row[j] });
-    p.bl = DVector::from_fn(6, |i, _| if i < 5 { p.bl[i] } else { 0.0 });
-    p.bu = DVector::from_fn(6, |i, _| if i < 5 { p.bu[i] } else { 0.0 });
-    p.bl[0] = 1.0;
-    p.bu[0] = 1.0;
+    p.data.bl = DVector::from_fn(6, |i, _| if i < 5 { p.data.bl[i] } else { 0.0 });
+    p.data.bu = DVector::from_fn(6, |i, _| if i < 5 { p.data.bu[i] } else { 0.0 });
+    p.data.bl[0] = 1.0;
+    p.data.bu[0] = 1.0;
     let mut solver = active_set(&p);
+    assert_eq!(solver.solve(&p.data).unwrap().status, QpStatus::Infeasible);
     assert_eq!(
-        solver.solve_problem(&p).unwrap().status,
-        QpStatus::Infeasible
-    );
-    assert_eq!(
-        clarabel(&p).solve_problem(&p).unwrap().status,
+        clarabel(&p).solve(&p.data).unwrap().status,
         QpStatus::Infeasible
     );
     // The same solver recovers when the data become feasible again.
-    p.bl[5] = 1.0;
-    p.bu[5] = 1.0;
-    let s = solver.solve_problem(&p).unwrap();
+    p.data.bl[5] = 1.0;
+    p.data.bu[5] = 1.0;
+    let s = solver.solve(&p.data).unwrap();
     assert_eq!(s.status, QpStatus::Optimal);
-    let sc = clarabel(&p).solve_problem(&p).unwrap();
+    let sc = clarabel(&p).solve(&p.data).unwrap();
     assert!(inf_norm(&(&s.x - &sc.x)) <= 1e-6 * inf_norm(&sc.x).max(1.0));
 }
 
 fn small_problem() -> QpProblem {
     let h = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0]);
     let mut p = QpProblem::unconstrained(h, DVector::from_vec(vec![1.0, -2.0, 0.5]));
-    p.lb = DVector::from_element(3, -1.0);
-    p.ub = DVector::from_element(3, 1.0);
+    p.data.lb = DVector::from_element(3, -1.0);
+    p.data.ub = DVector::from_element(3, 1.0);
     p.a = DMatrix::from_row_slice(1, 3, &[1.0, 1.0, 1.0]);
-    p.bl = DVector::from_vec(vec![-0.5]);
-    p.bu = DVector::from_vec(vec![0.5]);
+    p.data.bl = DVector::from_vec(vec![-0.5]);
+    p.data.bu = DVector::from_vec(vec![0.5]);
     p
 }
 
@@ -494,8 +487,8 @@ fn small_problem() -> QpProblem {
 fn bad_input_is_a_named_error() {
     let good = small_problem();
     for setup in [
-        |p: &QpProblem| ActiveSetSolver::setup(p, Default::default()).map(|_| ()),
-        |p: &QpProblem| ClarabelSolver::setup(p, Default::default()).map(|_| ()),
+        |p: &QpProblem| ActiveSetSolver::new(p, Default::default()).map(|_| ()),
+        |p: &QpProblem| ClarabelSolver::new(p, Default::default()).map(|_| ()),
     ] {
         setup(&good).unwrap();
 
@@ -514,7 +507,7 @@ fn bad_input_is_a_named_error() {
         assert!(matches!(e, QpError::NotSymmetric { .. }), "{e}");
 
         let mut p = good.clone();
-        p.f = DVector::zeros(4);
+        p.data.f = DVector::zeros(4);
         let e = setup(&p).unwrap_err();
         assert_eq!(
             e,
@@ -527,7 +520,7 @@ fn bad_input_is_a_named_error() {
         );
 
         let mut p = good.clone();
-        p.bu = DVector::zeros(2);
+        p.data.bu = DVector::zeros(2);
         let e = setup(&p).unwrap_err();
         assert!(
             e.to_string().contains("bu has 2 entries, expected 1"),
@@ -535,7 +528,7 @@ fn bad_input_is_a_named_error() {
         );
 
         let mut p = good.clone();
-        p.lb[1] = 2.0;
+        p.data.lb[1] = 2.0;
         let e = setup(&p).unwrap_err();
         assert!(
             matches!(
@@ -551,7 +544,7 @@ fn bad_input_is_a_named_error() {
         assert_eq!(e.to_string(), "lb[1] = 2 exceeds ub[1] = 1");
 
         let mut p = good.clone();
-        p.f[2] = f64::NAN;
+        p.data.f[2] = f64::NAN;
         let e = setup(&p).unwrap_err();
         assert!(e.to_string().starts_with("f[2] = NaN"), "{e}");
 
@@ -561,17 +554,20 @@ fn bad_input_is_a_named_error() {
         assert!(e.to_string().starts_with("A[0, 1] = NaN"), "{e}");
 
         let mut p = good.clone();
-        p.bl[0] = f64::NAN;
+        p.data.bl[0] = f64::NAN;
         let e = setup(&p).unwrap_err();
         assert!(e.to_string().starts_with("bl[0] = NaN"), "{e}");
     }
 
     // The same checks guard every solve.
     let mut s = active_set(&good);
-    let mut lb = good.lb.clone();
+    let mut lb = good.data.lb.clone();
     lb[0] = 3.0;
     let e = s
-        .solve(&good.f, &lb, &good.ub, &good.bl, &good.bu)
+        .solve(&QpData {
+            lb,
+            ..good.data.clone()
+        })
         .unwrap_err();
     assert!(matches!(
         e,
@@ -582,7 +578,10 @@ fn bad_input_is_a_named_error() {
         }
     ));
     let e = s
-        .solve(&DVector::zeros(2), &good.lb, &good.ub, &good.bl, &good.bu)
+        .solve(&QpData {
+            f: DVector::zeros(2),
+            ..good.data.clone()
+        })
         .unwrap_err();
     assert!(matches!(e, QpError::DimensionMismatch { field: "f", .. }));
 
@@ -592,12 +591,12 @@ fn bad_input_is_a_named_error() {
         g: DMatrix::identity(3, 3),
         h: DVector::zeros(3),
     });
-    let e = ActiveSetSolver::setup(&p, Default::default()).unwrap_err();
+    let e = ActiveSetSolver::new(&p, Default::default()).unwrap_err();
     assert!(
         matches!(e, QpError::ConesNotSupported { count: 1, .. }),
         "{e}"
     );
-    ClarabelSolver::setup(&p, Default::default()).unwrap();
+    ClarabelSolver::new(&p, Default::default()).unwrap();
 }
 
 #[test]
@@ -610,7 +609,7 @@ fn second_order_cone_on_clarabel() {
         h: DVector::from_vec(vec![1.0, 0.0, 0.0]),
     });
     let mut s = clarabel(&p);
-    let sol = s.solve_problem(&p).unwrap();
+    let sol = s.solve(&p.data).unwrap();
     assert_eq!(sol.status, QpStatus::Optimal);
     assert!(
         (sol.x[0] - 0.6).abs() < 1e-7 && (sol.x[1] - 0.8).abs() < 1e-7,
@@ -620,8 +619,8 @@ fn second_order_cone_on_clarabel() {
     assert!((sol.objective + 4.5).abs() < 1e-7, "{}", sol.objective);
 
     // With an added bound x₀ ≤ 0.3: x = (0.3, √0.91).
-    p.ub[0] = 0.3;
-    let sol = s.solve_problem(&p).unwrap();
+    p.data.ub[0] = 0.3;
+    let sol = s.solve(&p.data).unwrap();
     assert_eq!(sol.status, QpStatus::Optimal);
     assert!((sol.x[0] - 0.3).abs() < 1e-7, "{}", sol.x);
     assert!((sol.x[1] - 0.91f64.sqrt()).abs() < 1e-7, "{}", sol.x);
@@ -647,7 +646,7 @@ fn second_order_cone_on_clarabel() {
             h: DVector::from_vec(vec![f_max, 0.0, 0.0]),
         });
     }
-    let sol = clarabel(&p).solve_problem(&p).unwrap();
+    let sol = clarabel(&p).solve(&p.data).unwrap();
     assert_eq!(sol.status, QpStatus::Optimal);
     let expect = [0.1, 0.0, 0.0, 0.05];
     for (xi, ei) in sol.x.iter().zip(expect) {
@@ -658,8 +657,8 @@ fn second_order_cone_on_clarabel() {
 #[test]
 fn problem_json_round_trips() {
     let mut p = small_problem();
-    p.ub[2] = 1e30;
-    p.lb[0] = -1e30;
+    p.data.ub[2] = 1e30;
+    p.data.lb[0] = -1e30;
     let json = serde_json::to_string(&p).unwrap();
     assert!(
         json.starts_with("{\"H\":[[4.0,1.0,0.0],[1.0,3.0,0.5]"),
@@ -674,9 +673,9 @@ fn problem_json_round_trips() {
 
     // ±∞ is written as ±1e30 (JSON has no infinity) and means the same.
     let mut q = p.clone();
-    q.ub[2] = INF;
+    q.data.ub[2] = INF;
     let back: QpProblem = serde_json::from_str(&serde_json::to_string(&q).unwrap()).unwrap();
-    assert_eq!(back.ub[2], 1e30);
+    assert_eq!(back.data.ub[2], 1e30);
 
     // No general rows; ragged rows are a named error.
     let mut r =
@@ -703,7 +702,7 @@ fn backends_are_interchangeable_trait_objects() {
         vec![Box::new(active_set(&p)), Box::new(clarabel(&p))];
     let sols: Vec<QpSolution> = solvers
         .iter_mut()
-        .map(|s| s.solve_problem(&p).unwrap())
+        .map(|s| s.solve(&p.data).unwrap())
         .collect();
     assert_eq!(solvers[0].name(), "active-set");
     assert_eq!(solvers[1].name(), "clarabel");
@@ -728,22 +727,22 @@ fn clarabel_follows_changes_in_which_bounds_exist() {
     for step in 0..6 {
         // Each change keeps the previous solution feasible.
         match step {
-            1 => q.ub[3] = INF,
-            2 => q.bl[4] = -1e30,
+            1 => q.data.ub[3] = INF,
+            2 => q.data.bl[4] = -1e30,
             3 => {
                 let v = (&q.a * &last)[5];
-                q.bl[5] = v;
-                q.bu[5] = v;
+                q.data.bl[5] = v;
+                q.data.bu[5] = v;
             }
             4 => {
-                q.lb[7] = last[7];
-                q.ub[7] = last[7];
+                q.data.lb[7] = last[7];
+                q.data.ub[7] = last[7];
             }
             5 => q = p.clone(),
             _ => {}
         }
-        let a = sa.solve_problem(&q).unwrap();
-        let c = sc.solve_problem(&q).unwrap();
+        let a = sa.solve(&q.data).unwrap();
+        let c = sc.solve(&q.data).unwrap();
         assert_eq!(a.status, QpStatus::Optimal, "step {step}");
         assert_eq!(c.status, QpStatus::Optimal, "step {step}");
         assert!(
@@ -756,16 +755,16 @@ fn clarabel_follows_changes_in_which_bounds_exist() {
 }
 
 #[test]
-fn iteration_cap_and_bad_settings() {
+fn iteration_and_time_caps_and_bad_settings() {
     let mut rng = SplitMix64::new(11);
     let p = random_qp(&mut rng, 60, 40, Flavour::ManyActive);
     let capped = ActiveSetSettings {
         max_iter: 3,
         ..ActiveSetSettings::default()
     };
-    let s = ActiveSetSolver::setup(&p, capped)
+    let s = ActiveSetSolver::new(&p, capped)
         .unwrap()
-        .solve_problem(&p)
+        .solve(&p.data)
         .unwrap();
     assert_eq!(s.status, QpStatus::MaxIterations);
     assert_eq!(s.iterations, 3);
@@ -773,17 +772,41 @@ fn iteration_cap_and_bad_settings() {
         max_iter: 2,
         ..ClarabelSettings::default()
     };
-    let s = ClarabelSolver::setup(&p, capped)
+    let s = ClarabelSolver::new(&p, capped)
         .unwrap()
-        .solve_problem(&p)
+        .solve(&p.data)
         .unwrap();
     assert_eq!(s.status, QpStatus::MaxIterations);
+
+    // Time limits are their own outcome on both back-ends.
+    let s = ActiveSetSolver::new(
+        &p,
+        ActiveSetSettings {
+            time_limit: Some(std::time::Duration::from_nanos(1)),
+            ..ActiveSetSettings::default()
+        },
+    )
+    .unwrap()
+    .solve(&p.data)
+    .unwrap();
+    assert_eq!(s.status, QpStatus::MaxTime);
+    let s = ClarabelSolver::new(
+        &p,
+        ClarabelSettings {
+            time_limit: Some(std::time::Duration::from_nanos(1)),
+            ..ClarabelSettings::default()
+        },
+    )
+    .unwrap()
+    .solve(&p.data)
+    .unwrap();
+    assert_eq!(s.status, QpStatus::MaxTime);
 
     let bad = ActiveSetSettings {
         primal_tol: -1.0,
         ..ActiveSetSettings::default()
     };
-    let e = ActiveSetSolver::setup(&p, bad).unwrap_err();
+    let e = ActiveSetSolver::new(&p, bad).unwrap_err();
     assert_eq!(
         e.to_string(),
         "setting primal_tol = -1 is invalid: must be finite and positive"
@@ -792,7 +815,7 @@ fn iteration_cap_and_bad_settings() {
         tol: f64::NAN,
         ..ClarabelSettings::default()
     };
-    let e = ClarabelSolver::setup(&p, bad).unwrap_err();
+    let e = ClarabelSolver::new(&p, bad).unwrap_err();
     assert!(
         matches!(e, QpError::InvalidSetting { field: "tol", .. }),
         "{e}"
@@ -844,13 +867,15 @@ fn ill_conditioned_mpc_like(rng: &mut SplitMix64, rho: f64) -> QpProblem {
     ub.rows_mut(0, nu).fill(0.1);
     QpProblem {
         h,
-        f,
-        lb: DVector::zeros(n),
-        ub,
         a,
-        bl,
-        bu,
         socs: Vec::new(),
+        data: QpData {
+            f,
+            lb: DVector::zeros(n),
+            ub,
+            bl,
+            bu,
+        },
     }
 }
 
@@ -864,8 +889,8 @@ fn backends_agree_on_ill_conditioned_mpc_like_qps() {
     for case in 0..24 {
         let rho = if case % 2 == 0 { 1e6 } else { 1e8 };
         let p = ill_conditioned_mpc_like(&mut rng, rho);
-        let fast = active_set(&p).solve_problem(&p).unwrap();
-        let slow = clarabel(&p).solve_problem(&p).unwrap();
+        let fast = active_set(&p).solve(&p.data).unwrap();
+        let slow = clarabel(&p).solve(&p.data).unwrap();
         for (name, s) in [("active set", &fast), ("Clarabel", &slow)] {
             if s.status != QpStatus::Optimal {
                 eprintln!("case {case}: {name} {:?}", s.status);

@@ -122,8 +122,8 @@ fn both_back_ends_agree_on_closed_loop_qps() {
             );
         }
         let r = reference
-            .get_or_insert_with(|| ClarabelSolver::setup(p, ClarabelSettings::default()).unwrap());
-        let slow = r.solve_problem(p).unwrap();
+            .get_or_insert_with(|| ClarabelSolver::new(p, ClarabelSettings::default()).unwrap());
+        let slow = r.solve(&p.data).unwrap();
         assert!(matches!(
             slow.status,
             QpStatus::Optimal | QpStatus::Inaccurate
@@ -131,7 +131,7 @@ fn both_back_ends_agree_on_closed_loop_qps() {
         let rel = (fast.objective - slow.objective).abs() / slow.objective.abs().max(1.0);
         let du = (fast.x.rows(0, 120) - slow.x.rows(0, 120)).amax();
         let stationarity = |q: &QpSolution| {
-            (&p.h * &q.x + &p.f + &q.y_bounds + p.a.transpose() * &q.y_rows).amax()
+            (&p.h * &q.x + &p.data.f + &q.y_bounds + p.a.transpose() * &q.y_rows).amax()
         };
         worst_stat = worst_stat.max(stationarity(fast));
         worst_stat_ref = worst_stat_ref.max(stationarity(&slow));

@@ -79,6 +79,37 @@
 //! equality status changed are handled the same way. After a solve that did not end optimal
 //! the next solve is cold.
 //!
+//! # Branch and bound
+//!
+//! A branch and bound over this solver (DESIGN §6, MILP MPC) solves one QP per node with the
+//! H and A of the root and the bounds of the node (binaries fixed by `lb = ub`). The hooks it
+//! needs follow the organisation of DAQP's branch and bound (`bnb.c` of
+//! [darnstrom/daqp](https://github.com/darnstrom/daqp)):
+//!
+//! - [`ActiveSetSolver::working_set`] reads the working set a solve ended with (DAQP keeps it
+//!   per node, `daqp_save_warmstart`);
+//! - [`ActiveSetSolver::solve_from`] solves new data starting from a stored [`WorkingSet`] with
+//!   its multipliers, so a child starts from its parent (`daqp_warmstart_node`). Entries whose
+//!   side became unbounded, all-zero rows and rows that are linearly dependent on the entries
+//!   before them are left out; the rest keep their multipliers, which stay dual feasible.
+//!   The leading part of the current working set that agrees with the stored one keeps its
+//!   factors (DAQP's `n_clean` prefix), so a depth-first search refactorises only what
+//!   differs. Newly fixed variables enter as equalities on the first iterations; a plain
+//!   [`QpSolver::solve`] right after the parent's solve continues from the parent's factors;
+//! - [`ActiveSetSettings::time_limit`] ends a solve with [`QpStatus::MaxTime`] (DAQP's
+//!   `time_limit`, checked here at every iteration rather than every 32nd);
+//! - [`ActiveSetSettings::objective_cutoff`] ends a solve with [`QpStatus::Cutoff`] as soon as
+//!   the dual objective exceeds it (DAQP's `fval_bound`, which DAQP reports as infeasible);
+//! - [`ActiveSetSolver::dual_objective`] is the dual objective at the multipliers the solve
+//!   ended with. Every iterate of the method is dual feasible, so it is a lower bound on the
+//!   optimal value after any outcome (+∞ after a proof of infeasibility), and it increases
+//!   monotonically over the iterations: a node stopped by its time limit still has a bound.
+//!
+//! With λ on W the dual objective of the least-distance problem is
+//! `−½ λᵀĜ_WWλ + λᵀ(ĉ₀ − b)_W = ½ λᵀ(ĉ₀ + ĉ)_W − λᵀ b_W` (since `Ĝ_WW λ = ĉ₀_W − ĉ_W`), and the
+//! QP's objective is the least-distance one minus `½ fᵀH⁻¹f = −½ (σ ⊙ f)ᵀ ĉ₀[..n]`, so the
+//! bound costs O(n + |W|).
+
 //! # Cost
 //!
 //! Setup is O((n+m)² n) time and (n+m)² + (n+1)² doubles of memory (Ĝ and the LDLᵀ factor;
@@ -86,7 +117,7 @@
 //! O((n+m)|W| + |W|²) per iteration, and O(n² + (n+|W|) n + |W|²) per refinement step;
 //! `solve` allocates nothing except the returned [`QpSolution`].
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -95,8 +126,8 @@ use super::kernels::{
     axpy, axpy4, backward_unit_lower_t, dot, dot4, forward_unit_lower, Arith, Plain,
 };
 use super::{
-    check_positive, cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem,
-    QpSolution, QpSolver, QpStatus,
+    check_positive, cholesky_upper, no_lower, no_upper, QpData, QpError, QpProblem, QpSolution,
+    QpSolver, QpStatus,
 };
 
 /// Settings of [`ActiveSetSolver`].
@@ -117,6 +148,15 @@ pub struct ActiveSetSettings {
     pub max_iter: usize,
     /// Start from the previous optimal working set. Default true.
     pub warm_start: bool,
+    /// Wall-time limit per solve, counted from the start of [`QpSolver::solve`] and checked
+    /// at every iteration; the solve then ends with [`QpStatus::MaxTime`] and the last iterate.
+    /// None by default.
+    pub time_limit: Option<Duration>,
+    /// End a solve with [`QpStatus::Cutoff`] as soon as the dual objective (a lower bound on
+    /// the optimal value, see [`ActiveSetSolver::dual_objective`]) exceeds this value: a
+    /// branch and bound passes its incumbent's objective to stop nodes that cannot beat it.
+    /// Checked whenever the multipliers of a working set are dual feasible. None by default.
+    pub objective_cutoff: Option<f64>,
 }
 
 impl ActiveSetSettings {
@@ -139,7 +179,27 @@ impl ActiveSetSettings {
                 reason: "must be at least 1",
             });
         }
+        check_time_limit(self.time_limit)?;
+        check_cutoff(self.objective_cutoff)?;
         Ok(())
+    }
+}
+
+fn check_time_limit(limit: Option<Duration>) -> Result<(), QpError> {
+    match limit {
+        Some(t) => check_positive("time_limit", t.as_secs_f64()),
+        None => Ok(()),
+    }
+}
+
+fn check_cutoff(cutoff: Option<f64>) -> Result<(), QpError> {
+    match cutoff {
+        Some(c) if c.is_nan() => Err(QpError::InvalidSetting {
+            field: "objective_cutoff",
+            value: c,
+            reason: "must be a number",
+        }),
+        _ => Ok(()),
     }
 }
 
@@ -151,8 +211,85 @@ impl Default for ActiveSetSettings {
             sing_tol: 1e-10,
             max_iter: 5000,
             warm_start: true,
+            time_limit: None,
+            objective_cutoff: None,
         }
     }
+}
+
+/// A working set of [`ActiveSetSolver`]: the constraints held at one of their bounds, in
+/// factorisation order, each with its side and its multiplier. Constraints are numbered as
+/// the rows of the solver: variable bound `i` as `i` (0..n), general row `r` as `n + r`.
+///
+/// Read one with [`ActiveSetSolver::working_set`] and start a solve from it with
+/// [`ActiveSetSolver::solve_from`]; the multipliers are kept so that the start is the dual
+/// point the set ended with. A set built by [`WorkingSet::from_constraints`] starts with zero
+/// multipliers (also dual feasible).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WorkingSet {
+    entries: Vec<WorkingEntry>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WorkingEntry {
+    index: usize,
+    upper: bool,
+    /// Multiplier of the normalised row (the solver's λ).
+    lam: f64,
+}
+
+impl WorkingSet {
+    /// The empty working set (a cold start).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Constraints `(index, at the upper side)` with zero multipliers.
+    pub fn from_constraints(constraints: impl IntoIterator<Item = (usize, bool)>) -> Self {
+        WorkingSet {
+            entries: constraints
+                .into_iter()
+                .map(|(index, upper)| WorkingEntry {
+                    index,
+                    upper,
+                    lam: 0.0,
+                })
+                .collect(),
+        }
+    }
+
+    /// Number of constraints in the set.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// `true` if the set holds no constraint.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// `(index, at the upper side)` of each constraint, in factorisation order. The side of an
+    /// equality row is immaterial.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
+        self.entries.iter().map(|e| (e.index, e.upper))
+    }
+
+    /// The side of constraint `index` (`Some(true)` upper) if it is in the set.
+    pub fn side(&self, index: usize) -> Option<bool> {
+        self.entries
+            .iter()
+            .find(|e| e.index == index)
+            .map(|e| e.upper)
+    }
+}
+
+/// How a solve picks its first working set.
+#[derive(Debug, Clone, Copy)]
+enum Start<'a> {
+    /// The previous one if warm starts are on and it is valid, else cold.
+    Previous,
+    /// The given one.
+    From(&'a WorkingSet),
 }
 
 /// The dual active-set back-end; see the [module documentation](self).
@@ -233,20 +370,134 @@ pub struct ActiveSetSolver {
     w: Vec<f64>,
     /// The working set is the optimum of the previous solve.
     warm_valid: bool,
+    /// Outcome of the last solve (None before the first and after a rejected one).
+    last_status: Option<QpStatus>,
+    /// Marks of constraint indices while a given working set is checked (all false between).
+    seen: Vec<bool>,
     /// The CPU has AVX2 and FMA (checked once at setup).
     use_fma: bool,
 }
 
 impl ActiveSetSolver {
-    /// Constraint indices (bounds `0..n`, general row i as `n + i`) of the current working set
-    /// and whether each is at its upper side.
-    pub fn working_set(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
-        self.ws.iter().map(move |&j| (j, self.upper[j]))
+    /// Sets the solver up for the H and A of `problem`: Cholesky factor, normalised Gram
+    /// matrix (its data are not solved). Cones are rejected.
+    pub fn new(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
+        Self::build(problem, settings)
+    }
+
+    /// The working set the last solve ended with, with its multipliers: after
+    /// [`QpStatus::Optimal`] or [`QpStatus::Inaccurate`] the optimal one, after any other
+    /// outcome that of the last iterate (still dual feasible, so still a valid start; a
+    /// linearly dependent last row is left out). Pass it to [`Self::solve_from`] to start a
+    /// later solve (a child node) from it.
+    pub fn working_set(&self) -> WorkingSet {
+        let k = self.sing.unwrap_or(self.ws.len());
+        WorkingSet {
+            entries: self.ws[..k]
+                .iter()
+                .zip(&self.lam)
+                .map(|(&j, &lam)| WorkingEntry {
+                    index: j,
+                    upper: self.upper[j],
+                    lam,
+                })
+                .collect(),
+        }
     }
 
     /// The settings in use.
     pub fn settings(&self) -> &ActiveSetSettings {
         &self.settings
+    }
+
+    /// Changes the time limit of later solves ([`ActiveSetSettings::time_limit`]), e.g. to the
+    /// time a branch and bound has left.
+    pub fn set_time_limit(&mut self, limit: Option<Duration>) -> Result<(), QpError> {
+        check_time_limit(limit)?;
+        self.settings.time_limit = limit;
+        Ok(())
+    }
+
+    /// Changes the objective cutoff of later solves ([`ActiveSetSettings::objective_cutoff`]),
+    /// e.g. to the objective of a new incumbent.
+    pub fn set_objective_cutoff(&mut self, cutoff: Option<f64>) -> Result<(), QpError> {
+        check_cutoff(cutoff)?;
+        self.settings.objective_cutoff = cutoff;
+        Ok(())
+    }
+
+    /// Solves `data` starting from the working set `start` (with its multipliers) instead of
+    /// the previous one, whatever [`ActiveSetSettings::warm_start`] says: a child node of a
+    /// branch and bound starts from its parent's [`Self::working_set`]. Entries that are no
+    /// longer valid for `data` are left out (see the [module documentation](self)).
+    ///
+    /// An entry naming a constraint outside `0..n + m`, or one named twice, is an
+    /// [`QpError::InvalidWorkingSet`].
+    pub fn solve_from(&mut self, data: &QpData, start: &WorkingSet) -> Result<QpSolution, QpError> {
+        let t0 = Instant::now();
+        self.last_status = None;
+        data.validate(self.n, self.m)?;
+        self.check_working_set(start)?;
+        Ok(self.solve_inner(data, Start::From(start), t0))
+    }
+
+    /// The dual objective at the multipliers the last solve ended with, in the units of the
+    /// QP's objective `½ xᵀHx + fᵀx`. Every iterate of the method is dual feasible, so this is
+    /// a lower bound on the optimal value of the last QP whatever the outcome: equal to the
+    /// optimal value (to rounding) after [`QpStatus::Optimal`], below it after
+    /// [`QpStatus::MaxIterations`], [`QpStatus::MaxTime`] and above the cutoff after
+    /// [`QpStatus::Cutoff`]; +∞ after [`QpStatus::Infeasible`] (no point, an infinite optimal
+    /// value); −∞ before the first solve, after a rejected one and after
+    /// [`QpStatus::NumericalError`]. O(n + |W|).
+    pub fn dual_objective(&self) -> f64 {
+        match self.last_status {
+            None | Some(QpStatus::NumericalError) => f64::NEG_INFINITY,
+            Some(QpStatus::Infeasible) => f64::INFINITY,
+            Some(_) => {
+                let n = self.n;
+                let mut q = 0.0;
+                for (&j, &l) in self.ws.iter().zip(&self.lam) {
+                    if l != 0.0 {
+                        q += l * (0.5 * (self.c0[j] + self.c[j]) - self.bound_of(j));
+                    }
+                }
+                let v = q + 0.5 * dot::<Plain>(&self.sf[..n], &self.c0[..n]);
+                if v.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    v
+                }
+            }
+        }
+    }
+
+    /// Indices in range and not repeated.
+    fn check_working_set(&mut self, start: &WorkingSet) -> Result<(), QpError> {
+        let mut bad = None;
+        for (position, e) in start.entries.iter().enumerate() {
+            if e.index >= self.nc {
+                bad = Some((position, e.index, "no such constraint"));
+                break;
+            }
+            if self.seen[e.index] {
+                bad = Some((position, e.index, "named twice"));
+                break;
+            }
+            self.seen[e.index] = true;
+        }
+        for e in &start.entries {
+            if e.index < self.nc {
+                self.seen[e.index] = false;
+            }
+        }
+        match bad {
+            None => Ok(()),
+            Some((position, index, reason)) => Err(QpError::InvalidWorkingSet {
+                position,
+                index,
+                reason,
+            }),
+        }
     }
 
     fn build(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
@@ -367,6 +618,8 @@ impl ActiveSetSolver {
             sing: None,
             w: vec![0.0; ld],
             warm_valid: false,
+            last_status: None,
+            seen: vec![false; nc],
             use_fma: cpu_has_fma(),
         })
     }
@@ -375,13 +628,8 @@ impl ActiveSetSolver {
     // Per-solve data.
 
     /// Normalised bounds and tolerances; returns false if an all-zero row is violated.
-    fn load_bounds(
-        &mut self,
-        lb: &DVector<f64>,
-        ub: &DVector<f64>,
-        bl: &DVector<f64>,
-        bu: &DVector<f64>,
-    ) -> bool {
+    fn load_bounds(&mut self, data: &QpData) -> bool {
+        let (lb, ub, bl, bu) = (&data.lb, &data.ub, &data.bl, &data.bu);
         let n = self.n;
         let tol = self.settings.primal_tol;
         let parts = [
@@ -798,12 +1046,97 @@ impl ActiveSetSolver {
         }
     }
 
+    /// The entry of a given working set as it enters W for the current bounds: (constraint,
+    /// side, multiplier), or None if it is not valid any more (see [`Self::solve_from`]).
+    #[inline]
+    fn start_entry(&self, e: &WorkingEntry) -> Option<(usize, bool, f64)> {
+        let j = e.index;
+        if self.zero_row[j] {
+            return None;
+        }
+        if self.is_eq[j] {
+            return self.hi[j].is_finite().then_some((j, e.upper, e.lam));
+        }
+        let up = if e.lam > 0.0 {
+            true
+        } else if e.lam < 0.0 {
+            false
+        } else {
+            e.upper
+        };
+        let finite = if up {
+            self.hi[j].is_finite()
+        } else {
+            self.lo[j].is_finite()
+        };
+        finite.then_some((j, up, e.lam))
+    }
+
+    /// Makes `start` the working set for the current bounds (see [`Self::solve_from`]): the
+    /// longest leading part of W that agrees with the valid entries of `start` keeps its
+    /// factors; the rest of `start` is added, leaving out rows dependent on those before them.
     #[inline(always)]
-    fn iterate<K: Arith>(&mut self) -> (QpStatus, usize) {
+    fn restore<K: Arith>(&mut self, start: &WorkingSet) {
+        // Never keep a dependent last row.
+        let limit = self.sing.unwrap_or(self.ws.len());
+        let mut keep = 0;
+        for e in &start.entries {
+            let Some((j, _, _)) = self.start_entry(e) else {
+                continue;
+            };
+            if keep < limit && self.ws[keep] == j {
+                keep += 1;
+            } else {
+                break;
+            }
+        }
+        while self.ws.len() > keep {
+            self.pop_last();
+        }
+        let mut pos = 0;
+        for e in &start.entries {
+            let Some((j, up, lam)) = self.start_entry(e) else {
+                continue;
+            };
+            if pos < keep {
+                self.upper[j] = up;
+                self.lam[pos] = lam;
+                pos += 1;
+                continue;
+            }
+            self.add::<K>(j, up, lam);
+            if self.sing.is_some() {
+                self.pop_last();
+            }
+        }
+        self.fwd_valid = 0;
+    }
+
+    /// ½ (σ ⊙ f)ᵀ ĉ₀[..n] = −½ fᵀH⁻¹f: the QP's objective minus the least-distance one.
+    #[inline(always)]
+    fn objective_offset<K: Arith>(&self) -> f64 {
+        let n = self.n;
+        0.5 * dot::<K>(&self.sf[..n], &self.c0[..n])
+    }
+
+    #[inline(always)]
+    fn iterate<K: Arith>(&mut self, deadline: Option<Instant>) -> (QpStatus, usize) {
+        let cutoff = self.settings.objective_cutoff;
+        // The cutoff is compared with the QP's dual objective at λ*.
+        let offset = if cutoff.is_some() {
+            self.objective_offset::<K>()
+        } else {
+            0.0
+        };
         let mut iter = 0;
         loop {
             if iter >= self.settings.max_iter {
                 return (QpStatus::MaxIterations, iter);
+            }
+            if let Some(d) = deadline {
+                if Instant::now() >= d {
+                    return (QpStatus::MaxTime, iter);
+                }
             }
             iter += 1;
             if let Some(s) = self.sing {
@@ -818,6 +1151,18 @@ impl ActiveSetSolver {
             }
             let k = self.ws.len();
             self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            if let Some(cut) = cutoff {
+                // At λ* the values of W are on their bounds: the dual objective is
+                // ½ λ*ᵀ(ĉ₀ − b)_W plus the offset.
+                let mut q = 0.0;
+                for i in 0..k {
+                    let j = self.ws[i];
+                    q += self.lam[i] * (self.c0[j] - self.bound_of(j));
+                }
+                if 0.5 * q + offset > cut {
+                    return (QpStatus::Cutoff, iter);
+                }
+            }
             self.update_values::<K>();
             match self.most_violated() {
                 None => return (QpStatus::Optimal, iter),
@@ -987,18 +1332,26 @@ impl ActiveSetSolver {
 
     /// Everything after the bounds are loaded: linear term, start, iterations.
     #[inline(always)]
-    fn run<K: Arith>(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
+    fn run<K: Arith>(
+        &mut self,
+        f: &[f64],
+        consistent: bool,
+        start: Start<'_>,
+        deadline: Option<Instant>,
+    ) -> (QpStatus, usize) {
         self.load_linear_term::<K>(f);
         let (status, iterations) = if !consistent {
             self.cold_start::<K>();
             (QpStatus::Infeasible, 0)
         } else {
-            if self.settings.warm_start && self.warm_valid {
-                self.warm_fixup::<K>();
-            } else {
-                self.cold_start::<K>();
+            match start {
+                Start::From(ws) => self.restore::<K>(ws),
+                Start::Previous if self.settings.warm_start && self.warm_valid => {
+                    self.warm_fixup::<K>()
+                }
+                Start::Previous => self.cold_start::<K>(),
             }
-            self.iterate::<K>()
+            self.iterate::<K>(deadline)
         };
         if status != QpStatus::Optimal {
             self.update_values::<K>();
@@ -1007,7 +1360,10 @@ impl ActiveSetSolver {
         // The residuals are measured against tolerances that are met with a margin of 10 or more
         // when refinement converges; a working set whose refined solution misses them by more
         // is reported as inaccurate.
-        if self.refine::<K>(f) > 1.0 {
+        let measure = self.refine::<K>(f);
+        if !measure.is_finite() {
+            (QpStatus::NumericalError, iterations)
+        } else if measure > 1.0 {
             (QpStatus::Inaccurate, iterations)
         } else {
             (QpStatus::Optimal, iterations)
@@ -1020,17 +1376,72 @@ impl ActiveSetSolver {
     /// The CPU must support AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn run_fma(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
-        self.run::<super::kernels::Fused>(f, consistent)
+    unsafe fn run_fma(
+        &mut self,
+        f: &[f64],
+        consistent: bool,
+        start: Start<'_>,
+        deadline: Option<Instant>,
+    ) -> (QpStatus, usize) {
+        self.run::<super::kernels::Fused>(f, consistent, start, deadline)
     }
 
-    fn run_dispatch(&mut self, f: &[f64], consistent: bool) -> (QpStatus, usize) {
+    fn run_dispatch(
+        &mut self,
+        f: &[f64],
+        consistent: bool,
+        start: Start<'_>,
+        deadline: Option<Instant>,
+    ) -> (QpStatus, usize) {
         #[cfg(target_arch = "x86_64")]
         if self.use_fma {
             // SAFETY: use_fma is set only after run-time detection of AVX2 and FMA.
-            return unsafe { self.run_fma(f, consistent) };
+            return unsafe { self.run_fma(f, consistent, start, deadline) };
         }
-        self.run::<Plain>(f, consistent)
+        self.run::<Plain>(f, consistent, start, deadline)
+    }
+
+    /// A solve of validated data from `start`; `t0` is when the solve began.
+    fn solve_inner(&mut self, data: &QpData, start: Start<'_>, t0: Instant) -> QpSolution {
+        let f = &data.f;
+        let consistent = self.load_bounds(data);
+        let deadline = self.settings.time_limit.map(|t| t0 + t);
+        let (status, iterations) = self.run_dispatch(f.as_slice(), consistent, start, deadline);
+        let refined = status.is_solved();
+        self.warm_valid = refined;
+        self.last_status = Some(status);
+
+        let n = self.n;
+        let mut y_bounds = DVector::zeros(n);
+        let mut y_rows = DVector::zeros(self.m);
+        let (x, objective) = if refined {
+            (DVector::from_column_slice(&self.x_ref), self.obj_ref)
+        } else {
+            let x = DVector::from_fn(n, |i, _| self.sigma[i] * self.c[i]);
+            let obj = self.objective(x.as_slice(), f.as_slice());
+            (x, obj)
+        };
+        for (i, &j) in self.ws.iter().enumerate() {
+            let y = if refined {
+                self.y_ref[i]
+            } else {
+                self.lam[i] * self.inv_sigma[j]
+            };
+            if j < n {
+                y_bounds[j] = y;
+            } else {
+                y_rows[j - n] = y;
+            }
+        }
+        QpSolution {
+            x,
+            y_bounds,
+            y_rows,
+            objective,
+            status,
+            iterations,
+            solve_time: t0.elapsed(),
+        }
     }
 }
 
@@ -1132,58 +1543,11 @@ fn cpu_has_fma() -> bool {
 }
 
 impl QpSolver for ActiveSetSolver {
-    type Settings = ActiveSetSettings;
-
-    fn setup(problem: &QpProblem, settings: ActiveSetSettings) -> Result<Self, QpError> {
-        Self::build(problem, settings)
-    }
-
-    fn solve(
-        &mut self,
-        f: &DVector<f64>,
-        lb: &DVector<f64>,
-        ub: &DVector<f64>,
-        bl: &DVector<f64>,
-        bu: &DVector<f64>,
-    ) -> Result<QpSolution, QpError> {
-        let start = Instant::now();
-        validate_data(self.n, self.m, f, lb, ub, bl, bu)?;
-        let consistent = self.load_bounds(lb, ub, bl, bu);
-        let (status, iterations) = self.run_dispatch(f.as_slice(), consistent);
-        let refined = matches!(status, QpStatus::Optimal | QpStatus::Inaccurate);
-        self.warm_valid = refined;
-
-        let n = self.n;
-        let mut y_bounds = DVector::zeros(n);
-        let mut y_rows = DVector::zeros(self.m);
-        let (x, objective) = if refined {
-            (DVector::from_column_slice(&self.x_ref), self.obj_ref)
-        } else {
-            let x = DVector::from_fn(n, |i, _| self.sigma[i] * self.c[i]);
-            let obj = self.objective(x.as_slice(), f.as_slice());
-            (x, obj)
-        };
-        for (i, &j) in self.ws.iter().enumerate() {
-            let y = if refined {
-                self.y_ref[i]
-            } else {
-                self.lam[i] * self.inv_sigma[j]
-            };
-            if j < n {
-                y_bounds[j] = y;
-            } else {
-                y_rows[j - n] = y;
-            }
-        }
-        Ok(QpSolution {
-            x,
-            y_bounds,
-            y_rows,
-            objective,
-            status,
-            iterations,
-            solve_time: start.elapsed(),
-        })
+    fn solve(&mut self, data: &QpData) -> Result<QpSolution, QpError> {
+        let t0 = Instant::now();
+        self.last_status = None;
+        data.validate(self.n, self.m)?;
+        Ok(self.solve_inner(data, Start::Previous, t0))
     }
 
     fn reset_warm_start(&mut self) {
@@ -1192,5 +1556,310 @@ impl QpSolver for ActiveSetSolver {
 
     fn name(&self) -> &'static str {
         "active-set"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+
+    /// Inputs per QP of the MPC-like sequence (8 inputs × 15 steps), then 75 slacks.
+    const NU_ALL: usize = 120;
+
+    fn mpc_qps(steps: usize) -> Vec<QpProblem> {
+        mpc_like_sequence(&MpcLikeConfig {
+            steps,
+            ..MpcLikeConfig::default()
+        })
+    }
+
+    fn solver(p: &QpProblem) -> ActiveSetSolver {
+        ActiveSetSolver::new(p, ActiveSetSettings::default()).unwrap()
+    }
+
+    fn cold(p: &QpProblem, data: &QpData) -> QpSolution {
+        solver(p).solve(data).unwrap()
+    }
+
+    fn dist(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+        (a - b).amax() / b.amax().max(1.0)
+    }
+
+    /// `data` with the variables `fix` pinned to zero (`lb = ub = 0`), as a branch and bound
+    /// node with those binaries at 0 has them.
+    fn pinned(data: &QpData, fix: &[usize]) -> QpData {
+        let mut d = data.clone();
+        for &i in fix {
+            d.lb[i] = 0.0;
+            d.ub[i] = 0.0;
+        }
+        d
+    }
+
+    /// A small strictly convex QP with a box and general rows (feasible: contains 0).
+    fn random_qp(rng: &mut SplitMix64, n: usize, m: usize) -> QpProblem {
+        let g = rng.normal_matrix(n, n);
+        let h = (g.transpose() * &g) / n as f64 + DMatrix::identity(n, n) * 0.1;
+        let h = (&h + h.transpose()) * 0.5;
+        let f = DVector::from_fn(n, |_, _| 5.0 * rng.normal());
+        let mut p = QpProblem::unconstrained(h, f);
+        p.data.lb = DVector::from_fn(n, |_, _| -rng.range(0.2, 1.0));
+        p.data.ub = DVector::from_fn(n, |_, _| rng.range(0.2, 1.0));
+        p.a = rng.normal_matrix(m, n);
+        p.data.bl = DVector::from_fn(m, |_, _| -rng.range(0.1, 1.0));
+        p.data.bu = DVector::from_fn(m, |_, _| rng.range(0.1, 1.0));
+        p
+    }
+
+    #[test]
+    fn a_solve_ends_with_its_working_set_and_restarts_from_it() {
+        let qps = mpc_qps(30);
+        let p = &qps[5];
+        let mut s = solver(p);
+        let first = s.solve(&p.data).unwrap();
+        assert_eq!(first.status, QpStatus::Optimal);
+        let ws = s.working_set();
+        assert!(ws.len() >= 10, "{}", ws.len());
+        // Every entry is a constraint held at the side it names.
+        let ax = &p.a * &first.x;
+        for (j, up) in ws.iter() {
+            let (lo, hi) = p.data.limits(j);
+            let v = if j < p.n() { first.x[j] } else { ax[j - p.n()] };
+            let b = if up { hi } else { lo };
+            assert!(
+                (v - b).abs() <= 1e-8 * (1.0 + b.abs()),
+                "{j} {up}: {v} vs {b}"
+            );
+            assert_eq!(ws.side(j), Some(up));
+        }
+        // Elsewhere and back from the stored set: one iteration to confirm it, the same
+        // solution and the same set.
+        s.solve(&qps[25].data).unwrap();
+        let again = s.solve_from(&p.data, &ws).unwrap();
+        assert_eq!(again.status, QpStatus::Optimal);
+        assert_eq!(again.iterations, 1);
+        assert!(
+            dist(&again.x, &first.x) <= 1e-10,
+            "{:e}",
+            dist(&again.x, &first.x)
+        );
+        let back: Vec<_> = s.working_set().iter().collect();
+        assert_eq!(back, ws.iter().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn children_started_from_their_parent_match_cold_solves() {
+        let qps = mpc_qps(10);
+        let root = &qps[3];
+        let mut s = solver(root);
+        let parent = s.solve(&root.data).unwrap();
+        assert_eq!(parent.status, QpStatus::Optimal);
+        let parent_ws = s.working_set();
+        // Inputs the parent uses, and inputs it holds at their lower bound.
+        let used: Vec<usize> = (0..NU_ALL).filter(|&i| parent.x[i] > 1e-6).collect();
+        let at_zero: Vec<usize> = (0..NU_ALL)
+            .filter(|&i| parent_ws.side(i) == Some(false))
+            .collect();
+        assert!(
+            used.len() >= 6 && at_zero.len() >= 2,
+            "{used:?} {at_zero:?}"
+        );
+        // Branching children (inputs pinned to 0) in depth-first order, siblings restarting
+        // from the same parent set; then a node whose lower bounds at 0 are released, so that
+        // the parent's entries for them are no longer valid and must be dropped.
+        let mut released = root.data.clone();
+        for &i in &at_zero[..2] {
+            released.lb[i] = f64::NEG_INFINITY;
+        }
+        let nodes = [
+            (pinned(&root.data, &used[..1]), true),
+            (pinned(&root.data, &used[1..2]), true),
+            (pinned(&root.data, &used[..3]), true),
+            (pinned(&root.data, &used[3..6]), true),
+            (released, false),
+        ];
+        let (mut warm_iters, mut cold_iters) = (0, 0);
+        for (k, (data, restriction)) in nodes.iter().enumerate() {
+            let w = s.solve_from(data, &parent_ws).unwrap();
+            let c = cold(root, data);
+            assert_eq!(w.status, QpStatus::Optimal, "node {k}");
+            assert_eq!(c.status, QpStatus::Optimal, "node {k}");
+            assert!(dist(&w.x, &c.x) <= 1e-8, "node {k}: {:e}", dist(&w.x, &c.x));
+            assert!((w.objective - c.objective).abs() <= 1e-9 * c.objective.abs().max(1.0));
+            let scale = parent.objective.abs().max(1.0);
+            if *restriction {
+                assert!(w.objective >= parent.objective - 1e-9 * scale, "node {k}");
+            } else {
+                assert!(w.objective <= parent.objective + 1e-9 * scale, "node {k}");
+            }
+            warm_iters += w.iterations;
+            cold_iters += c.iterations;
+        }
+        eprintln!(
+            "{} nodes: {warm_iters} iterations from the parent, {cold_iters} cold",
+            nodes.len()
+        );
+        assert!(
+            warm_iters < cold_iters,
+            "from the parent {warm_iters} iterations, cold {cold_iters}"
+        );
+    }
+
+    #[test]
+    fn a_working_set_naming_a_missing_or_repeated_constraint_is_an_error() {
+        let mut rng = SplitMix64::new(3);
+        let p = random_qp(&mut rng, 6, 3);
+        let nc = 9;
+        let mut s = solver(&p);
+        let bad = WorkingSet::from_constraints([(0, true), (nc, false)]);
+        assert_eq!(
+            s.solve_from(&p.data, &bad).unwrap_err(),
+            QpError::InvalidWorkingSet {
+                position: 1,
+                index: nc,
+                reason: "no such constraint"
+            }
+        );
+        let twice = WorkingSet::from_constraints([(2, true), (7, true), (2, false)]);
+        let e = s.solve_from(&p.data, &twice).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "working set entry 2 (constraint 2): named twice"
+        );
+        // A hand-made set (zero multipliers) is a valid start, also twice in a row.
+        let reference = cold(&p, &p.data);
+        let guess = WorkingSet::from_constraints([(0, true), (1, false), (6, true)]);
+        for _ in 0..2 {
+            let r = s.solve_from(&p.data, &guess).unwrap();
+            assert_eq!(r.status, QpStatus::Optimal);
+            assert!(dist(&r.x, &reference.x) <= 1e-9);
+        }
+        assert!(WorkingSet::new().is_empty());
+        let r = s.solve_from(&p.data, &WorkingSet::new()).unwrap();
+        assert!(dist(&r.x, &reference.x) <= 1e-9);
+    }
+
+    #[test]
+    fn the_time_limit_ends_a_solve_with_max_time() {
+        let qps = mpc_qps(2);
+        let p = &qps[1];
+        let reference = cold(p, &p.data);
+        assert_eq!(reference.status, QpStatus::Optimal);
+        let settings = ActiveSetSettings {
+            time_limit: Some(Duration::from_nanos(1)),
+            ..ActiveSetSettings::default()
+        };
+        let mut s = ActiveSetSolver::new(p, settings).unwrap();
+        let r = s.solve(&p.data).unwrap();
+        assert_eq!(r.status, QpStatus::MaxTime);
+        assert_eq!(r.iterations, 0);
+        assert!(r.x.iter().all(|v| v.is_finite()));
+        assert!(s.dual_objective() <= reference.objective);
+        // Lifted or generous, the limit changes nothing.
+        for limit in [None, Some(Duration::from_secs(60))] {
+            s.set_time_limit(limit).unwrap();
+            s.reset_warm_start();
+            let r = s.solve(&p.data).unwrap();
+            assert_eq!(r.status, QpStatus::Optimal);
+            assert_eq!(r.x, reference.x);
+        }
+        let e = s.set_time_limit(Some(Duration::ZERO)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                QpError::InvalidSetting {
+                    field: "time_limit",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_dual_objective_is_a_lower_bound_that_rises_to_the_optimum() {
+        let mut rng = SplitMix64::new(0xB0B);
+        let mut problems: Vec<QpProblem> = (0..4).map(|_| random_qp(&mut rng, 30, 20)).collect();
+        problems.push(mpc_qps(8).swap_remove(7));
+        for (t, p) in problems.iter().enumerate() {
+            let mut s = solver(p);
+            assert_eq!(s.dual_objective(), f64::NEG_INFINITY, "before any solve");
+            let opt = s.solve(&p.data).unwrap();
+            assert_eq!(opt.status, QpStatus::Optimal);
+            assert!(opt.iterations >= 5, "QP {t}: {} iterations", opt.iterations);
+            let tol = 1e-9 * opt.objective.abs().max(1.0);
+            let at_opt = s.dual_objective();
+            assert!(
+                (at_opt - opt.objective).abs() <= tol,
+                "QP {t}: {at_opt} vs {}",
+                opt.objective
+            );
+            let mut prev = f64::NEG_INFINITY;
+            for cap in 1..opt.iterations {
+                let settings = ActiveSetSettings {
+                    max_iter: cap,
+                    ..ActiveSetSettings::default()
+                };
+                let mut capped = ActiveSetSolver::new(p, settings).unwrap();
+                let r = capped.solve(&p.data).unwrap();
+                assert_eq!(r.status, QpStatus::MaxIterations);
+                let d = capped.dual_objective();
+                assert!(
+                    d <= opt.objective + tol,
+                    "QP {t} cap {cap}: {d} > {}",
+                    opt.objective
+                );
+                assert!(d >= prev - tol, "QP {t} cap {cap}: {d} < {prev}");
+                prev = d;
+            }
+        }
+        // A proof of infeasibility is an infinite bound.
+        let mut p = random_qp(&mut rng, 10, 2);
+        let reach: f64 = p.a.row(0).iter().map(|v| v.abs()).sum::<f64>();
+        p.data.bl[0] = 2.0 * reach;
+        p.data.bu[0] = 3.0 * reach;
+        let mut s = solver(&p);
+        assert_eq!(s.solve(&p.data).unwrap().status, QpStatus::Infeasible);
+        assert_eq!(s.dual_objective(), f64::INFINITY);
+    }
+
+    #[test]
+    fn an_objective_cutoff_stops_a_solve_that_cannot_beat_it() {
+        let qps = mpc_qps(4);
+        let p = &qps[3];
+        let opt = cold(p, &p.data);
+        assert_eq!(opt.status, QpStatus::Optimal);
+        let margin = 1e-3 * opt.objective.abs().max(1.0);
+        let settings = ActiveSetSettings {
+            objective_cutoff: Some(opt.objective - margin),
+            ..ActiveSetSettings::default()
+        };
+        let mut s = ActiveSetSolver::new(p, settings).unwrap();
+        let r = s.solve(&p.data).unwrap();
+        assert_eq!(r.status, QpStatus::Cutoff);
+        assert!(r.iterations <= opt.iterations);
+        let d = s.dual_objective();
+        assert!(
+            d > opt.objective - margin && d <= opt.objective + 1e-9 * margin,
+            "{d}"
+        );
+        // Above the optimum the cutoff changes nothing.
+        s.set_objective_cutoff(Some(opt.objective + margin))
+            .unwrap();
+        let r = s.solve(&p.data).unwrap();
+        assert_eq!(r.status, QpStatus::Optimal);
+        assert_eq!(r.x, opt.x);
+        let e = s.set_objective_cutoff(Some(f64::NAN)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                QpError::InvalidSetting {
+                    field: "objective_cutoff",
+                    ..
+                }
+            ),
+            "{e}"
+        );
     }
 }

@@ -5,7 +5,7 @@
 //!
 //! - equality rows (`bl = bu`, `lb = ub`) in a zero cone, first;
 //! - `x_i ≤ ub_i`, `−x_i ≤ −lb_i`, `A_j x ≤ bu_j`, `−A_j x ≤ −bl_j` in one nonnegative cone;
-//! - each [`SocConstraint`](super::SocConstraint) as `−G x + s = h`, `s` in a second-order cone.
+//! - each [`SocConstraint`] as `−G x + s = h`, `s` in a second-order cone.
 //!
 //! The CSC matrices are built once. A solve updates only q and b through Clarabel's data-update
 //! API (presolve is off so that it is allowed); the problem is rebuilt only when the set of
@@ -35,8 +35,8 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    check_positive, cholesky_upper, no_lower, no_upper, validate_data, QpError, QpProblem,
-    QpSolution, QpSolver, QpStatus, SocConstraint,
+    check_positive, cholesky_upper, no_lower, no_upper, QpData, QpError, QpProblem, QpSolution,
+    QpSolver, QpStatus, SocConstraint,
 };
 
 /// Settings of [`ClarabelSolver`].
@@ -163,18 +163,18 @@ impl ClarabelSolver {
         }
     }
 
-    fn bound(c: usize, lower: bool, n: usize, bounds: [&DVector<f64>; 4]) -> f64 {
-        let [lb, ub, bl, bu] = bounds;
-        match (c < n, lower) {
-            (true, true) => lb[c],
-            (true, false) => ub[c],
-            (false, true) => bl[c - n],
-            (false, false) => bu[c - n],
+    /// The lower (`lower`) or upper bound of constraint `c`.
+    fn bound(data: &QpData, c: usize, lower: bool) -> f64 {
+        let (lo, hi) = data.limits(c);
+        if lower {
+            lo
+        } else {
+            hi
         }
     }
 
     /// Builds the conic rows for the current kinds and (re)creates the Clarabel solver.
-    fn rebuild(&mut self, bounds: [&DVector<f64>; 4]) -> Result<(), QpError> {
+    fn rebuild(&mut self, data: &QpData) -> Result<(), QpError> {
         let n = self.n;
         let nc = self.kinds.len();
         let (mut ii, mut jj, mut vv) = (Vec::new(), Vec::new(), Vec::new());
@@ -244,7 +244,7 @@ impl ClarabelSolver {
             cones.push(SupportedConeT::SecondOrderConeT(soc.g.nrows()));
         }
         for src in &rows {
-            let v = Self::bound(src.constraint, src.lower, n, bounds);
+            let v = Self::bound(data, src.constraint, src.lower);
             self.b.push(src.sign * v);
         }
         for soc in &self.socs {
@@ -285,12 +285,12 @@ impl ClarabelSolver {
     fn solve_on(
         &self,
         side: &Sides,
-        f: &DVector<f64>,
-        bounds: [&DVector<f64>; 4],
+        data: &QpData,
     ) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>)> {
         let n = self.n;
         let m = self.a.nrows();
-        let bound = |c: usize, upper: bool| Self::bound(c, !upper, n, bounds);
+        let f = &data.f;
+        let bound = |c: usize, upper: bool| Self::bound(data, c, !upper);
         let mut x = DVector::<f64>::zeros(n);
         let mut free = Vec::with_capacity(n);
         for i in 0..n {
@@ -358,8 +358,7 @@ impl ClarabelSolver {
     /// solution is primal and dual feasible.
     fn polish(
         &self,
-        f: &DVector<f64>,
-        bounds: [&DVector<f64>; 4],
+        data: &QpData,
         z: &[f64],
         slack: &[f64],
     ) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>)> {
@@ -377,22 +376,14 @@ impl ClarabelSolver {
                 best[c] = if eq(c) { f64::INFINITY } else { z[r] };
             }
         }
-        let [lb, ub, bl, bu] = bounds;
-        let limits = |c: usize| {
-            if c < n {
-                (lb[c], ub[c])
-            } else {
-                (bl[c - n], bu[c - n])
-            }
-        };
         for _ in 0..POLISH_ROUNDS {
-            let (x, mut y_bounds, mut y_rows) = self.solve_on(&side, f, bounds)?;
+            let (x, mut y_bounds, mut y_rows) = self.solve_on(&side, data)?;
             let ax = &self.a * &x;
             let ymax = y_bounds.amax().max(y_rows.amax());
             let dual_tol = POLISH_TOL * (1.0 + ymax);
             let mut changed = false;
             for c in 0..nc {
-                let (lo, hi) = limits(c);
+                let (lo, hi) = data.limits(c);
                 let v = if c < n { x[c] } else { ax[c - n] };
                 match side[c] {
                     None => {
@@ -436,10 +427,10 @@ impl ClarabelSolver {
     }
 }
 
-impl QpSolver for ClarabelSolver {
-    type Settings = ClarabelSettings;
-
-    fn setup(problem: &QpProblem, settings: ClarabelSettings) -> Result<Self, QpError> {
+impl ClarabelSolver {
+    /// Sets Clarabel up for the H, A and cones of `problem` (its data are loaded as the
+    /// first data but not solved).
+    pub fn new(problem: &QpProblem, settings: ClarabelSettings) -> Result<Self, QpError> {
         settings.validate()?;
         problem.validate()?;
         // Same problem class as the active-set back-end: reject a non-PD H by name.
@@ -466,30 +457,49 @@ impl QpSolver for ClarabelSolver {
             p_csc,
             kinds: Vec::new(),
             rows: Vec::new(),
-            q: problem.f.as_slice().to_vec(),
+            q: problem.data.f.as_slice().to_vec(),
             b: Vec::new(),
             solver: None,
         };
-        s.kinds = kinds(n, &problem.lb, &problem.ub, &problem.bl, &problem.bu);
-        s.rebuild([&problem.lb, &problem.ub, &problem.bl, &problem.bu])?;
+        s.kinds = kinds(&problem.data);
+        s.rebuild(&problem.data)?;
         Ok(s)
     }
 
-    fn solve(
-        &mut self,
-        f: &DVector<f64>,
-        lb: &DVector<f64>,
-        ub: &DVector<f64>,
-        bl: &DVector<f64>,
-        bu: &DVector<f64>,
-    ) -> Result<QpSolution, QpError> {
+    /// The settings in use.
+    pub fn settings(&self) -> &ClarabelSettings {
+        &self.settings
+    }
+}
+
+/// Clarabel's status as a [`QpStatus`], one to one.
+fn status_of(status: SolverStatus) -> QpStatus {
+    match status {
+        SolverStatus::Solved => QpStatus::Optimal,
+        SolverStatus::AlmostSolved => QpStatus::Inaccurate,
+        SolverStatus::PrimalInfeasible => QpStatus::Infeasible,
+        SolverStatus::AlmostPrimalInfeasible => QpStatus::AlmostInfeasible,
+        // Dual infeasibility cannot hold with H positive definite; Clarabel reports it only
+        // when it breaks down numerically.
+        SolverStatus::DualInfeasible => QpStatus::DualInfeasible,
+        SolverStatus::AlmostDualInfeasible => QpStatus::AlmostDualInfeasible,
+        SolverStatus::MaxIterations => QpStatus::MaxIterations,
+        SolverStatus::MaxTime => QpStatus::MaxTime,
+        SolverStatus::NumericalError => QpStatus::NumericalError,
+        SolverStatus::InsufficientProgress => QpStatus::InsufficientProgress,
+        SolverStatus::CallbackTerminated => QpStatus::Interrupted,
+        SolverStatus::Unsolved => QpStatus::Unsolved,
+    }
+}
+
+impl QpSolver for ClarabelSolver {
+    fn solve(&mut self, data: &QpData) -> Result<QpSolution, QpError> {
         let start = Instant::now();
         let n = self.n;
         let m = self.a.nrows();
-        validate_data(n, m, f, lb, ub, bl, bu)?;
-        self.q.copy_from_slice(f.as_slice());
-        let new_kinds = kinds(n, lb, ub, bl, bu);
-        let bounds = [lb, ub, bl, bu];
+        data.validate(n, m)?;
+        self.q.copy_from_slice(data.f.as_slice());
+        let new_kinds = kinds(data);
         let updated = new_kinds == self.kinds
             && self
                 .solver
@@ -497,37 +507,22 @@ impl QpSolver for ClarabelSolver {
                 .is_some_and(|s| s.is_data_update_allowed());
         if updated {
             for (bi, src) in self.b.iter_mut().zip(&self.rows) {
-                *bi = src.sign * Self::bound(src.constraint, src.lower, n, bounds);
+                *bi = src.sign * Self::bound(data, src.constraint, src.lower);
             }
             // The cone rows (h of each SOC) at the end of b never change.
             let solver = self.solver.as_mut().expect("solver exists");
             let ok = solver.update_q(&self.q).is_ok() && solver.update_b(&self.b).is_ok();
             if !ok {
-                self.rebuild(bounds)?;
+                self.rebuild(data)?;
             }
         } else {
             self.kinds = new_kinds;
-            self.rebuild(bounds)?;
+            self.rebuild(data)?;
         }
         let solver = self.solver.as_mut().expect("solver exists");
         solver.solve();
         let sol = &solver.solution;
-        let status = match sol.status {
-            SolverStatus::Solved => QpStatus::Optimal,
-            SolverStatus::AlmostSolved => QpStatus::Inaccurate,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                QpStatus::Infeasible
-            }
-            SolverStatus::MaxIterations | SolverStatus::MaxTime => QpStatus::MaxIterations,
-            // Stopped without a usable point (dual infeasibility cannot happen with H positive
-            // definite; Clarabel reports it only when it breaks down numerically).
-            SolverStatus::DualInfeasible
-            | SolverStatus::AlmostDualInfeasible
-            | SolverStatus::NumericalError
-            | SolverStatus::InsufficientProgress
-            | SolverStatus::Unsolved
-            | SolverStatus::CallbackTerminated => QpStatus::MaxIterations,
-        };
+        let status = status_of(sol.status);
         let x = DVector::from_column_slice(&sol.x);
         let mut y_bounds = DVector::zeros(n);
         let mut y_rows = DVector::zeros(m);
@@ -541,18 +536,15 @@ impl QpSolver for ClarabelSolver {
         }
         let (z, slack, iterations) = (sol.z.clone(), sol.s.clone(), sol.iterations as usize);
         let (mut x, mut status) = (x, status);
-        if self.settings.polish
-            && self.socs.is_empty()
-            && matches!(status, QpStatus::Optimal | QpStatus::Inaccurate)
-        {
-            if let Some((px, pyb, pyr)) = self.polish(f, bounds, &z, &slack) {
+        if self.settings.polish && self.socs.is_empty() && status.is_solved() {
+            if let Some((px, pyb, pyr)) = self.polish(data, &z, &slack) {
                 x = px;
                 y_bounds = pyb;
                 y_rows = pyr;
                 status = QpStatus::Optimal;
             }
         }
-        let objective = 0.5 * x.dot(&(&self.h * &x)) + f.dot(&x);
+        let objective = 0.5 * x.dot(&(&self.h * &x)) + data.f.dot(&x);
         Ok(QpSolution {
             x,
             y_bounds,
@@ -571,15 +563,44 @@ impl QpSolver for ClarabelSolver {
     }
 }
 
-fn kinds(
-    n: usize,
-    lb: &DVector<f64>,
-    ub: &DVector<f64>,
-    bl: &DVector<f64>,
-    bu: &DVector<f64>,
-) -> Vec<Kind> {
-    (0..n)
-        .map(|i| kind_of(lb[i], ub[i]))
-        .chain((0..bl.len()).map(|j| kind_of(bl[j], bu[j])))
+fn kinds(data: &QpData) -> Vec<Kind> {
+    (0..data.n() + data.m())
+        .map(|c| {
+            let (lo, hi) = data.limits(c);
+            kind_of(lo, hi)
+        })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn every_clarabel_status_has_its_own_qp_status() {
+        let all = [
+            SolverStatus::Unsolved,
+            SolverStatus::Solved,
+            SolverStatus::PrimalInfeasible,
+            SolverStatus::DualInfeasible,
+            SolverStatus::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible,
+            SolverStatus::MaxIterations,
+            SolverStatus::MaxTime,
+            SolverStatus::NumericalError,
+            SolverStatus::InsufficientProgress,
+            SolverStatus::CallbackTerminated,
+        ];
+        let mapped: HashSet<QpStatus> = all.iter().map(|&s| status_of(s)).collect();
+        assert_eq!(mapped.len(), all.len(), "{mapped:?}");
+        assert!(!mapped.contains(&QpStatus::Cutoff));
+        assert_eq!(status_of(SolverStatus::Solved), QpStatus::Optimal);
+        assert_eq!(status_of(SolverStatus::MaxTime), QpStatus::MaxTime);
+        assert_eq!(
+            status_of(SolverStatus::NumericalError),
+            QpStatus::NumericalError
+        );
+    }
 }

@@ -9,16 +9,21 @@
 //! with H symmetric positive definite. A bound whose magnitude is at least [`INFINITY`]
 //! (1e30) or that is ±∞ means "no bound"; `bl[i] = bu[i]` is an equality row.
 //!
-//! The MPC sets a back-end up once for fixed H and A ([`QpSolver::setup`]) and then calls
-//! [`QpSolver::solve`] once per control period with a new linear term and new bounds. Back-ends:
+//! A [`QpProblem`] is the fixed part (H, A, cones) and one [`QpData`], the part that changes
+//! between solves (f and the bounds). The MPC sets a back-end up once for fixed H and A (each
+//! back-end's typed `new(problem, settings)`) and then calls [`QpSolver::solve`] once per
+//! control period with new [`QpData`]. [`QpSolver`] is object-safe: the MPC holds a
+//! `Box<dyn QpSolver>`. Back-ends:
 //!
 //! - [`ActiveSetSolver`]: a project-written warm-started dual active-set solver, the default
-//!   and the fast one (no cones);
+//!   and the fast one (no cones). Beyond [`QpSolver`] it offers what a branch and bound over it
+//!   needs: the final working set, solves warm-started from a given working set, a time limit,
+//!   an objective cutoff and the dual objective as a lower bound;
 //! - [`ClarabelSolver`]: the interior-point solver Clarabel on the sparse form, the reference
 //!   and the only one that accepts second-order cones.
 //!
-//! Infeasibility is an outcome ([`QpStatus::Infeasible`]), not an error; [`QpError`] is for
-//! malformed input.
+//! Infeasibility, iteration and time limits and numerical failures are outcomes ([`QpStatus`]),
+//! not errors; [`QpError`] is for malformed input.
 
 use std::fmt;
 use std::time::Duration;
@@ -33,7 +38,7 @@ mod kernels;
 #[doc(hidden)]
 pub mod testing;
 
-pub use active_set::{ActiveSetSettings, ActiveSetSolver};
+pub use active_set::{ActiveSetSettings, ActiveSetSolver, WorkingSet};
 pub use clarabel::{ClarabelSettings, ClarabelSolver};
 
 /// Bounds of at least this magnitude mean "no bound".
@@ -64,7 +69,86 @@ pub struct SocConstraint {
     pub h: DVector<f64>,
 }
 
-/// A dense QP `min ½ xᵀHx + fᵀx s.t. lb ≤ x ≤ ub, bl ≤ Ax ≤ bu` and optional cones.
+/// The data of a QP that change between solves: the linear term and the bounds.
+///
+/// A bound whose magnitude is at least [`INFINITY`] or that is ±∞ means "no bound";
+/// `bl[i] = bu[i]` (`lb[i] = ub[i]`) is an equality row (a fixed variable).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpData {
+    /// Linear term, n entries.
+    pub f: DVector<f64>,
+    /// Lower bounds on x, n entries.
+    pub lb: DVector<f64>,
+    /// Upper bounds on x, n entries.
+    pub ub: DVector<f64>,
+    /// Lower bounds on A x, m entries.
+    pub bl: DVector<f64>,
+    /// Upper bounds on A x, m entries.
+    pub bu: DVector<f64>,
+}
+
+impl QpData {
+    /// Linear term `f`, unbounded variables and `m` unbounded rows.
+    pub fn unbounded(f: DVector<f64>, m: usize) -> Self {
+        let n = f.len();
+        QpData {
+            f,
+            lb: DVector::from_element(n, f64::NEG_INFINITY),
+            ub: DVector::from_element(n, f64::INFINITY),
+            bl: DVector::from_element(m, f64::NEG_INFINITY),
+            bu: DVector::from_element(m, f64::INFINITY),
+        }
+    }
+
+    /// Number of variables (entries of `f`).
+    pub fn n(&self) -> usize {
+        self.f.len()
+    }
+
+    /// Number of general rows (entries of `bl`).
+    pub fn m(&self) -> usize {
+        self.bl.len()
+    }
+
+    /// Checks the sizes against n variables and m rows, finiteness of `f` (NaN nowhere) and
+    /// the order of the bounds. O(n + m), no allocation; every solve runs it.
+    pub fn validate(&self, n: usize, m: usize) -> Result<(), QpError> {
+        check_dim("f", "entries", n, self.f.len())?;
+        check_dim("lb", "entries", n, self.lb.len())?;
+        check_dim("ub", "entries", n, self.ub.len())?;
+        check_dim("bl", "entries", m, self.bl.len())?;
+        check_dim("bu", "entries", m, self.bu.len())?;
+        // Fast path (one branch-light pass); the detailed checks name the culprit.
+        let pair_ok = |lo: &DVector<f64>, hi: &DVector<f64>| {
+            lo.iter().zip(hi.iter()).fold(true, |ok, (&l, &u)| {
+                ok & (l <= u) & (l < INFINITY) & (u > -INFINITY)
+            })
+        };
+        let f_ok = self.f.iter().fold(true, |ok, v| ok & v.is_finite());
+        if f_ok && pair_ok(&self.lb, &self.ub) && pair_ok(&self.bl, &self.bu) {
+            return Ok(());
+        }
+        check_vector_finite("f", &self.f)?;
+        check_bound_pair("lb", "ub", &self.lb, &self.ub)?;
+        check_bound_pair("bl", "bu", &self.bl, &self.bu)?;
+        Ok(())
+    }
+
+    /// The lower and upper bound of constraint `c`: variable `c` for `c < n`, general row
+    /// `c − n` otherwise.
+    #[inline]
+    pub(crate) fn limits(&self, c: usize) -> (f64, f64) {
+        let n = self.f.len();
+        if c < n {
+            (self.lb[c], self.ub[c])
+        } else {
+            (self.bl[c - n], self.bu[c - n])
+        }
+    }
+}
+
+/// A dense QP `min ½ xᵀHx + fᵀx s.t. lb ≤ x ≤ ub, bl ≤ Ax ≤ bu` and optional cones: the fixed
+/// part (H, A, cones) and the per-solve [`QpData`].
 ///
 /// Serialises as `{"H": [[..],..], "f": [..], "lb", "ub", "A": [[..],..], "bl", "bu"}`
 /// (matrices as arrays of rows; `"socs"` only when there are cones). JSON has no infinity, so
@@ -74,20 +158,12 @@ pub struct SocConstraint {
 pub struct QpProblem {
     /// n×n symmetric positive definite Hessian.
     pub h: DMatrix<f64>,
-    /// Linear term, n entries.
-    pub f: DVector<f64>,
-    /// Lower bounds on x, n entries.
-    pub lb: DVector<f64>,
-    /// Upper bounds on x, n entries.
-    pub ub: DVector<f64>,
     /// m×n general constraint rows (m may be 0).
     pub a: DMatrix<f64>,
-    /// Lower bounds on A x, m entries.
-    pub bl: DVector<f64>,
-    /// Upper bounds on A x, m entries.
-    pub bu: DVector<f64>,
     /// Second-order cones (only [`ClarabelSolver`] accepts them).
     pub socs: Vec<SocConstraint>,
+    /// Linear term and bounds.
+    pub data: QpData,
 }
 
 impl QpProblem {
@@ -96,19 +172,15 @@ impl QpProblem {
         let n = f.len();
         QpProblem {
             h,
-            f,
-            lb: DVector::from_element(n, f64::NEG_INFINITY),
-            ub: DVector::from_element(n, f64::INFINITY),
             a: DMatrix::zeros(0, n),
-            bl: DVector::zeros(0),
-            bu: DVector::zeros(0),
             socs: Vec::new(),
+            data: QpData::unbounded(f, 0),
         }
     }
 
     /// Number of variables.
     pub fn n(&self) -> usize {
-        self.f.len()
+        self.data.n()
     }
 
     /// Number of general rows.
@@ -118,29 +190,21 @@ impl QpProblem {
 
     /// ½ xᵀHx + fᵀx.
     pub fn objective(&self, x: &DVector<f64>) -> f64 {
-        0.5 * x.dot(&(&self.h * x)) + self.f.dot(x)
+        0.5 * x.dot(&(&self.h * x)) + self.data.f.dot(x)
     }
 
     /// Checks dimensions, finiteness, symmetry of H and the order of the bounds.
     ///
     /// Positive definiteness is checked by the back-ends when they factorise H.
     pub fn validate(&self) -> Result<(), QpError> {
-        let n = self.f.len();
+        let n = self.n();
         check_dim("H", "rows", n, self.h.nrows())?;
         check_dim("H", "columns", n, self.h.ncols())?;
         check_dim("A", "columns", n, self.a.ncols())?;
         check_matrix_finite("H", &self.h)?;
         check_matrix_finite("A", &self.a)?;
         check_symmetric(&self.h)?;
-        validate_data(
-            n,
-            self.a.nrows(),
-            &self.f,
-            &self.lb,
-            &self.ub,
-            &self.bl,
-            &self.bu,
-        )?;
+        self.data.validate(n, self.a.nrows())?;
         for (k, soc) in self.socs.iter().enumerate() {
             if soc.g.nrows() == 0 {
                 return Err(QpError::InvalidCone {
@@ -166,18 +230,71 @@ impl QpProblem {
     }
 }
 
-/// Outcome of a solve.
+/// Outcome of a solve. Each back-end status has its own variant, so that a caller (the MPC's
+/// fallback, a branch and bound's pruning) can tell them apart.
+///
+/// [`ClarabelSolver`] maps Clarabel's `SolverStatus` one to one (named in each variant).
+/// [`ActiveSetSolver`] ends with
+///
+/// - [`Optimal`](Self::Optimal) or [`Inaccurate`](Self::Inaccurate) (the refined solution of
+///   the optimal working set misses the tolerances);
+/// - [`Infeasible`](Self::Infeasible): the dual is unbounded along a null direction of the
+///   working set, or an all-zero row is violated (a proof, not a guess);
+/// - [`MaxIterations`](Self::MaxIterations) / [`MaxTime`](Self::MaxTime): the iteration cap
+///   or the time limit of its settings was reached;
+/// - [`Cutoff`](Self::Cutoff): the dual objective passed the objective cutoff of its settings;
+/// - [`NumericalError`](Self::NumericalError): the refinement of the final working set met a
+///   non-finite residual.
+///
+/// It never reports the other variants. After any status but `Optimal` and `Inaccurate`, `x`
+/// is the last iterate, which a dual method keeps dual feasible but not primal feasible.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum QpStatus {
-    /// Converged to the requested tolerances.
+    /// Converged to the requested tolerances (Clarabel `Solved`).
     Optimal,
-    /// Converged to reduced accuracy; `x` is usable but not certified.
+    /// Converged to reduced accuracy; `x` is usable but not certified (Clarabel
+    /// `AlmostSolved`).
     Inaccurate,
-    /// The constraints admit no point (`x` is the last iterate, not a solution).
+    /// The constraints admit no point (Clarabel `PrimalInfeasible`).
     Infeasible,
-    /// Stopped before converging: iteration or time limit, or (Clarabel) a numerical failure
-    /// or lack of progress. `x` is the last iterate.
+    /// A certificate of infeasibility to reduced accuracy (Clarabel `AlmostPrimalInfeasible`).
+    AlmostInfeasible,
+    /// A certificate that the objective is unbounded below (Clarabel `DualInfeasible`). With H
+    /// positive definite this cannot be true: it marks a numerical breakdown.
+    DualInfeasible,
+    /// The same to reduced accuracy (Clarabel `AlmostDualInfeasible`).
+    AlmostDualInfeasible,
+    /// The iteration cap was reached (Clarabel `MaxIterations`).
     MaxIterations,
+    /// The time limit was reached (Clarabel `MaxTime`).
+    MaxTime,
+    /// The back-end failed numerically (Clarabel `NumericalError`).
+    NumericalError,
+    /// The back-end stopped for lack of progress (Clarabel `InsufficientProgress`).
+    InsufficientProgress,
+    /// A user callback ended the solve (Clarabel `CallbackTerminated`; the project installs
+    /// none).
+    Interrupted,
+    /// The back-end did not run (Clarabel `Unsolved`).
+    Unsolved,
+    /// The dual objective, a lower bound on the optimal value, exceeded the objective cutoff
+    /// ([`ActiveSetSettings::objective_cutoff`]): the QP has no point below the cutoff (or none
+    /// at all). Active set only.
+    Cutoff,
+}
+
+impl QpStatus {
+    /// `true` for [`Optimal`](Self::Optimal) and [`Inaccurate`](Self::Inaccurate): `x` is a
+    /// solution.
+    pub fn is_solved(self) -> bool {
+        matches!(self, QpStatus::Optimal | QpStatus::Inaccurate)
+    }
+
+    /// `true` for [`Infeasible`](Self::Infeasible) and
+    /// [`AlmostInfeasible`](Self::AlmostInfeasible).
+    pub fn is_infeasible(self) -> bool {
+        matches!(self, QpStatus::Infeasible | QpStatus::AlmostInfeasible)
+    }
 }
 
 /// Result of [`QpSolver::solve`].
@@ -289,6 +406,14 @@ pub enum QpError {
         value: f64,
         reason: &'static str,
     },
+    /// A working set given to start a solve from names a constraint that does not exist or
+    /// names one twice.
+    #[error("working set entry {position} (constraint {index}): {reason}")]
+    InvalidWorkingSet {
+        position: usize,
+        index: usize,
+        reason: &'static str,
+    },
     /// The back-end library refused the data.
     #[error("{backend} rejected the problem: {message}")]
     Backend {
@@ -297,42 +422,14 @@ pub enum QpError {
     },
 }
 
-/// A QP back-end: set up once for fixed H and A, then solve many times with new `f` and bounds.
+/// A QP back-end: set up once for fixed H and A, then solve many times with new [`QpData`].
 ///
-/// Object-safe apart from [`QpSolver::setup`], so the MPC can hold a `Box<dyn QpSolver>`.
+/// Object-safe, so the MPC can hold a `Box<dyn QpSolver>`; each back-end is constructed by its
+/// own typed `new(problem, settings)`.
 pub trait QpSolver: Send {
-    /// Back-end specific settings; `Default` gives the documented defaults.
-    type Settings: Clone + Default
-    where
-        Self: Sized;
-
-    /// Factorises / sets up for the fixed H and A of `problem` (its `f` and bounds are taken as
-    /// the first data but need not be solved).
-    fn setup(problem: &QpProblem, settings: Self::Settings) -> Result<Self, QpError>
-    where
-        Self: Sized;
-
-    /// Solves with a new linear term and new bounds (same H and A as at setup). Warm-starts from
-    /// the previous solve when the back-end can and warm starts are on.
-    fn solve(
-        &mut self,
-        f: &DVector<f64>,
-        lb: &DVector<f64>,
-        ub: &DVector<f64>,
-        bl: &DVector<f64>,
-        bu: &DVector<f64>,
-    ) -> Result<QpSolution, QpError>;
-
-    /// [`QpSolver::solve`] with the vectors of `problem` (its H and A must be those of setup).
-    fn solve_problem(&mut self, problem: &QpProblem) -> Result<QpSolution, QpError> {
-        self.solve(
-            &problem.f,
-            &problem.lb,
-            &problem.ub,
-            &problem.bl,
-            &problem.bu,
-        )
-    }
+    /// Solves with new data (same H and A as at setup). Warm-starts from the previous solve
+    /// when the back-end can and warm starts are on.
+    fn solve(&mut self, data: &QpData) -> Result<QpSolution, QpError>;
 
     /// Forgets any warm-start information: the next solve is cold.
     fn reset_warm_start(&mut self);
@@ -465,37 +562,6 @@ pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), QpEr
     }
 }
 
-/// Checks the data that change between solves (O(n + m), no allocation).
-pub(crate) fn validate_data(
-    n: usize,
-    m: usize,
-    f: &DVector<f64>,
-    lb: &DVector<f64>,
-    ub: &DVector<f64>,
-    bl: &DVector<f64>,
-    bu: &DVector<f64>,
-) -> Result<(), QpError> {
-    check_dim("f", "entries", n, f.len())?;
-    check_dim("lb", "entries", n, lb.len())?;
-    check_dim("ub", "entries", n, ub.len())?;
-    check_dim("bl", "entries", m, bl.len())?;
-    check_dim("bu", "entries", m, bu.len())?;
-    // Fast path (one branch-light pass); the detailed checks name the culprit.
-    let pair_ok = |lo: &DVector<f64>, hi: &DVector<f64>| {
-        lo.iter().zip(hi.iter()).fold(true, |ok, (&l, &u)| {
-            ok & (l <= u) & (l < INFINITY) & (u > -INFINITY)
-        })
-    };
-    let f_ok = f.iter().fold(true, |ok, v| ok & v.is_finite());
-    if f_ok && pair_ok(lb, ub) && pair_ok(bl, bu) {
-        return Ok(());
-    }
-    check_vector_finite("f", f)?;
-    check_bound_pair("lb", "ub", lb, ub)?;
-    check_bound_pair("bl", "bu", bl, bu)?;
-    Ok(())
-}
-
 /// Upper-triangular Cholesky factor R (row-major, n×n, zeros below the diagonal) with
 /// H = RᵀR, or the first non-positive pivot.
 pub(crate) fn cholesky_upper(h: &DMatrix<f64>) -> Result<Vec<f64>, QpError> {
@@ -625,13 +691,15 @@ impl TryFrom<RawQp> for QpProblem {
         let n = raw.f.len();
         Ok(QpProblem {
             h: rows_to_matrix("H", &raw.h, n)?,
-            f: DVector::from_vec(raw.f),
-            lb: DVector::from_vec(raw.lb),
-            ub: DVector::from_vec(raw.ub),
             a: rows_to_matrix("A", &raw.a, n)?,
-            bl: DVector::from_vec(raw.bl),
-            bu: DVector::from_vec(raw.bu),
             socs: raw.socs,
+            data: QpData {
+                f: DVector::from_vec(raw.f),
+                lb: DVector::from_vec(raw.lb),
+                ub: DVector::from_vec(raw.ub),
+                bl: DVector::from_vec(raw.bl),
+                bu: DVector::from_vec(raw.bu),
+            },
         })
     }
 }
@@ -640,12 +708,12 @@ impl From<QpProblem> for RawQp {
     fn from(p: QpProblem) -> Self {
         RawQp {
             h: matrix_to_rows(&p.h),
-            f: vector_to_vec(&p.f),
-            lb: vector_to_vec(&p.lb),
-            ub: vector_to_vec(&p.ub),
+            f: vector_to_vec(&p.data.f),
+            lb: vector_to_vec(&p.data.lb),
+            ub: vector_to_vec(&p.data.ub),
             a: matrix_to_rows(&p.a),
-            bl: vector_to_vec(&p.bl),
-            bu: vector_to_vec(&p.bu),
+            bl: vector_to_vec(&p.data.bl),
+            bu: vector_to_vec(&p.data.bu),
             socs: p.socs,
         }
     }

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::QpProblem;
+use super::{QpData, QpProblem};
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny, good-enough deterministic generator.
 #[derive(Debug, Clone)]
@@ -202,13 +202,15 @@ pub fn mpc_like_sequence(cfg: &MpcLikeConfig) -> Vec<QpProblem> {
         }
         out.push(QpProblem {
             h: h.clone(),
-            f,
-            lb: lb.clone(),
-            ub: ub.clone(),
             a: amat.clone(),
-            bl,
-            bu,
             socs: Vec::new(),
+            data: QpData {
+                f,
+                lb: lb.clone(),
+                ub: ub.clone(),
+                bl,
+                bu,
+            },
         });
     }
     out
