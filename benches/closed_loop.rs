@@ -7,7 +7,6 @@ mod common;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
-use geokeep_experiments::run::build_controller;
 use geokeep_experiments::scenario::Scenario;
 use geokeep_experiments::simulate::{simulate, Protocol};
 use geokeep_model::constants::DAY_S;
@@ -22,8 +21,10 @@ fn one_day(c: &mut Criterion) {
         let mut cfg = Config::builtin("paper").unwrap();
         cfg.controller.weights.position_unit = unit;
         cfg.quantizer.kind = QuantizerKind::Pwm;
+        let cfg = cfg.check().unwrap();
         let sc = Scenario::new(&cfg, 3.0 * DAY_S);
         let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s).unwrap());
+        let bounds = sc.state_bounds(&linear, 3.0 * DAY_S);
         let protocol = Protocol {
             days: 1.0,
             scored_days: 1.0,
@@ -31,8 +32,10 @@ fn one_day(c: &mut Criterion) {
         g.bench_function(format!("one_day_qp_mpc_pwm_{name}"), |b| {
             b.iter_batched(
                 || {
-                    let ctrl = build_controller(&sc, &linear, 3.0 * DAY_S).unwrap();
-                    let q = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry).unwrap();
+                    let ctrl =
+                        geokeep_controllers::registry::build(cfg.controller(), &linear, bounds)
+                            .unwrap();
+                    let q = geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry).unwrap();
                     (ctrl, q)
                 },
                 |(mut ctrl, mut q)| {

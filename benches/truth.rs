@@ -10,7 +10,7 @@ use geokeep_model::truth::ThrustInput;
 use std::hint::black_box;
 
 fn truth_day(c: &mut Criterion) {
-    let cfg = Config::builtin("paper").unwrap();
+    let cfg = Config::builtin("paper").unwrap().check().unwrap();
     let sc = Scenario::new(&cfg, 3.0 * DAY_S);
     let x0 = sc.initial_state();
     c.bench_function("truth/one_day_thrusters_off", |b| {

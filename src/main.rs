@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use geokeep_experiments::config::Config;
+use geokeep_experiments::config::{CheckedConfig, Config};
 use geokeep_experiments::propagate::propagate_csv;
 use geokeep_experiments::scenario::Scenario;
 use geokeep_model::constants::DAY_S;
@@ -82,11 +82,9 @@ enum ModelAction {
 struct RunArgs {
     #[command(flatten)]
     source: ConfigSource,
-    /// Controller: qp-mpc or lqr (overrides controller.kind).
-    #[arg(long)]
+    #[arg(long, help = controller_help())]
     controller: Option<String>,
-    /// Quantizer: continuous, pwm, sigma-delta or milp-exact (overrides quantizer.kind).
-    #[arg(long)]
+    #[arg(long, help = quantizer_help())]
     quantizer: Option<String>,
     #[command(flatten)]
     protocol: ProtocolArgs,
@@ -153,14 +151,18 @@ struct ConfigSource {
 }
 
 impl ConfigSource {
-    fn load(&self) -> Result<Config> {
-        let cfg = match (&self.scenario, &self.config) {
+    /// The configuration as named, validated and checked.
+    fn load(&self) -> Result<CheckedConfig> {
+        Ok(self.load_unchecked()?.check()?)
+    }
+
+    /// The configuration as named, to be changed and then checked.
+    fn load_unchecked(&self) -> Result<Config> {
+        Ok(match (&self.scenario, &self.config) {
             (_, Some(path)) => Config::from_file(path)?,
             (Some(name), None) => Config::builtin(name)?,
             (None, None) => Config::builtin("paper")?,
-        };
-        cfg.validate()?;
-        Ok(cfg)
+        })
     }
 }
 
@@ -180,6 +182,29 @@ struct PropagateArgs {
     /// Output CSV file.
     #[arg(long)]
     out: PathBuf,
+}
+
+/// The help of `--controller`, from the registry.
+fn controller_help() -> String {
+    use geokeep_experiments::config::ControllerKind;
+    let kinds: Vec<String> = ControllerKind::ALL
+        .iter()
+        .map(|k| format!("{} ({})", k.as_str(), k.help()))
+        .collect();
+    format!(
+        "Controller, overriding controller.kind: {}",
+        kinds.join("; ")
+    )
+}
+
+/// The help of `--quantizer`, from the registry.
+fn quantizer_help() -> String {
+    use geokeep_quantizers::QuantizerKind;
+    let kinds: Vec<String> = QuantizerKind::ALL
+        .iter()
+        .map(|k| format!("{} ({})", k.as_str(), k.help()))
+        .collect();
+    format!("Quantizer, overriding quantizer.kind: {}", kinds.join("; "))
 }
 
 /// Exit status of a finished run whose warnings were asked to fail it (`--fail-on-warning`).
@@ -300,11 +325,11 @@ fn require_positive_arg(name: &str, v: f64) -> Result<()> {
 }
 
 fn propagate(args: PropagateArgs) -> Result<()> {
-    let mut cfg = args.source.load()?;
+    let mut cfg = args.source.load_unchecked()?;
     if let Some(epoch) = &args.epoch {
         cfg.scenario.epoch_utc = epoch.clone();
-        cfg.validate().context("--epoch")?;
     }
+    let cfg = cfg.check().context("--epoch")?;
     require_positive_arg("--days", args.days)?;
     require_positive_arg("--out-step", args.out_step)?;
     let sc = Scenario::new(&cfg, args.days * DAY_S);
@@ -351,7 +376,7 @@ fn print_warnings(who: &str, warnings: &[String]) {
 
 fn reproduce(args: ReproduceArgs) -> Result<()> {
     use geokeep_experiments::reproduce::{paper_cases, reproduce, select_cases};
-    let base = args.source.load()?;
+    let base = args.source.load()?.into_inner();
     let protocol = args.protocol.protocol()?;
     let cases = select_cases(paper_cases(&base), &args.cases)?;
     if args.jobs == Some(0) {
@@ -406,14 +431,14 @@ fn reproduce(args: ReproduceArgs) -> Result<()> {
 }
 
 fn run_one(args: RunArgs) -> Result<()> {
-    let mut cfg = args.source.load()?;
+    let mut cfg = args.source.load_unchecked()?;
     if let Some(c) = &args.controller {
         cfg.controller.kind = geokeep_experiments::config::ControllerKind::parse(c)?;
     }
     if let Some(q) = &args.quantizer {
         cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
     }
-    cfg.validate()?;
+    let cfg = cfg.check()?;
     let protocol = args.protocol.protocol()?;
     if args.protocol.scored_days.is_none() && protocol.scored_days < 365.0 {
         eprintln!(

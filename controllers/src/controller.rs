@@ -10,6 +10,7 @@
 
 use crate::qp::QpError;
 use geokeep_model::error::ConfigError;
+use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{InputVector, StateVector};
 use geokeep_model::riccati::RiccatiError;
 use serde::{Deserialize, Serialize};
@@ -94,8 +95,9 @@ pub struct SolveStats {
 }
 
 /// A controller's output for one period: the input u (8; `u_i = [sin γ_i f_i, cos γ_i f_i]`,
-/// held over the period) with its status and statistics.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// held over the period) with its status and statistics, and, for a controller that decides
+/// the on/off timing itself, the firings that deliver it.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Command {
     /// The commanded input (N).
     pub u: InputVector,
@@ -103,6 +105,22 @@ pub struct Command {
     pub status: SolveStatus,
     /// Statistics.
     pub stats: SolveStats,
+    /// The controller's own firing schedule for the period, when it plans one: the simulator
+    /// then hands it to the truth as it is, and the quantizer is not asked. `None` for
+    /// controllers that command a continuous `u` (the quantizer turns it into firings).
+    pub schedule: Option<FiringSchedule>,
+}
+
+impl Command {
+    /// A command without a firing schedule of its own.
+    pub fn new(u: InputVector, status: SolveStatus, stats: SolveStats) -> Self {
+        Self {
+            u,
+            status,
+            stats,
+            schedule: None,
+        }
+    }
 }
 
 /// Bugs and bad configuration (not solver outcomes).

@@ -5,4 +5,5 @@ pub mod linear_loop;
 pub mod lqr;
 pub mod qp;
 pub mod qp_mpc;
+pub mod registry;
 pub mod weights;

@@ -15,11 +15,25 @@ use crate::controller::{
     saturate, Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
 use crate::weights::MpcWeights;
+use geokeep_model::error::{Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU, NX};
 use geokeep_model::riccati::dare_fixed;
 use nalgebra::SMatrix;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
+
+/// The `[controller.lqr]` table: the LQR has no settings of its own (it uses the shared
+/// weights).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqrConfig {}
+
+impl Validate for LqrConfig {
+    fn validate(&self, _prefix: &str) -> Result<(), ConfigError> {
+        Ok(())
+    }
+}
 
 /// The saturated LQR law.
 #[derive(Debug, Clone)]
@@ -35,8 +49,10 @@ pub struct LqrController {
 
 impl LqrController {
     /// Solves the DARE for `(A_d, B_d, Q, R)` of `weights` (validated here).
-    pub fn new(model: Arc<LinearModel>, weights: &MpcWeights) -> Result<Self, ControllerError> {
-        weights.validate("controller.weights")?;
+    pub fn new(
+        model: Arc<LinearModel>,
+        weights: Checked<&MpcWeights>,
+    ) -> Result<Self, ControllerError> {
         let q = weights.q_matrix();
         let r = weights.r_matrix(&model.geometry);
         let (p, k) = dare_fixed(&model.a_d, &model.b_d, &q, &r)?;
@@ -78,6 +94,24 @@ impl LqrController {
     }
 }
 
+impl crate::registry::Registered for LqrController {
+    const NAME: &'static str = "lqr";
+    const HELP: &'static str = "saturated infinite-horizon LQR, a baseline that does not see \
+                                the windows";
+    type Settings = LqrConfig;
+
+    fn horizon(_settings: &LqrConfig) -> usize {
+        0
+    }
+
+    fn build(
+        ctx: &crate::registry::BuildContext<'_>,
+        _settings: Checked<&LqrConfig>,
+    ) -> Result<Self, ControllerError> {
+        Self::new(ctx.model.clone(), ctx.weights)
+    }
+}
+
 impl Controller for LqrController {
     fn name(&self) -> &str {
         "lqr"
@@ -114,6 +148,7 @@ impl Controller for LqrController {
                 solve_time: t0.elapsed(),
                 ..SolveStats::default()
             },
+            schedule: None,
         })
     }
 }

@@ -29,7 +29,7 @@ use crate::qp::{
     QpSolution, QpSolver, QpStatus, SocConstraint, INFINITY,
 };
 use crate::weights::MpcWeights;
-use geokeep_model::error::{require_finite, require_positive, ConfigError};
+use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector, NU, NX};
 use geokeep_model::riccati::{dare_fixed_with, DareOptions};
 use geokeep_model::spacecraft::N_THRUSTERS;
@@ -103,9 +103,9 @@ impl Default for QpMpcConfig {
     }
 }
 
-impl QpMpcConfig {
+impl Validate for QpMpcConfig {
     /// Checks every field; `prefix` is the TOML path of this table.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         if self.horizon == 0 || self.horizon > 200 {
             return Err(ConfigError::invalid(
                 format!("{prefix}.horizon"),
@@ -246,12 +246,11 @@ impl QpMpc {
     /// validated here), and sets up its back-end.
     pub fn new(
         model: Arc<LinearModel>,
-        weights: &MpcWeights,
+        weights: Checked<&MpcWeights>,
         bounds: StateBounds,
-        config: &QpMpcConfig,
+        config: Checked<&QpMpcConfig>,
     ) -> Result<Self, ControllerError> {
-        weights.validate("controller.weights")?;
-        config.validate("controller.qp_mpc")?;
+        let (weights, config): (&MpcWeights, &QpMpcConfig) = (&weights, &config);
         for (i, w) in [bounds.along_track_m, bounds.cross_track_m]
             .iter()
             .chain(bounds.attitude_rad.iter())
@@ -510,6 +509,23 @@ impl QpMpc {
     }
 }
 
+impl crate::registry::Registered for QpMpc {
+    const NAME: &'static str = "qp-mpc";
+    const HELP: &'static str = "the paper's linear MPC (eq. 10), a QP with soft state bounds";
+    type Settings = QpMpcConfig;
+
+    fn horizon(settings: &QpMpcConfig) -> usize {
+        settings.horizon
+    }
+
+    fn build(
+        ctx: &crate::registry::BuildContext<'_>,
+        settings: Checked<&QpMpcConfig>,
+    ) -> Result<Self, ControllerError> {
+        Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
+    }
+}
+
 impl Controller for QpMpc {
     fn name(&self) -> &str {
         "qp-mpc"
@@ -558,6 +574,7 @@ impl Controller for QpMpc {
                 solve_time: start.elapsed(),
                 ..SolveStats::default()
             },
+            schedule: None,
         })
     }
 }
@@ -614,6 +631,7 @@ pub mod testing {
     use crate::qp::QpProblem;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
+    use geokeep_model::error::Checked;
     use geokeep_model::forces::PerturbationConfig;
     use geokeep_model::linear::{idx, LinearModel, StateVector};
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
@@ -637,8 +655,14 @@ pub mod testing {
         .expect("valid epoch");
         let lin = Arc::new(LinearModel::new(&truth, dt).expect("paper linear model"));
         let bounds = StateBounds::paper(lin.r_bar);
-        let mut mpc =
-            QpMpc::new(lin.clone(), &MpcWeights::default(), bounds, config).expect("paper MPC");
+        let weights = MpcWeights::default();
+        let mut mpc = QpMpc::new(
+            lin.clone(),
+            Checked::new_ref(&weights, "controller.weights").expect("paper weights"),
+            bounds,
+            Checked::new_ref(config, "controller.qp_mpc").expect("a valid configuration"),
+        )
+        .expect("paper MPC");
         let mut x = StateVector::zeros();
         x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
         let mut out = Vec::with_capacity(steps);

@@ -1,7 +1,7 @@
 //! Weights of the MPC cost (paper eq. 10, §III-D) shared by every controller that needs a
 //! quadratic cost (QP MPC, LQR baseline, terminal cost from the DARE).
 
-use geokeep_model::error::{require_non_negative, require_positive, ConfigError};
+use geokeep_model::error::{require_non_negative, require_positive, ConfigError, Validate};
 use geokeep_model::linear::{NU, NX};
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use nalgebra::{SMatrix, SVector};
@@ -91,9 +91,9 @@ impl Default for MpcWeights {
     }
 }
 
-impl MpcWeights {
+impl Validate for MpcWeights {
     /// Checks every field; `prefix` is the TOML path of this table (e.g. `"controller.weights"`).
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         let groups: [(&str, &[f64]); 6] = [
             ("q_r", &self.q_r),
             ("q_rdot", &self.q_rdot),
@@ -111,7 +111,9 @@ impl MpcWeights {
         require_non_negative(&format!("{prefix}.r_torque"), self.r_torque)?;
         Ok(())
     }
+}
 
+impl MpcWeights {
     /// The diagonal of Q in SI units (position weights scaled by [`LengthUnit::weight_to_si`]).
     pub fn q_diagonal(&self) -> SVector<f64, NX> {
         let s = self.position_unit.weight_to_si();

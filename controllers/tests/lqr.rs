@@ -5,6 +5,7 @@ use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, 
 use geokeep_controllers::lqr::LqrController;
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
+use geokeep_model::error::Checked;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector};
 use geokeep_model::riccati::spectral_radius;
@@ -75,7 +76,12 @@ fn run(
 #[test]
 fn unsaturated_loop_is_stable() {
     let lin = linear_model();
-    let c = LqrController::new(lin.clone(), &MpcWeights::default()).unwrap();
+    // The SI (metre) weights: their gain settles the position fastest.
+    let w = MpcWeights {
+        position_unit: LengthUnit::Metre,
+        ..MpcWeights::default()
+    };
+    let c = LqrController::new(lin.clone(), Checked::new_ref(&w, "w").unwrap()).unwrap();
     let k = c.gain();
     let acl = lin.a_d - lin.b_d * k;
     let rho = spectral_radius(&DMatrix::from_column_slice(21, 21, acl.as_slice()));
@@ -117,7 +123,7 @@ fn clipped_loop_converges_from_a_small_offset_with_km_position_weights() {
         ..MpcWeights::default()
     };
     for scale in [1.0, 1e-3] {
-        let mut c = LqrController::new(lin.clone(), &w).unwrap();
+        let mut c = LqrController::new(lin.clone(), Checked::new_ref(&w, "w").unwrap()).unwrap();
         let (v, umin, umax) = run(&lin, &mut c, offset() * scale, 24 * 120);
         let (steps, sat) = c.saturation_count();
         let day = |d: usize| v[24 * d];
@@ -146,7 +152,7 @@ fn clipped_loop_drifts_with_si_position_weights() {
         ..MpcWeights::default()
     };
     for scale in [1.0, 1e-3] {
-        let mut c = LqrController::new(lin.clone(), &w).unwrap();
+        let mut c = LqrController::new(lin.clone(), Checked::new_ref(&w, "w").unwrap()).unwrap();
         let (v, umin, umax) = run(&lin, &mut c, offset() * scale, 24 * 30);
         let (steps, sat) = c.saturation_count();
         println!(
@@ -163,7 +169,11 @@ fn clipped_loop_drifts_with_si_position_weights() {
 #[test]
 fn saturation_is_respected_for_large_offsets() {
     let lin = linear_model();
-    let mut c = LqrController::new(lin.clone(), &MpcWeights::default()).unwrap();
+    let mut c = LqrController::new(
+        lin.clone(),
+        Checked::new_ref(&MpcWeights::default(), "w").unwrap(),
+    )
+    .unwrap();
     let x0 = offset() * 100.0;
     let (_, umin, umax) = run(&lin, &mut c, x0, 200);
     assert!(umin >= 0.0, "{umin}");
@@ -194,7 +204,11 @@ fn saturation_is_respected_for_large_offsets() {
 #[test]
 fn step_before_init_and_bad_weights_are_errors() {
     let lin = linear_model();
-    let mut c = LqrController::new(lin.clone(), &MpcWeights::default()).unwrap();
+    let mut c = LqrController::new(
+        lin.clone(),
+        Checked::new_ref(&MpcWeights::default(), "w").unwrap(),
+    )
+    .unwrap();
     let x = StateVector::zeros();
     let ctx = StepContext {
         t: 0.0,
@@ -208,6 +222,6 @@ fn step_before_init_and_bad_weights_are_errors() {
         r_thrust: -1.0,
         ..MpcWeights::default()
     };
-    let e = LqrController::new(lin, &bad).unwrap_err();
-    assert!(matches!(e, ControllerError::Config(_)), "{e}");
+    let e = Checked::new_ref(&bad, "controller.weights").unwrap_err();
+    assert!(e.to_string().contains("controller.weights.r_thrust"), "{e}");
 }

@@ -7,6 +7,7 @@ use geokeep_controllers::qp::{ClarabelSettings, ClarabelSolver, QpSolution, QpSo
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
+use geokeep_model::error::Checked;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
 use geokeep_model::riccati::dare_fixed;
@@ -45,14 +46,15 @@ fn without_input_bounds_or_forecast_the_first_move_is_the_lqr_move() {
     let r = weights.r_matrix(&lin.geometry);
     let (_p, k) = dare_fixed(&lin.a_d, &lin.b_d, &q, &r).unwrap();
     for backend in [QpBackend::ActiveSet, QpBackend::Clarabel] {
+        let mpc_cfg = QpMpcConfig {
+            backend,
+            ..cfg.clone()
+        };
         let mut mpc = QpMpc::new(
             lin.clone(),
-            &weights,
+            Checked::new_ref(&weights, "w").unwrap(),
             bounds,
-            &QpMpcConfig {
-                backend,
-                ..cfg.clone()
-            },
+            Checked::new_ref(&mpc_cfg, "c").unwrap(),
         )
         .unwrap();
         let zero = vec![StateVector::zeros(); 15];
@@ -99,7 +101,13 @@ fn closed_loop(
 fn both_back_ends_agree_on_closed_loop_qps() {
     let (truth, lin, bounds) = setup(12.0);
     let weights = MpcWeights::default();
-    let mut mpc = QpMpc::new(lin.clone(), &weights, bounds, &QpMpcConfig::default()).unwrap();
+    let mut mpc = QpMpc::new(
+        lin.clone(),
+        Checked::new_ref(&weights, "w").unwrap(),
+        bounds,
+        Checked::new(QpMpcConfig::default(), "c").unwrap().as_ref(),
+    )
+    .unwrap();
     let mut reference: Option<ClarabelSolver> = None;
     // Start near the corners of the windows so that state bounds are active early on.
     let mut x0 = StateVector::zeros();
@@ -183,7 +191,13 @@ fn month_inside_bounds(
     weights: &MpcWeights,
     days: f64,
 ) {
-    let mut mpc = QpMpc::new(lin.clone(), weights, bounds, &QpMpcConfig::default()).unwrap();
+    let mut mpc = QpMpc::new(
+        lin.clone(),
+        Checked::new_ref(weights, "w").unwrap(),
+        bounds,
+        Checked::new(QpMpcConfig::default(), "c").unwrap().as_ref(),
+    )
+    .unwrap();
     let steps = (days * 24.0) as usize;
     let mut worst = [0.0f64; 5];
     let mut dv = 0.0;

@@ -4,6 +4,7 @@ use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus};
 use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
+use geokeep_model::error::Checked;
 // SI position weights make the controller thrust hard, which is what these options bound.
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::forces::PerturbationConfig;
@@ -31,7 +32,13 @@ fn commands(cfg: &QpMpcConfig, steps: usize) -> Vec<geokeep_model::linear::Input
         position_unit: LengthUnit::Metre,
         ..MpcWeights::default()
     };
-    let mut mpc = QpMpc::new(lin.clone(), &weights, StateBounds::paper(lin.r_bar), cfg).unwrap();
+    let mut mpc = QpMpc::new(
+        lin.clone(),
+        Checked::new_ref(&weights, "w").unwrap(),
+        StateBounds::paper(lin.r_bar),
+        Checked::new_ref(cfg, "c").unwrap(),
+    )
+    .unwrap();
     // Start at r̄, 0.52 km below the J2-equilibrium radius: the drift makes the controller
     // thrust hard in the first hours.
     let x = StateVector::zeros();
@@ -105,7 +112,10 @@ fn unbounded_outputs_are_left_out_of_the_qp() {
     let weights = MpcWeights::default();
     let mut bounds = StateBounds::paper(lin.r_bar);
     bounds.attitude_rad = [f64::INFINITY; 3];
-    let mut mpc = QpMpc::new(lin.clone(), &weights, bounds, &QpMpcConfig::default()).unwrap();
+    let paper = QpMpcConfig::default();
+    let checked = || Checked::new_ref(&paper, "c").unwrap();
+    let w = Checked::new_ref(&weights, "w").unwrap();
+    let mut mpc = QpMpc::new(lin.clone(), w, bounds, checked()).unwrap();
     let n = mpc.horizon();
     // 8 inputs and 2 position slacks per step; 2 rows per slack.
     assert_eq!(mpc.last_problem().h.nrows(), 10 * n);
@@ -118,5 +128,5 @@ fn unbounded_outputs_are_left_out_of_the_qp() {
     .unwrap();
     // A NaN or non-positive half-width is still an error.
     bounds.attitude_rad[1] = f64::NAN;
-    assert!(QpMpc::new(lin.clone(), &weights, bounds, &QpMpcConfig::default()).is_err());
+    assert!(QpMpc::new(lin.clone(), w, bounds, checked()).is_err());
 }

@@ -4,15 +4,16 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
-use geokeep_controllers::qp_mpc::{QpMpcConfig, StateBounds};
-use geokeep_controllers::weights::MpcWeights;
+use geokeep_controllers::qp_mpc::StateBounds;
+pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::error::{require_finite, require_positive, ConfigError};
+use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
 use geokeep_quantizers::QuantizerConfig;
+use hifitime::Epoch;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use thiserror::Error;
@@ -66,9 +67,9 @@ impl Default for WindowConfig {
     }
 }
 
-impl WindowConfig {
+impl Validate for WindowConfig {
     /// Checks every field.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         require_positive(&format!("{prefix}.longitude_deg"), self.longitude_deg)?;
         require_positive(&format!("{prefix}.latitude_deg"), self.latitude_deg)?;
         for (i, a) in self.attitude_deg.iter().enumerate() {
@@ -86,123 +87,6 @@ impl WindowConfig {
                 ));
             }
         }
-        Ok(())
-    }
-}
-
-/// Which feedback law runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum ControllerKind {
-    /// The paper's QP MPC (eq. 10).
-    #[default]
-    #[serde(rename = "qp-mpc")]
-    QpMpc,
-    /// The saturated LQR baseline.
-    #[serde(rename = "lqr")]
-    Lqr,
-}
-
-impl ControllerKind {
-    /// The name used in configuration files and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ControllerKind::QpMpc => "qp-mpc",
-            ControllerKind::Lqr => "lqr",
-        }
-    }
-
-    /// Parses a command-line name.
-    pub fn parse(name: &str) -> Result<Self, ConfigError> {
-        match name {
-            "qp-mpc" => Ok(ControllerKind::QpMpc),
-            "lqr" => Ok(ControllerKind::Lqr),
-            other => Err(ConfigError::invalid(
-                "controller.kind",
-                format!("\"{other}\""),
-                "unknown controller (known: qp-mpc, lqr)",
-            )),
-        }
-    }
-}
-
-/// The outer-loop controller: its kind, sampling period, weights and MPC settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ControllerConfig {
-    /// Which controller runs.
-    pub kind: ControllerKind,
-    /// Control period Δt (s); the paper uses 1 h.
-    pub dt_s: f64,
-    /// Cost weights (shared by the QP MPC, its terminal cost and the LQR).
-    pub weights: MpcWeights,
-    /// How the station windows become the controller's sampled position bounds.
-    pub bounds: BoundsMode,
-    /// Bound the attitude error (eq. 10's ±0.02°). Off only for station keeping alone.
-    pub attitude_bounds: bool,
-    /// QP MPC settings.
-    pub qp_mpc: QpMpcConfig,
-}
-
-impl Default for ControllerConfig {
-    fn default() -> Self {
-        Self {
-            kind: ControllerKind::QpMpc,
-            dt_s: 3600.0,
-            weights: MpcWeights::default(),
-            bounds: BoundsMode::Intersample,
-            attitude_bounds: true,
-            qp_mpc: QpMpcConfig::default(),
-        }
-    }
-}
-
-/// The controller's position bounds hold at its samples only, once per Δt, while the windows
-/// are judged on the truth at every integration step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BoundsMode {
-    /// The windows themselves (eq. 10 as printed). Between samples the orbit-rate motion
-    /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.86 % at
-    /// Δt = 1 h).
-    Window,
-    /// Position bounds tightened so that the motion between samples stays within the window:
-    /// scaled by `cos(nΔt/2)` for the orbit-rate motion, less the bend the largest
-    /// perturbation acceleration can add within the period ([`intersample_bounds`]).
-    /// Attitude bounds are the windows.
-    Intersample,
-}
-
-impl BoundsMode {
-    /// The TOML spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Window => "window",
-            Self::Intersample => "intersample",
-        }
-    }
-}
-
-impl ControllerConfig {
-    /// Checks every field.
-    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
-        require_positive(&format!("{prefix}.dt_s"), self.dt_s)?;
-        if self.dt_s < 60.0 || self.dt_s > 86_400.0 {
-            return Err(ConfigError::invalid(
-                format!("{prefix}.dt_s"),
-                self.dt_s,
-                "must be between 60 s and one day",
-            ));
-        }
-        if self.bounds == BoundsMode::Intersample && self.dt_s > 6.0 * 3600.0 {
-            return Err(ConfigError::invalid(
-                format!("{prefix}.dt_s"),
-                self.dt_s,
-                "must be at most 6 h with bounds = \"intersample\" (cos(nΔt/2) ≥ 0.7); \
-                 use bounds = \"window\" for longer periods",
-            ));
-        }
-        self.weights.validate(&format!("{prefix}.weights"))?;
-        self.qp_mpc.validate(&format!("{prefix}.qp_mpc"))?;
         Ok(())
     }
 }
@@ -316,6 +200,65 @@ impl Config {
 
     /// Checks every field; the error names the field and the bad value.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        Validate::validate(self, "")
+    }
+
+    /// Validates the configuration once, into the checked form that runs are built from.
+    pub fn check(self) -> Result<CheckedConfig, ConfigError> {
+        let epoch = parse_utc(&self.scenario.epoch_utc).map_err(|e| {
+            ConfigError::invalid(
+                "scenario.epoch_utc",
+                format!("\"{}\"", self.scenario.epoch_utc),
+                format!("not a UTC epoch ({e})"),
+            )
+        })?;
+        Ok(CheckedConfig {
+            config: Checked::new(self, "")?,
+            epoch,
+        })
+    }
+}
+
+/// A configuration that passed [`Config::validate`], with its parsed epoch: what scenarios and
+/// runs are built from, so that validation runs once (in the spirit of linfa's `ParamGuard`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedConfig {
+    config: Checked<Config>,
+    epoch: Epoch,
+}
+
+impl std::ops::Deref for CheckedConfig {
+    type Target = Config;
+    fn deref(&self) -> &Config {
+        &self.config
+    }
+}
+
+impl CheckedConfig {
+    /// The epoch (t = 0).
+    pub fn epoch(&self) -> Epoch {
+        self.epoch
+    }
+
+    /// The checked controller table.
+    pub fn controller(&self) -> Checked<&ControllerConfig> {
+        self.config.as_ref().map(|c| &c.controller)
+    }
+
+    /// The checked quantizer table.
+    pub fn quantizer(&self) -> Checked<&geokeep_quantizers::QuantizerConfig> {
+        self.config.as_ref().map(|c| &c.quantizer)
+    }
+
+    /// The configuration, unchecked from now on (to derive another one).
+    pub fn into_inner(self) -> Config {
+        self.config.into_inner()
+    }
+}
+
+impl Validate for Config {
+    /// Checks every field; `_prefix` is ignored (the configuration is the root).
+    fn validate(&self, _prefix: &str) -> Result<(), ConfigError> {
         if !SCENARIOS.contains(&self.scenario.name.as_str()) {
             return Err(ConfigError::invalid(
                 "scenario.name",

@@ -5,6 +5,7 @@
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
 use geokeep_controllers::weights::MpcWeights;
+use geokeep_model::error::Validate;
 use geokeep_model::linear::{input_names, state_names, LinearModel};
 use geokeep_model::riccati::dare_fixed;
 use geokeep_model::spacecraft::N_THRUSTERS;
@@ -132,7 +133,7 @@ mod tests {
 
     #[test]
     fn export_has_every_key_and_consistent_shapes() {
-        let cfg = Config::builtin("paper").unwrap();
+        let cfg = Config::builtin("paper").unwrap().check().unwrap();
         let sc = Scenario::new(&cfg, 86_400.0);
         let v = model_export(&sc, &MpcWeights::default(), 3600.0);
         for key in [

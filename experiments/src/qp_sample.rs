@@ -1,7 +1,7 @@
 //! `geokeep qp-sample`: the QPs of the MPC in closed loop on the discrete linear model, written
 //! out so that anyone can check them with another solver.
 
-use crate::config::Config;
+use crate::config::CheckedConfig;
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
 use geokeep_controllers::linear_loop::run_on_linear_model;
@@ -46,7 +46,7 @@ pub fn start_near_bounds(b: &StateBounds, r_bar: f64) -> StateVector {
 /// Runs the configured QP MPC for `count` periods on the discrete linear model of `cfg` with
 /// the forecast forcing, from [`start_near_bounds`]; calls `each(k, qp)` for every solved QP.
 pub fn sample_qps(
-    cfg: &Config,
+    cfg: &CheckedConfig,
     count: usize,
     mut each: impl FnMut(usize, SampledQp) -> std::io::Result<()>,
 ) -> Result<(), SampleError> {
@@ -56,7 +56,13 @@ pub fn sample_qps(
     let sc = Scenario::new(cfg, span);
     let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
     let bounds = sc.state_bounds(&lin, span);
-    let mut mpc = QpMpc::new(lin.clone(), &c.weights, bounds, &c.qp_mpc)?;
+    let checked = cfg.controller();
+    let mut mpc = QpMpc::new(
+        lin.clone(),
+        checked.map(|c| &c.weights),
+        bounds,
+        checked.map(|c| &c.qp_mpc),
+    )?;
     let x = start_near_bounds(&bounds, lin.r_bar);
     run_on_linear_model(&mut mpc, &lin, &sc.truth, x, count, |k, mpc, _, _| {
         let sol = mpc.last_solution().expect("a step solves");

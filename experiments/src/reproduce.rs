@@ -240,9 +240,10 @@ pub fn reproduce(
     protocol: Protocol,
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<Reproduction, ReproduceError> {
-    for c in cases {
-        c.config.validate()?;
-    }
+    let configs: Vec<crate::config::CheckedConfig> = cases
+        .iter()
+        .map(|c| c.config.clone().check())
+        .collect::<Result<_, _>>()?;
     std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
         path: dir.display().to_string(),
         source,
@@ -253,7 +254,7 @@ pub fn reproduce(
         .enumerate()
         .map(|(i, c)| {
             let t0 = Instant::now();
-            let result = run(&c.config, protocol, |f| progress(i, f)).and_then(|(s, out)| {
+            let result = run(&configs[i], protocol, |f| progress(i, f)).and_then(|(s, out)| {
                 write_outputs(&dir.join(c.name), &c.config, &s, &out)?;
                 Ok(s)
             });

@@ -5,14 +5,15 @@
 //! `summary.json`. Every file is written to a temporary name and renamed into place, and
 //! `summary.json` last: a run is done exactly when its summary exists.
 
-use crate::config::{Config, ControllerKind};
+use crate::config::{CheckedConfig, Config};
 use crate::scenario::Scenario;
 use crate::simulate::{simulate, Protocol, RunOutput, SimulationError};
 use geokeep_controllers::controller::{Controller, ControllerError};
-use geokeep_controllers::lqr::LqrController;
-use geokeep_controllers::qp_mpc::QpMpc;
+use geokeep_controllers::registry::BuildContext;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
+use geokeep_model::spacecraft::Geometry;
+use geokeep_quantizers::{Quantizer, QuantizerError};
 use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::Path;
@@ -35,6 +36,19 @@ pub enum RunError {
     /// The simulation stopped.
     #[error(transparent)]
     Simulation(#[from] SimulationError),
+    /// A supplied controller needs a longer forecast than the configured one.
+    #[error(
+        "the {controller} controller needs a forecast of {needed} steps, the configuration's \
+         controller {configured}"
+    )]
+    Horizon {
+        /// The controller's name.
+        controller: String,
+        /// Steps it needs.
+        needed: usize,
+        /// Steps of the configured controller.
+        configured: usize,
+    },
     /// Writing the outputs failed.
     #[error("{path}: {source}")]
     Io {
@@ -53,39 +67,71 @@ pub fn config_hash(cfg: &Config) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Builds the configured controller of `sc` on `linear` for a run of `span_s` seconds (the
-/// span sets the perturbation peak behind the inter-sample bounds).
-pub fn build_controller(
-    sc: &Scenario,
-    linear: &Arc<LinearModel>,
-    span_s: f64,
-) -> Result<Box<dyn Controller + Send>, RunError> {
-    let c = &sc.config.controller;
-    Ok(match c.kind {
-        ControllerKind::QpMpc => Box::new(QpMpc::new(
-            linear.clone(),
-            &c.weights,
-            sc.state_bounds(linear, span_s),
-            &c.qp_mpc,
-        )?),
-        ControllerKind::Lqr => Box::new(LqrController::new(linear.clone(), &c.weights)?),
-    })
+/// How the controller and the quantizer of a run are made. `Default` builds both from the
+/// configuration (the registries); a caller can supply either, for example a quantizer
+/// defined outside geokeep (`examples/custom_quantizer.rs`).
+#[derive(Default)]
+pub struct Parts<'a> {
+    /// Builds the controller on the run's linear model, weights and state bounds.
+    pub controller: Option<ControllerFactory<'a>>,
+    /// Builds the quantizer for the run's thruster geometry.
+    pub quantizer: Option<QuantizerFactory<'a>>,
 }
+
+/// Makes a run's controller ([`Parts::controller`]).
+pub type ControllerFactory<'a> =
+    Box<dyn FnOnce(&BuildContext<'_>) -> Result<Box<dyn Controller + Send>, ControllerError> + 'a>;
+
+/// Makes a run's quantizer ([`Parts::quantizer`]).
+pub type QuantizerFactory<'a> =
+    Box<dyn FnOnce(&Geometry) -> Result<Box<dyn Quantizer>, QuantizerError> + 'a>;
 
 /// Runs `cfg` for `protocol` and returns the summary and the raw output.
 pub fn run(
-    cfg: &Config,
+    cfg: &CheckedConfig,
     protocol: Protocol,
     progress: impl FnMut(f64),
 ) -> Result<(Summary, RunOutput), RunError> {
-    cfg.validate()?;
+    run_with(cfg, protocol, Parts::default(), progress)
+}
+
+/// [`run`] with the controller or the quantizer supplied by the caller ([`Parts`]).
+pub fn run_with(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    parts: Parts<'_>,
+    progress: impl FnMut(f64),
+) -> Result<(Summary, RunOutput), RunError> {
     let start = Instant::now();
-    let horizon = cfg.controller.qp_mpc.horizon as f64;
-    let span = protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s;
+    // The forecast, and with it the ephemeris span, covers the configured controller's
+    // horizon; a supplied controller must not ask for more.
+    let horizon = cfg.controller.horizon();
+    let span = protocol.days * DAY_S + (horizon as f64 + 2.0) * cfg.controller.dt_s;
     let sc = Scenario::new(cfg, span);
     let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s)?);
-    let mut controller = build_controller(&sc, &linear, span)?;
-    let mut quantizer = geokeep_quantizers::build(&cfg.quantizer, &sc.truth.geometry)?;
+    let bounds = sc.state_bounds(&linear, span);
+    let mut controller = match parts.controller {
+        Some(make) => {
+            let ctx = BuildContext {
+                model: &linear,
+                weights: cfg.controller().map(|c| &c.weights),
+                bounds,
+            };
+            make(&ctx)?
+        }
+        None => geokeep_controllers::registry::build(cfg.controller(), &linear, bounds)?,
+    };
+    if controller.horizon() > horizon.max(1) {
+        return Err(RunError::Horizon {
+            controller: controller.name().to_string(),
+            needed: controller.horizon(),
+            configured: horizon,
+        });
+    }
+    let mut quantizer = match parts.quantizer {
+        Some(make) => make(&sc.truth.geometry)?,
+        None => geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry)?,
+    };
     let out = simulate(
         &sc,
         &linear,
@@ -102,8 +148,8 @@ pub fn run(
     );
     let summary = Summary {
         schema_version: crate::summary::SCHEMA_VERSION,
-        controller: cfg.controller.kind.as_str().into(),
-        quantizer: cfg.quantizer.kind.as_str().into(),
+        controller: controller.name().into(),
+        quantizer: quantizer.name().into(),
         scenario: cfg.scenario.name.clone(),
         epoch_utc: cfg.scenario.epoch_utc.clone(),
         config_hash: config_hash(cfg),

@@ -1,12 +1,12 @@
 //! A validated configuration turned into the objects a run needs: epoch, inertial frame,
 //! interpolated ephemerides and the truth model.
 
-use crate::config::Config;
+use crate::config::CheckedConfig;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::linear::LinearModel;
 use geokeep_model::precession::j2000_to_mean_of_epoch;
-use geokeep_model::time::{gmst_rad, parse_utc};
+use geokeep_model::time::gmst_rad;
 use geokeep_model::truth::{TruthModel, TruthState};
 use hifitime::Epoch;
 use nalgebra::Matrix3;
@@ -15,8 +15,8 @@ use std::sync::Arc;
 /// Everything derived from a configuration for a run of a given length.
 #[derive(Debug, Clone)]
 pub struct Scenario {
-    /// The configuration it was built from (validated).
-    pub config: Config,
+    /// The configuration it was built from.
+    pub config: CheckedConfig,
     /// Epoch (t = 0).
     pub epoch: Epoch,
     /// J2000 → scenario inertial frame (IAU-1976 precession to the epoch), held fixed.
@@ -26,10 +26,9 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Builds a scenario covering `span_s` seconds after the epoch. The configuration must have
-    /// passed [`Config::validate`].
-    pub fn new(config: &Config, span_s: f64) -> Self {
-        let epoch = parse_utc(&config.scenario.epoch_utc).expect("validated epoch");
+    /// Builds a scenario covering `span_s` seconds after the epoch.
+    pub fn new(config: &CheckedConfig, span_s: f64) -> Self {
+        let epoch = config.epoch();
         let frame = j2000_to_mean_of_epoch(&epoch);
         // One day of margin so that the last RK4 stages never leave the table.
         let table = SunMoonTable::new(

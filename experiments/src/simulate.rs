@@ -11,9 +11,11 @@ use crate::metrics::{Metrics, PeriodRecord};
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, StepContext};
 use geokeep_model::constants::DAY_S;
+use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{LinearModel, StateVector};
+use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::{Firing, TruthState};
-use geokeep_quantizers::{Quantizer, QuantizerError};
+use geokeep_quantizers::{Quantized, Quantizer, QuantizerError, QuantizerStats};
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::Instant;
@@ -28,6 +30,14 @@ pub enum SimulationError {
     /// The quantizer failed.
     #[error("quantizer: {0}")]
     Quantizer(#[from] QuantizerError),
+    /// A controller's own firing schedule is malformed.
+    #[error("the controller's firing schedule for the period at t = {t} s: {why}")]
+    BadSchedule {
+        /// Start of the period (s).
+        t: f64,
+        /// What is wrong.
+        why: String,
+    },
     /// The truth left the domain where the run means anything.
     #[error("the truth state became non-finite at t = {0} s")]
     NonFinite(f64),
@@ -117,7 +127,11 @@ pub fn simulate(
         let start = Instant::now();
         let cmd = controller.step(&ctx)?;
         let solve_time = start.elapsed();
-        let q = quantizer.schedule(&cmd.u, t, dt)?;
+        // A controller that plans its own firings bypasses the quantizer.
+        let q = match &cmd.schedule {
+            Some(schedule) => planned(schedule, t, dt)?,
+            None => quantizer.schedule(&cmd.u, t, dt)?,
+        };
         let scored = t >= t_score;
         let mut rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, &q);
         rec.dv_cum_m_s = dv_cum;
@@ -162,6 +176,30 @@ pub fn simulate(
         periods: records,
         firings: all_firings,
         final_state: x,
+    })
+}
+
+/// A controller's own schedule for the period `[t, t + dt]`, checked: every firing within the
+/// period, a valid thruster, a finite angle and a non-negative thrust.
+fn planned(schedule: &FiringSchedule, t: f64, dt: f64) -> Result<Quantized, SimulationError> {
+    let bad = |why: String| Err(SimulationError::BadSchedule { t, why });
+    if schedule.t0 != t || schedule.dt != dt {
+        return bad(format!(
+            "it covers [{}, {}] s, not the period [{t}, {}] s",
+            schedule.t0,
+            schedule.t0 + schedule.dt,
+            t + dt
+        ));
+    }
+    for f in &schedule.firings {
+        let inside = f.t_on >= t && f.t_off <= t + dt && f.t_on <= f.t_off;
+        if !inside || f.thruster >= N_THRUSTERS || !f.gamma.is_finite() || !(f.thrust >= 0.0) {
+            return bad(format!("invalid firing {f:?}"));
+        }
+    }
+    Ok(Quantized {
+        schedule: schedule.clone(),
+        stats: QuantizerStats::default(),
     })
 }
 

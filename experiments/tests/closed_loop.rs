@@ -22,7 +22,7 @@ fn paper_km(q: QuantizerKind) -> Config {
 
 fn run_days(cfg: &Config, days: f64, scored: f64) -> (Summary, RunOutput) {
     run(
-        cfg,
+        &cfg.clone().check().unwrap(),
         Protocol {
             days,
             scored_days: scored,
@@ -38,7 +38,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn intersample_bounds_allow_for_the_luni_solar_bend() {
-    let cfg = paper_km(QuantizerKind::Continuous);
+    let cfg = paper_km(QuantizerKind::Continuous).check().unwrap();
     let span = 30.0 * DAY_S;
     let sc = Scenario::new(&cfg, span + DAY_S);
     let lin = LinearModel::new(&sc.truth, cfg.controller.dt_s).unwrap();

@@ -61,7 +61,7 @@ fn runs() -> &'static Runs {
             cfg.controller.weights.position_unit = LengthUnit::Kilometre;
             cfg.initial.position_offset_hill_m = [522.0, 0.0, 0.0];
             cfg.quantizer.kind = kind;
-            let (summary, out) = run::run(&cfg, protocol, |_| {}).unwrap();
+            let (summary, out) = run::run(&cfg.clone().check().unwrap(), protocol, |_| {}).unwrap();
             run::write_outputs(&dir.join(name), &cfg, &summary, &out).unwrap();
             let dv = &summary.metrics.delta_v_m_s;
             per_year_m_s[i] = dv.total_per_year;

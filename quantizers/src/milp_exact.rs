@@ -51,13 +51,15 @@
 //! and a solve that finishes, the output is deterministic (HiGHS is deterministic on one
 //! thread); only whether the time limit is reached depends on the machine.
 
-use crate::registry::Registered;
 use crate::pwm::{Overflow, PwmConfig, SequentialPwm};
+use crate::registry::Registered;
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative, require_positive};
+use geokeep_model::error::{
+    require_non_negative, require_positive, Checked, ConfigError, Validate,
+};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;

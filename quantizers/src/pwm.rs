@@ -28,7 +28,7 @@ use crate::{
     check_input, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative};
+use geokeep_model::error::{require_non_negative, Checked, ConfigError, Validate};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;

@@ -23,8 +23,10 @@ pub trait Registered: Quantizer + Sized + 'static {
     type Settings: Validate + Default + Clone + PartialEq + Debug + Serialize + DeserializeOwned;
 
     /// Builds the quantizer for the thrusters of `geometry`.
-    fn build(settings: Checked<&Self::Settings>, geometry: &Geometry)
-        -> Result<Self, QuantizerError>;
+    fn build(
+        settings: Checked<&Self::Settings>,
+        geometry: &Geometry,
+    ) -> Result<Self, QuantizerError>;
 }
 
 /// Settings of a quantizer that has none (an empty table).

@@ -37,7 +37,9 @@ use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
-use geokeep_model::error::{Checked, ConfigError, Validate, require_non_negative, require_positive};
+use geokeep_model::error::{
+    require_non_negative, require_positive, Checked, ConfigError, Validate,
+};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::Firing;

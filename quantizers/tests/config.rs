@@ -30,7 +30,10 @@ fn kinds_parse_and_serialise_by_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains(&QuantizerKind::known()), "{e}");
-    assert_eq!(QuantizerKind::known(), "continuous, pwm, sigma-delta, milp-exact");
+    assert_eq!(
+        QuantizerKind::known(),
+        "continuous, pwm, sigma-delta, milp-exact"
+    );
     for kind in QuantizerKind::ALL {
         assert!(!kind.help().is_empty());
     }

@@ -3,8 +3,8 @@
 
 mod common;
 
-use geokeep_model::error::{Checked, Validate};
 use common::*;
+use geokeep_model::error::{Checked, Validate};
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::milp_exact::{l1_mismatch, Formulation, MilpExact, MilpExactConfig};
 use geokeep_quantizers::pwm::{PwmConfig, SequentialPwm};
@@ -12,7 +12,11 @@ use geokeep_quantizers::{Quantized, Quantizer};
 use std::f64::consts::FRAC_PI_2;
 
 fn milp(cfg: MilpExactConfig) -> MilpExact {
-    MilpExact::new(Checked::new(cfg, "quantizer.milp_exact").unwrap(), &geometry()).unwrap()
+    MilpExact::new(
+        Checked::new(cfg, "quantizer.milp_exact").unwrap(),
+        &geometry(),
+    )
+    .unwrap()
 }
 
 fn pwm1(min_on_time_s: f64) -> SequentialPwm {

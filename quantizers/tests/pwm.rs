@@ -3,8 +3,8 @@
 
 mod common;
 
-use geokeep_model::error::{Checked, Validate};
 use common::*;
+use geokeep_model::error::{Checked, Validate};
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::pwm::{Overflow, PwmConfig, SequentialPwm};
 use geokeep_quantizers::Quantizer;

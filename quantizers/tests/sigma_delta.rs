@@ -2,8 +2,8 @@
 
 mod common;
 
-use geokeep_model::error::{Checked, Validate};
 use common::*;
+use geokeep_model::error::{Checked, Validate};
 use geokeep_model::linear::InputVector;
 use geokeep_quantizers::sigma_delta::{SigmaDelta, SigmaDeltaConfig};
 use geokeep_quantizers::Quantizer;
