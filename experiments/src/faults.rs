@@ -143,11 +143,7 @@ impl Controller for FaultyController {
         // One draw per step whatever the period says, so the two settings do not interact.
         let drawn = self.rng.chance(self.rate);
         let out = if drawn || self.period_fails(self.steps) {
-            Command {
-                u: self.last_u,
-                status: SolveStatus::Fallback,
-                stats: cmd.stats,
-            }
+            Command::new(self.last_u, SolveStatus::Fallback, cmd.stats)
         } else {
             cmd
         };

@@ -1,12 +1,12 @@
 //! A validated configuration turned into the objects a run needs: epoch, inertial frame,
 //! interpolated ephemerides and the truth model.
 
-use crate::config::Config;
+use crate::config::CheckedConfig;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::linear::LinearModel;
 use geokeep_model::precession::j2000_to_mean_of_epoch;
-use geokeep_model::time::{gmst_rad, parse_utc};
+use geokeep_model::time::gmst_rad;
 use geokeep_model::truth::{TruthModel, TruthState};
 use hifitime::Epoch;
 use nalgebra::Matrix3;
@@ -15,8 +15,8 @@ use std::sync::Arc;
 /// Everything derived from a configuration for a run of a given length.
 #[derive(Debug, Clone)]
 pub struct Scenario {
-    /// The configuration it was built from (validated).
-    pub config: Config,
+    /// The configuration it was built from.
+    pub config: CheckedConfig,
     /// Epoch (t = 0).
     pub epoch: Epoch,
     /// J2000 → scenario inertial frame (IAU-1976 precession to the epoch), held fixed.
@@ -26,17 +26,16 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Builds a scenario covering `span_s` seconds after the epoch. The configuration must have
-    /// passed [`Config::validate`].
-    pub fn new(config: &Config, span_s: f64) -> Self {
+    /// Builds a scenario covering `span_s` seconds after the epoch.
+    pub fn new(config: &CheckedConfig, span_s: f64) -> Self {
         Self::with_ephemeris(config, Arc::new(Self::ephemeris(config, span_s)))
     }
 
     /// The Sun/Moon table a scenario of `config` covering `span_s` seconds needs: from its
     /// epoch, in its frame, with its node spacing. Configurations with the same
     /// [`Scenario::ephemeris_key`] can share one table that covers the longest of their spans.
-    pub fn ephemeris(config: &Config, span_s: f64) -> SunMoonTable {
-        let epoch = parse_utc(&config.scenario.epoch_utc).expect("validated epoch");
+    pub fn ephemeris(config: &CheckedConfig, span_s: f64) -> SunMoonTable {
+        let epoch = config.epoch();
         // One day of margin so that the last RK4 stages never leave the table.
         SunMoonTable::new(
             epoch,
@@ -48,7 +47,7 @@ impl Scenario {
 
     /// What determines [`Scenario::ephemeris`] apart from its span: the epoch and the node
     /// spacing (the frame follows from the epoch).
-    pub fn ephemeris_key(config: &Config) -> (String, u64) {
+    pub fn ephemeris_key(config: &crate::config::Config) -> (String, u64) {
         (
             config.scenario.epoch_utc.clone(),
             config.integrator.ephemeris_node_s.to_bits(),
@@ -57,8 +56,8 @@ impl Scenario {
 
     /// Builds a scenario on a Sun/Moon table made by [`Scenario::ephemeris`] for a
     /// configuration with the same [`Scenario::ephemeris_key`] (shared, read-only).
-    pub fn with_ephemeris(config: &Config, table: Arc<SunMoonTable>) -> Self {
-        let epoch = parse_utc(&config.scenario.epoch_utc).expect("validated epoch");
+    pub fn with_ephemeris(config: &CheckedConfig, table: Arc<SunMoonTable>) -> Self {
+        let epoch = config.epoch();
         let frame = j2000_to_mean_of_epoch(&epoch);
         let truth = TruthModel::new(
             &config.spacecraft,

@@ -10,6 +10,8 @@ fn one_day(faults: &str) -> Result<geokeep_experiments::summary::Summary, String
         &format!("[quantizer]\nkind = \"continuous\"\n{faults}"),
         "<test>",
     )
+    .map_err(|e| e.to_string())?
+    .check()
     .map_err(|e| e.to_string())?;
     let protocol = Protocol {
         days: 1.0,

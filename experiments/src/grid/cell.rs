@@ -14,8 +14,8 @@
 //! interrupted write are removed first.
 
 use super::GridError;
-use crate::config::Config;
-use crate::run::{config_hash, run_with, write_atomic, write_outputs, RunError};
+use crate::config::{CheckedConfig, Config};
+use crate::run::{config_hash, run_with, write_atomic, write_outputs, Parts, RunError};
 use crate::simulate::Protocol;
 use crate::summary::Summary;
 use geokeep_model::ephemeris::SunMoonTable;
@@ -34,25 +34,25 @@ pub const ERROR_FILE: &str = "error.txt";
 pub struct ConfigBuilder {
     user: toml::Table,
     full: toml::Table,
-    base: Config,
+    base: CheckedConfig,
 }
 
 impl ConfigBuilder {
     /// A builder on the user table `user`; the error says why the base itself is invalid.
     pub fn new(user: toml::Table) -> Result<Self, String> {
         let base = resolve(user.clone())?;
-        let full = toml::Table::try_from(&base).expect("config serialises");
+        let full = toml::Table::try_from(&*base).expect("config serialises");
         Ok(Self { user, full, base })
     }
 
     /// The base configuration.
-    pub fn base(&self) -> &Config {
+    pub fn base(&self) -> &CheckedConfig {
         &self.base
     }
 
     /// The configuration with `overrides` (dotted path, value) written into the base; the error
     /// names the field and says what is wrong with it.
-    pub fn build(&self, overrides: &[(String, toml::Value)]) -> Result<Config, String> {
+    pub fn build(&self, overrides: &[(String, toml::Value)]) -> Result<CheckedConfig, String> {
         let mut user = self.user.clone();
         for (path, value) in overrides {
             self.check_path(path)?;
@@ -85,7 +85,7 @@ impl ConfigBuilder {
 }
 
 /// A user table read as `geokeep run --config` reads a file.
-fn resolve(user: toml::Table) -> Result<Config, String> {
+fn resolve(user: toml::Table) -> Result<CheckedConfig, String> {
     let name = user
         .get("scenario")
         .and_then(|s| s.get("name"))
@@ -105,8 +105,7 @@ fn resolve(user: toml::Table) -> Result<Config, String> {
                 format!("{at}: {inner}")
             }
         })?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    Ok(cfg)
+    cfg.check().map_err(|e| e.to_string())
 }
 
 /// Writes `value` at the dotted `path` of `table`, creating tables on the way.
@@ -150,7 +149,7 @@ pub struct Cell {
     /// The value of every axis, in the canonical order of the axes.
     pub overrides: Vec<(String, toml::Value)>,
     /// The resolved configuration.
-    pub config: Config,
+    pub config: CheckedConfig,
     /// Its hash ([`config_hash`]).
     pub config_hash: String,
 }
@@ -217,7 +216,15 @@ impl Cell {
         let dir = self.dir(grid_dir);
         clean(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let (summary, out) = run_with(&self.config, protocol, ephemeris, &mut *progress)?;
+            let (summary, out) = run_with(
+                &self.config,
+                protocol,
+                Parts {
+                    ephemeris,
+                    ..Parts::default()
+                },
+                &mut *progress,
+            )?;
             write_outputs(&dir, &self.config, &summary, &out)?;
             Ok::<_, RunError>(summary)
         }));

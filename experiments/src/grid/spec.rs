@@ -155,7 +155,7 @@ impl Grid {
             }
         }
         Ok(Self {
-            base: builder.base().clone(),
+            base: (**builder.base()).clone(),
             spec,
             protocol,
             factors,
@@ -430,8 +430,8 @@ mod tests {
     fn a_scenario_name_axis_starts_from_that_scenario() {
         let g =
             grid("name = \"t\"\n[axes]\n\"scenario.name\" = [\"paper\", \"realistic\"]\n").unwrap();
-        assert_eq!(g.cells[1].config, Config::builtin("realistic").unwrap());
-        assert_eq!(g.cells[0].config, Config::builtin("paper").unwrap());
+        assert_eq!(*g.cells[1].config, Config::builtin("realistic").unwrap());
+        assert_eq!(*g.cells[0].config, Config::builtin("paper").unwrap());
     }
 
     #[test]
