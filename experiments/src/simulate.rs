@@ -197,7 +197,8 @@ fn planned(schedule: &FiringSchedule, t: f64, dt: f64) -> Result<Quantized, Simu
     }
     for f in &schedule.firings {
         let inside = f.t_on >= t && f.t_off <= t + dt && f.t_on <= f.t_off;
-        if !inside || f.thruster >= N_THRUSTERS || !f.gamma.is_finite() || !(f.thrust >= 0.0) {
+        let thrust_ok = f.thrust.is_finite() && f.thrust >= 0.0;
+        if !inside || f.thruster >= N_THRUSTERS || !f.gamma.is_finite() || !thrust_ok {
             return bad(format!("invalid firing {f:?}"));
         }
     }
