@@ -157,6 +157,8 @@ impl Config {
                 // Astra's 19.2° E slot: between the J2,2 equilibria, so triaxiality drift is felt.
                 c.scenario.station_longitude_deg = 19.2;
                 c.perturbations.j22 = true;
+                // A GEO-class wheel's torque (Honeywell HR16 data sheet, high-torque option).
+                c.spacecraft.wheel_max_torque_nm = Some(0.2);
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),

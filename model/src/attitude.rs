@@ -24,6 +24,11 @@ pub struct AttitudeLoopConfig {
     pub omega_d_rad_per_day: f64,
     /// `Q_d = q_d I` of the Lyapunov equation `A_dᵀ P_d + P_d A_d = −Q_d`.
     pub q_d: f64,
+    /// Add the known torque of the thrusters' current firing to the wheel torque command, so
+    /// that the wheels absorb it as it arrives instead of after the attitude has moved (as
+    /// attitude control systems do with known disturbance torques). Not in the paper, whose
+    /// inner loop (§III-A) sees the thrust torque only through its error: `false` there.
+    pub thrust_torque_feedforward: bool,
 }
 
 impl Default for AttitudeLoopConfig {
@@ -36,6 +41,7 @@ impl Default for AttitudeLoopConfig {
             observer_damping_per_s: 0.001,
             omega_d_rad_per_day: 2.0 * std::f64::consts::PI,
             q_d: 0.001,
+            thrust_torque_feedforward: false,
         }
     }
 }
@@ -74,6 +80,12 @@ pub struct InnerLoop {
     pub c_d: SMatrix<f64, 3, 6>,
     /// `P_d` (6×6), the Lyapunov solution.
     pub p_d: SMatrix<f64, 6, 6>,
+    /// Whether the wheel command carries the thrust torque as a feed-forward term
+    /// ([`AttitudeLoopConfig::thrust_torque_feedforward`]).
+    pub thrust_torque_feedforward: bool,
+    /// Largest wheel torque `J_s |η|` per wheel (N m); `f64::INFINITY` for none. Set from the
+    /// spacecraft's `wheel_max_torque_nm`.
+    pub wheel_max_torque: f64,
     /// The identical 2×2 diagonal block `Ā_d` of `A_d` (the vector field uses the blocks).
     block_a: SMatrix<f64, 2, 2>,
     /// The identical 2×1 block of `B_d`.
@@ -125,6 +137,8 @@ impl InnerLoop {
             b_d,
             c_d,
             p_d,
+            thrust_torque_feedforward: cfg.thrust_torque_feedforward,
+            wheel_max_torque: f64::INFINITY,
             block_a: ab,
             block_b: bb,
         }
@@ -200,6 +214,14 @@ impl InnerLoop {
     }
 }
 
+impl InnerLoop {
+    /// The loop with the wheels' torque limited to `limit` (N m; `f64::INFINITY` for none).
+    pub fn with_wheel_max_torque(mut self, limit: f64) -> Self {
+        self.wheel_max_torque = limit;
+        self
+    }
+}
+
 /// The closed-loop attitude rates: body angular acceleration, wheel acceleration command and
 /// observer derivative.
 #[derive(Debug, Clone, Copy)]
@@ -217,10 +239,15 @@ impl InnerLoop {
     /// `J ω̇ = −ω × (J ω + J_s γ̇) − J_s η + τ`, specialised to the truth's case: diagonal `J`
     /// (`inertia`, with inverse `inertia_inv`), desired attitude `C_dg = C3(φ)` given by
     /// `(sin φ, cos φ)` turning at `rate_d` about `d3`. `c_pg` is row-major, `tau` the external
-    /// torque in `F_p`; `inv_js = 1 / js`.
+    /// torque in `F_p` (all of it, thrust included) and `tau_thrust` the thrusters' part of it;
+    /// `inv_js = 1 / js`.
     ///
     /// With the loop closed the gyroscopic term cancels: `−ω×h − J_s η = −J (K1 Ṡ + ω_pd × ω)
-    /// + ν2 + ν3`, so `ω̇ = −(K1 Ṡ + ω_pd × ω) + J⁻¹ (τ − τ̂ − Kν u_d − Kp S)`.
+    /// + ν2 + ν3`, so `ω̇ = −(K1 Ṡ + ω_pd × ω) + J⁻¹ (τ − τ̂ − Kν u_d − Kp S)`. With the
+    /// thrust-torque feed-forward, `ν2 + ν3` also carries `−τ_thrust`: the wheels take the
+    /// thrust torque and the body does not see it. A wheel whose torque `J_s |η|` would exceed
+    /// [`InnerLoop::wheel_max_torque`] gives its largest, and the body takes the rest through
+    /// `J ω̇ = −ω × h − J_s η + τ`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn closed_loop_rates(
@@ -236,6 +263,7 @@ impl InnerLoop {
         js: f64,
         inv_js: f64,
         tau: &[f64; 3],
+        tau_thrust: &[f64; 3],
     ) -> ClosedLoopRates {
         let (sf, cf) = dg_sin_cos;
         let c = c_pg;
@@ -306,13 +334,24 @@ impl InnerLoop {
         let (kp, kn) = (self.kp, self.k_nu);
         let mut omega_dot = [0.0; 3];
         let mut eta = [0.0; 3];
+        let ff = self.thrust_torque_feedforward;
+        let limit = self.wheel_max_torque;
         for i in 0..3 {
             // J (K1 Ṡ + ω_pd × ω) and ν2 + ν3.
             let jr = k1 * s_dot[i] + wpd_x_w[i];
-            let n23 = -tau_hat[i] - kn * ud[i] - kp * s[i];
+            let mut n23 = -tau_hat[i] - kn * ud[i] - kp * s[i];
+            if ff {
+                n23 -= tau_thrust[i];
+            }
             let nu = wxh[i] - inertia[i] * jr + n23;
             eta[i] = -nu * inv_js;
             omega_dot[i] = inertia_inv[i] * (tau[i] + n23) - jr;
+            if nu.abs() > limit {
+                // Saturated wheel: J_s η = −sign(ν) τ_max, the body takes the remainder.
+                let wheel_torque = limit.copysign(-nu);
+                eta[i] = wheel_torque * inv_js;
+                omega_dot[i] = inertia_inv[i] * (tau[i] - wxh[i] - wheel_torque);
+            }
         }
         ClosedLoopRates {
             omega_dot,

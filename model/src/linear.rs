@@ -59,7 +59,10 @@
 //!
 //! and the observer (eq. 6, `u_d = ω_p^{pd} + K1 S`) gives
 //! `dx̂_d/dt = A_d x̂_d + B_d δω + B_d (K1 − ω̄^×) δθ`, as printed. With the inner loop
-//! disabled, `η = 0` and `δω̇ = J⁻¹[((Jω̄)^× − ω̄^× J) δω − J_s ω̄^× γ̇ + τ]`.
+//! disabled, `η = 0` and `δω̇ = J⁻¹[((Jω̄)^× − ω̄^× J) δω − J_s ω̄^× γ̇ + τ]`. With the
+//! thrust-torque feed-forward (`attitude_loop.thrust_torque_feedforward`, not in the paper) the
+//! wheel command carries `−τ_thrust`: the thrust torque leaves `δω̇` and enters `γ̈` as
+//! `+J_s⁻¹ τ_thrust`.
 //!
 //! Not linearised (they are disturbances, absent from the paper's `w`): the SRP torque, which the
 //! observer estimates, and the optional gravity-gradient torque.
@@ -514,11 +517,19 @@ fn continuous(truth: &TruthModel) -> (MatA, MatB, MatBw) {
     let c_hd = NominalOrbit::c_dh().transpose();
     let g = &truth.geometry;
     let jinv = truth.inertia_inv;
+    // With the thrust-torque feed-forward (and the loop closed) the wheels take the thrust
+    // torque, γ̈ gains J_s⁻¹ τ_thrust and ω̇ loses J⁻¹ τ_thrust.
+    let feedforward = truth.inner.enabled && truth.inner.thrust_torque_feedforward;
     for i in 0..N_THRUSTERS {
         b.fixed_view_mut::<3, 2>(idx::DV, 2 * i)
             .copy_from(&(c_hd * g.b_force[i] / truth.mass));
-        b.fixed_view_mut::<3, 2>(idx::DOMEGA, 2 * i)
-            .copy_from(&(jinv * g.b_torque[i]));
+        if feedforward {
+            b.fixed_view_mut::<3, 2>(idx::WHEEL, 2 * i)
+                .copy_from(&(g.b_torque[i] / truth.js));
+        } else {
+            b.fixed_view_mut::<3, 2>(idx::DOMEGA, 2 * i)
+                .copy_from(&(jinv * g.b_torque[i]));
+        }
     }
 
     // Attitude about nadir pointing, ω̄ = [0, 0, n] in F_p, zero wheel speeds.

@@ -59,6 +59,11 @@ pub struct SpacecraftConfig {
     /// are judged. **Assumption** (the paper gives none): 6000 rpm, the top speed of common
     /// GEO-class wheels (e.g. Honeywell HR16, Rockwell Collins RSI 68).
     pub wheel_max_speed_rad_s: f64,
+    /// Largest torque of each wheel `J_s |η|` (N m); absent: unlimited, as in the paper. The
+    /// inner loop saturates its command there (the linear model does not know the limit).
+    /// A GEO-class wheel gives 0.1–0.2 N m (Honeywell HR16 data sheet: 0.1 N m, 0.2 N m in
+    /// its high-torque option).
+    pub wheel_max_torque_nm: Option<f64>,
     /// On-off thrust of each thruster `f_max` (N).
     pub f_max_n: f64,
     /// Attachment point of the north assembly relative to the centre of mass, `r_p^{a_n c}` (m).
@@ -86,6 +91,7 @@ impl Default for SpacecraftConfig {
             wheel_radius_m: 0.75,
             wheel_height_m: 0.2,
             wheel_max_speed_rad_s: 6000.0 * std::f64::consts::TAU / 60.0,
+            wheel_max_torque_nm: None,
             f_max_n: 0.1,
             assembly_base_north_m: [-2.0, 0.0, 0.75],
             assembly_base_south_m: [-2.0, 0.0, -0.75],
@@ -122,6 +128,9 @@ impl SpacecraftConfig {
         require_positive(&f("wheel_radius_m"), self.wheel_radius_m)?;
         require_positive(&f("wheel_height_m"), self.wheel_height_m)?;
         require_positive(&f("wheel_max_speed_rad_s"), self.wheel_max_speed_rad_s)?;
+        if let Some(t) = self.wheel_max_torque_nm {
+            require_positive(&f("wheel_max_torque_nm"), t)?;
+        }
         require_positive(&f("f_max_n"), self.f_max_n)?;
         require_finite(&f("assembly_base_north_m"), &self.assembly_base_north_m)?;
         require_finite(&f("assembly_base_south_m"), &self.assembly_base_south_m)?;

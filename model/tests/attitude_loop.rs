@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::forces::PerturbationConfig;
-use geokeep_model::truth::{InitialStateConfig, TruthModel, TruthState};
+use geokeep_model::truth::{Firing, InitialStateConfig, TruthModel, TruthState};
 use nalgebra::Vector3;
 
 struct Run {
@@ -118,4 +118,80 @@ fn a_faster_observer_tracks_the_srp_torque() {
     // in January), so the residual cannot fall to zero.
     assert!(r.observer_rel_err < 0.2, "{}", r.observer_rel_err);
     assert!(r.worst_after_1h_deg < 0.001);
+}
+
+/// The largest attitude error (deg) and the change of the wheel momentum `J_s γ̇` (N m s)
+/// over one hour in which thruster 1 fires, 10° off its nominal gimbal angle (so that its
+/// thrust has a torque about the centre of mass), starting from the nominal attitude.
+fn thrust_torque_run(att: AttitudeLoopConfig, wheel_max_torque: f64) -> (f64, Vector3<f64>, f64) {
+    let mut m = model(
+        "2017-01-01T00:00:00Z",
+        0.1,
+        PerturbationConfig {
+            srp_torque: false,
+            ..PerturbationConfig::default()
+        },
+        att,
+        5.0,
+    );
+    m.inner.wheel_max_torque = wheel_max_torque;
+    let init = InitialStateConfig {
+        j2_equilibrium: false,
+        ..Default::default()
+    };
+    let mut x = m.initial_state(&init);
+    let f_max = m.geometry.f_max;
+    let gamma = m.geometry.gamma_nominal[0] + 10f64.to_radians();
+    let firing = Firing {
+        thruster: 0,
+        t_on: 600.0,
+        t_off: 2400.0,
+        gamma,
+        thrust: f_max,
+    };
+    let torque = m.geometry.torque(0, f_max, gamma);
+    let w0 = x.wheels();
+    let mut worst = 0.0f64;
+    m.propagate(&mut x, 0.0, 3600.0, &[firing], |t, s| {
+        worst = worst.max(m.observables(t, s).att_err.amax().to_degrees());
+    });
+    let dh = m.js * (x.wheels() - w0);
+    (worst, dh, torque.norm() * 1800.0)
+}
+
+#[test]
+fn thrust_torque_feedforward_lets_the_wheels_take_a_pulse() {
+    let (without, dh_without, impulse) =
+        thrust_torque_run(AttitudeLoopConfig::default(), f64::INFINITY);
+    let ff = AttitudeLoopConfig {
+        thrust_torque_feedforward: true,
+        ..AttitudeLoopConfig::default()
+    };
+    let (with, dh_with, _) = thrust_torque_run(ff.clone(), f64::INFINITY);
+    eprintln!(
+        "30 min pulse, torque impulse {impulse:.3} N m s: worst attitude error {without:.2e}° \
+         without the feed-forward, {with:.2e}° with; wheel momentum change {:.3} / {:.3} N m s",
+        dh_without.norm(),
+        dh_with.norm()
+    );
+    // Without it the pulse visibly moves the body; with it the body hardly notices.
+    assert!(without > 1e-3, "{without}");
+    assert!(with < 1e-2 * without, "{with} vs {without}");
+    // Either way the wheels end up holding the impulse (the loop settles within the hour).
+    assert!((dh_with.norm() - impulse).abs() < 0.02 * impulse);
+    assert!((dh_without.norm() - impulse).abs() < 0.05 * impulse);
+
+    // A wheel torque limit below the thrust torque: the wheels give at most their limit and
+    // the body takes the rest.
+    let torque = impulse / 1800.0;
+    let limit = 0.25 * torque;
+    let (limited, dh_limited, _) = thrust_torque_run(ff, limit);
+    eprintln!("wheel torque limited to {limit:.2e} N m: worst error {limited:.2e}°");
+    assert!(limited > 10.0 * with, "{limited} vs {with}");
+    for k in 0..3 {
+        assert!(
+            dh_limited[k].abs() <= limit * 3600.0 * (1.0 + 1e-9),
+            "{dh_limited}"
+        );
+    }
 }

@@ -533,3 +533,12 @@ fn one_step_prediction_matches_the_truth() {
     assert!(vel_err < 2e-5, "{vel_err}");
     assert!(pos_err < 0.2 * pos_err_nof);
 }
+
+#[test]
+fn analytic_jacobian_matches_finite_differences_with_thrust_torque_feedforward() {
+    let att = AttitudeLoopConfig {
+        thrust_torque_feedforward: true,
+        ..AttitudeLoopConfig::default()
+    };
+    check_jacobian(att, 0.0, "loop on with thrust-torque feed-forward, t = 0");
+}

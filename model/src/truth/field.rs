@@ -233,7 +233,8 @@ impl TruthModel {
         y: &[f64; ATT_DIM],
         u: &Drive,
     ) -> [f64; ATT_DIM] {
-        let mut tau = if u.on { u.torque_p } else { [0.0; 3] };
+        let tau_thrust = if u.on { u.torque_p } else { [0.0; 3] };
+        let mut tau = tau_thrust;
         if self.perturbations.config.srp_torque {
             // SRP at the centre of pressure: r_cp × C_pg f_g.
             let f = rows_mul(c, &ac.srp_force);
@@ -280,6 +281,7 @@ impl TruthModel {
             self.js,
             self.inv_js,
             &tau,
+            &tau_thrust,
         );
         // Quaternion rate for Ċ = −ω^× C: ε̇ = ½ (η ω + ε × ω), η̇ = −½ εᵀ ω.
         let (e, n) = ([y[att::Q], y[att::Q + 1], y[att::Q + 2]], y[att::Q + 3]);

@@ -111,7 +111,8 @@ impl TruthModel {
                 gmst0,
             },
             ephemeris,
-            inner: InnerLoop::new(att),
+            inner: InnerLoop::new(att)
+                .with_wheel_max_torque(sc.wheel_max_torque_nm.unwrap_or(f64::INFINITY)),
             nominal: NominalOrbit::geostationary(gmst0 + station_longitude),
             centre_of_pressure: Vector3::from(sc.srp.centre_of_pressure_m),
             step: integ.step_s,
