@@ -602,4 +602,12 @@ fn the_built_in_grids_resolve() {
         .map(|c| c.config.quantizer.pwm.pulses_per_period)
         .collect();
     assert_eq!(pulses, [1, 2, 5, 10, 20]);
+    // Every spec in grids/ resolves: its paths, values and combinations are valid.
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let g = Grid::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(!g.cells.is_empty(), "{}", path.display());
+        }
+    }
 }

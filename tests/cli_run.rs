@@ -111,8 +111,24 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scored = s["days_scored"].as_f64().unwrap();
     assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
-    assert_eq!(s["schema_version"], 2);
+    assert_eq!(s["schema_version"], 3);
     assert!(s["warnings"].is_array());
+    // The paper's Δv split: north-south = out-of-plane × 1/(cos δ cos γ̄), the rest beside it.
+    let split = &s["delta_v_split"];
+    let factor = split["nssk_factor"].as_f64().unwrap();
+    assert!((factor - 1.3789).abs() < 1e-3, "{factor}");
+    let total = s["delta_v_m_s"]["total_per_year"].as_f64().unwrap();
+    let oop = s["delta_v_m_s"]["hill_net"][2].as_f64().unwrap() * 365.25 / scored;
+    let ns = split["north_south_m_s_per_yr"].as_f64().unwrap();
+    let rest = split["rest_m_s_per_yr"].as_f64().unwrap();
+    assert!(
+        (ns - oop * factor).abs() < 1e-9 * total,
+        "{ns} vs {oop} × {factor}"
+    );
+    assert!((ns + rest - total).abs() < 1e-9 * total);
+    // Not `ns < total`: with the gimbals off their nominal angles the thrusters can deliver
+    // north-south Δv more efficiently than 1/(cos δ cos γ̄) says, and the rest turns negative.
+    assert!(ns > 0.0, "{ns} of {total}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("scoring the last"));
     // The defaults are the paper's §IV case: QP MPC, PWM, weights per km².
     assert_eq!(s["controller"], "qp-mpc");

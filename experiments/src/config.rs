@@ -159,6 +159,9 @@ impl Config {
                 c.perturbations.j22 = true;
                 // A GEO-class wheel's torque (Honeywell HR16 data sheet, high-torque option).
                 c.spacecraft.wheel_max_torque_nm = Some(0.2);
+                // The wheels take the known torque of each firing as it arrives, as attitude
+                // control systems do with known disturbance torques.
+                c.attitude_loop.thrust_torque_feedforward = true;
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),

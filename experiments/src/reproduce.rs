@@ -433,8 +433,35 @@ fn checks(manifest: &Manifest, finished: &[Finished]) -> String {
             ),
             yes(growth < 0.1 * w.max_abs_speed_rad_s).into(),
         ]);
+        let split = &c.delta_v_split;
+        rows.push([
+            "continuous: Δv split as the paper's, 75.8 north-south + 8.5 east-west and momentum \
+             (each within ±20 %)"
+                .into(),
+            format!(
+                "{:.2} + {:.2} m/s",
+                split.north_south_m_s_per_yr, split.rest_m_s_per_yr
+            ),
+            yes((split.north_south_m_s_per_yr / 75.8 - 1.0).abs() <= 0.2
+                && (split.rest_m_s_per_yr / 8.5 - 1.0).abs() <= 0.2)
+            .into(),
+        ]);
         if let Some(n) = sum("no-torque-penalty") {
             let dn = n.metrics.delta_v_m_s.total_per_year;
+            rows.push([
+                "no-torque-penalty: momentum dumping costs 3.05 m/s more than continuous (the \
+                 rest of the split, within ±50 %)"
+                    .into(),
+                format!(
+                    "{:+.2} m/s",
+                    n.delta_v_split.rest_m_s_per_yr - split.rest_m_s_per_yr
+                ),
+                yes(
+                    ((n.delta_v_split.rest_m_s_per_yr - split.rest_m_s_per_yr) / 3.05 - 1.0).abs()
+                        <= 0.5,
+                )
+                .into(),
+            ]);
             rows.push([
                 "no-torque-penalty: Δv higher than continuous (paper 87.35 vs 84.3)".into(),
                 format!("{dn:.2} vs {d:.2} m/s ({:+.1} %)", 100.0 * (dn / d - 1.0)),

@@ -167,6 +167,18 @@ pub fn run_with(
         cfg.spacecraft.wheel_max_speed_rad_s,
         crate::summary::WarningThresholds::default(),
     );
+    let days_scored = protocol.scored_days.min(protocol.days);
+    let g = &sc.truth.geometry;
+    // The four factors are equal for the symmetric geometry; their mean otherwise.
+    let nssk_factor = (0..g.gamma_nominal.len())
+        .map(|i| g.nssk_factor(i))
+        .sum::<f64>()
+        / g.gamma_nominal.len() as f64;
+    let delta_v_split = crate::summary::DeltaVSplit::new(
+        metrics.delta_v_m_s.total_per_year,
+        crate::summary::per_year(metrics.delta_v_m_s.hill_net[2], days_scored),
+        nssk_factor,
+    );
     let summary = Summary {
         schema_version: crate::summary::SCHEMA_VERSION,
         controller: controller.name().into(),
@@ -175,8 +187,9 @@ pub fn run_with(
         epoch_utc: cfg.scenario.epoch_utc.clone(),
         config_hash: config_hash(cfg),
         days_simulated: protocol.days,
-        days_scored: protocol.scored_days.min(protocol.days),
+        days_scored,
         metrics,
+        delta_v_split,
         warnings,
         wall_time_s: start.elapsed().as_secs_f64(),
     };

@@ -11,8 +11,38 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Version of the `summary.json` layout. Version 1 (no `schema_version` key) was written before
-/// warnings were added; version 2 adds `schema_version` and `warnings`.
-pub const SCHEMA_VERSION: u32 = 2;
+/// warnings were added; version 2 adds `schema_version` and `warnings`; version 3 the
+/// `delta_v_split`.
+pub const SCHEMA_VERSION: u32 = 3;
+
+/// The paper's split of the annual Δv (§IV): north-south station keeping is the net
+/// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
+/// spend to deliver it at their nominal angles); the rest is east-west keeping and momentum
+/// management. The paper: 84.3 = 75.8 (55 × 1.3789) + 8.5 m/s/yr. The factor holds at the
+/// nominal gimbal angles; a controller that sets the two thrusters of a boom at different
+/// angles (their torques cancelling) delivers north-south Δv more efficiently, and the rest can
+/// then be negative.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DeltaVSplit {
+    /// `1 / (cos δ cos γ̄)` of the thrusters (1.3789 for the paper's geometry).
+    pub nssk_factor: f64,
+    /// Net out-of-plane Δv × `nssk_factor` (m/s per year).
+    pub north_south_m_s_per_yr: f64,
+    /// Total Δv minus `north_south_m_s_per_yr` (m/s per year).
+    pub rest_m_s_per_yr: f64,
+}
+
+impl DeltaVSplit {
+    /// The split of a run's total and net out-of-plane Δv (both m/s per year).
+    pub fn new(total_per_year: f64, out_of_plane_per_year: f64, nssk_factor: f64) -> Self {
+        let north_south = out_of_plane_per_year * nssk_factor;
+        Self {
+            nssk_factor,
+            north_south_m_s_per_yr: north_south,
+            rest_m_s_per_yr: total_per_year - north_south,
+        }
+    }
+}
 
 /// The summary written to `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,6 +66,8 @@ pub struct Summary {
     /// The scored metrics.
     #[serde(flatten)]
     pub metrics: MetricsSummary,
+    /// The paper's split of the Δv ([`DeltaVSplit`]).
+    pub delta_v_split: DeltaVSplit,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).

@@ -208,6 +208,7 @@ impl MilpExact {
                     pulses_per_period: 1,
                     min_on_time_s: cfg.min_on_time_s,
                     overflow: Overflow::Scale,
+                    ..PwmConfig::default()
                 },
                 "quantizer.milp_exact",
             )?,

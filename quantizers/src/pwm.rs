@@ -19,9 +19,22 @@
 //!    multiplied by `T / Σ t_c,j` — the delivered impulses keep the commanded ratios — or
 //!    ([`Overflow::Clip`]) the sequence is cut at `T`, so the last thrusters in the order lose
 //!    their on-time first. Either way `overflowed` is set.
-//! 3. **Minimum on-time**: an on-time below `min_on_time_s` (after step 2) is dropped, not
+//! 3. **On-time step**: with `on_time_step_s > 0` every on-time is floored to a multiple of it
+//!    (a valve driver with a clock of that period; not in the paper).
+//! 4. **Minimum on-time**: an on-time below `min_on_time_s` (after steps 2–3) is dropped, not
 //!    rounded up; the thrusters after it move earlier. Each dropped thruster is counted once
 //!    in `below_min_on_time`.
+//!
+//! # Arrangement of the pulses (`arrangement`)
+//!
+//! - `"sequential"` (the paper): each pulse period's sequence starts at its start, in the order
+//!   1, 2, 3, 4.
+//! - `"centred"`: the same sequence centred in its pulse period, so that the impulse of every
+//!   pulse period is centred where the zero-order hold of the command has its centre.
+//! - `"alternating"`: even pulse periods as `"sequential"`, odd ones mirrored (order 4, 3, 2, 1,
+//!   ending at the pulse period's end), so that the thrust torque of one pulse period is
+//!   followed by the same torques in the reverse order and the running torque impulse about
+//!   each axis returns towards zero within every pair of pulse periods.
 
 use crate::registry::Registered;
 use crate::{
@@ -45,6 +58,19 @@ pub enum Overflow {
     Clip,
 }
 
+/// Where the pulses of one pulse period are placed (module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Arrangement {
+    /// From the start of the pulse period, thrusters 1 to 4 (the paper).
+    #[default]
+    Sequential,
+    /// The sequence centred in its pulse period.
+    Centred,
+    /// Odd pulse periods mirrored: thrusters 4 to 1, ending at the pulse period's end.
+    Alternating,
+}
+
 /// The `[quantizer.pwm]` table. `Default` is the paper's `N_p = 5`, no minimum on-time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -55,6 +81,10 @@ pub struct PwmConfig {
     pub min_on_time_s: f64,
     /// Overflow policy: `"scale"` or `"clip"`.
     pub overflow: Overflow,
+    /// On-times are floored to a multiple of this (s); 0: not at all (the paper).
+    pub on_time_step_s: f64,
+    /// Placement of the pulses: `"sequential"` (the paper), `"centred"` or `"alternating"`.
+    pub arrangement: Arrangement,
 }
 
 impl Default for PwmConfig {
@@ -63,6 +93,8 @@ impl Default for PwmConfig {
             pulses_per_period: 5,
             min_on_time_s: 0.0,
             overflow: Overflow::Scale,
+            on_time_step_s: 0.0,
+            arrangement: Arrangement::Sequential,
         }
     }
 }
@@ -77,7 +109,8 @@ impl Validate for PwmConfig {
                 "must be ≥ 1",
             ));
         }
-        require_non_negative(&format!("{prefix}.min_on_time_s"), self.min_on_time_s)
+        require_non_negative(&format!("{prefix}.min_on_time_s"), self.min_on_time_s)?;
+        require_non_negative(&format!("{prefix}.on_time_step_s"), self.on_time_step_s)
     }
 }
 
@@ -135,6 +168,10 @@ impl SequentialPwm {
                 }
             }
         }
+        let step = self.cfg.on_time_step_s;
+        if step > 0.0 {
+            tc.iter_mut().for_each(|t| *t = (*t / step).floor() * step);
+        }
         for t in tc.iter_mut() {
             if *t > 0.0 && *t < self.cfg.min_on_time_s {
                 *t = 0.0;
@@ -168,15 +205,24 @@ impl Quantizer for SequentialPwm {
         let (tc, gamma, stats) = self.on_times(u, t_pulse);
         let t_end = t0 + dt;
         let mut firings = Vec::with_capacity(n_p * N_THRUSTERS);
+        let busy: f64 = tc.iter().sum();
         for k in 0..n_p {
-            let mut t = t0 + k as f64 * t_pulse;
+            let start = t0 + k as f64 * t_pulse;
             // Rounding must not let a pulse run into the next pulse period.
             let pulse_end = if k + 1 == n_p {
                 t_end
             } else {
                 t0 + (k + 1) as f64 * t_pulse
             };
-            for i in 0..N_THRUSTERS {
+            let mirrored = self.cfg.arrangement == Arrangement::Alternating && k % 2 == 1;
+            let mut t = match self.cfg.arrangement {
+                Arrangement::Sequential => start,
+                Arrangement::Centred => start + 0.5 * (t_pulse - busy).max(0.0),
+                Arrangement::Alternating if mirrored => start + (t_pulse - busy).max(0.0),
+                Arrangement::Alternating => start,
+            };
+            for n in 0..N_THRUSTERS {
+                let i = if mirrored { N_THRUSTERS - 1 - n } else { n };
                 if tc[i] <= 0.0 {
                     continue;
                 }

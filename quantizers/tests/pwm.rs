@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use geokeep_model::error::{Checked, Validate};
 use geokeep_model::linear::InputVector;
-use geokeep_quantizers::pwm::{Overflow, PwmConfig, SequentialPwm};
+use geokeep_quantizers::pwm::{Arrangement, Overflow, PwmConfig, SequentialPwm};
 use geokeep_quantizers::Quantizer;
 
 fn pwm(cfg: PwmConfig) -> SequentialPwm {
@@ -187,4 +187,88 @@ fn config_is_validated_and_strict() {
     assert!(toml::from_str::<PwmConfig>("pulses = 3").is_err());
     assert!(toml::from_str::<PwmConfig>("overflow = \"wrap\"").is_err());
     assert_eq!(PwmConfig::default().pulses_per_period, 5);
+}
+
+#[test]
+fn every_arrangement_delivers_the_same_pulses_placed_as_documented() {
+    let g = geometry();
+    let mut rng = SplitMix64::new(9);
+    let n_p = 4;
+    let t_pulse = DT / n_p as f64;
+    for arrangement in [Arrangement::Centred, Arrangement::Alternating] {
+        let mut seq = pwm(PwmConfig {
+            pulses_per_period: n_p,
+            ..PwmConfig::default()
+        });
+        let mut q = pwm(PwmConfig {
+            pulses_per_period: n_p,
+            arrangement,
+            ..PwmConfig::default()
+        });
+        for k in 0..300 {
+            let u = random_command(&mut rng, g.f_max, 0.3, 0.25);
+            let t0 = 7200.0 * k as f64;
+            let a = seq.schedule(&u, t0, DT).unwrap();
+            let b = q.schedule(&u, t0, DT).unwrap();
+            check_schedule(&b.schedule, t0, DT, g.f_max);
+            assert!(b.schedule.max_simultaneous() <= 1);
+            assert_eq!(a.stats, b.stats);
+            // The same impulse per thruster (durations and angles), only moved in time.
+            assert!(max_abs_diff(&a.schedule.impulse(), &b.schedule.impulse()) < 1e-9);
+            assert_eq!(a.schedule.firings.len(), b.schedule.firings.len());
+            for p in 0..n_p {
+                let (start, end) = (t0 + p as f64 * t_pulse, t0 + (p + 1) as f64 * t_pulse);
+                let inside: Vec<_> = b
+                    .schedule
+                    .firings
+                    .iter()
+                    .filter(|f| f.t_on >= start - 1e-9 && f.t_off <= end + 1e-9)
+                    .collect();
+                let (Some(first), Some(last)) = (inside.first(), inside.last()) else {
+                    continue;
+                };
+                let (lead, trail) = (first.t_on - start, end - last.t_off);
+                let order: Vec<usize> = inside.iter().map(|f| f.thruster).collect();
+                match arrangement {
+                    Arrangement::Centred => {
+                        assert!((lead - trail).abs() < 1e-6, "lead {lead} trail {trail}");
+                        assert!(order.windows(2).all(|w| w[0] < w[1]), "{order:?}");
+                    }
+                    Arrangement::Alternating if p % 2 == 1 => {
+                        assert!(trail.abs() < 1e-6, "trail {trail}");
+                        assert!(order.windows(2).all(|w| w[0] > w[1]), "{order:?}");
+                    }
+                    _ => {
+                        assert!(lead.abs() < 1e-6, "lead {lead}");
+                        assert!(order.windows(2).all(|w| w[0] < w[1]), "{order:?}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn on_times_are_floored_to_the_step() {
+    let g = geometry();
+    let step = 5.0;
+    let mut q = pwm(PwmConfig {
+        pulses_per_period: 1,
+        on_time_step_s: step,
+        ..PwmConfig::default()
+    });
+    let mut u = InputVector::zeros();
+    set_thruster(&mut u, 0, 0.37 * g.f_max, 0.7);
+    set_thruster(&mut u, 2, 0.0011 * g.f_max, 0.7);
+    let out = q.schedule(&u, 0.0, DT).unwrap();
+    // 0.37 × 3600 s = 1332 s → 1330 s; 0.0011 × 3600 s = 3.96 s → nothing.
+    assert_eq!(out.schedule.firings.len(), 1);
+    let f = &out.schedule.firings[0];
+    assert!((f.t_off - f.t_on - 1330.0).abs() < 1e-9, "{f:?}");
+    let bad = PwmConfig {
+        on_time_step_s: -1.0,
+        ..PwmConfig::default()
+    };
+    let e = bad.validate("quantizer.pwm").unwrap_err().to_string();
+    assert!(e.contains("quantizer.pwm.on_time_step_s"), "{e}");
 }

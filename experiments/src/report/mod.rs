@@ -258,6 +258,14 @@ pub fn write_report_with_runs(
         );
         md.push_str(&tables::paper_table(cases, runs));
     }
+    md.push_str("\n## The Δv split\n\n");
+    md.push_str(
+        "The paper's split of the annual Δv (§IV): north-south station keeping is the net \
+         out-of-plane Δv times the nominal-geometry factor 1/(cos δ cos γ̄); the rest is \
+         east-west keeping and momentum management. The paper: 84.3 = 75.8 (55 × 1.3789) + \
+         8.5 m/s/yr, and R_torque = 0 costs 3.05 m/s/yr more in momentum dumping.\n\n",
+    );
+    md.push_str(&tables::split_table(cases, runs));
     md.push_str("\n## Constraints and resources\n\n");
     md.push_str(
         "Over the scored window of each case. SK: station keeping (latitude or longitude \

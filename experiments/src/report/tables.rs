@@ -117,6 +117,38 @@ pub fn paper_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
     md
 }
 
+/// The paper's Δv split (north-south station keeping against the rest) per case, beside the
+/// paper's figures ([`crate::summary::DeltaVSplit`]).
+pub fn split_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
+    let mut md = String::from(
+        "| Case | Δv (m/s/yr) | out-of-plane Δv | × factor | north-south | east-west + momentum | share of the rest |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n\
+         | paper (§IV) | 84.3 | 55 | 1.3789 | 75.8 | 8.5 | 10.1 % |\n",
+    );
+    for (case, run) in cases.iter().zip(runs) {
+        let name = format!("`{}`", cell(&case.name));
+        let Some(r) = run else {
+            let _ = writeln!(md, "| {name} | failed | — | — | — | — | — |");
+            continue;
+        };
+        let s = &r.summary;
+        let d = &s.delta_v_split;
+        let total = s.metrics.delta_v_m_s.total_per_year;
+        let share =
+            ratio(d.rest_m_s_per_yr, total).map_or("—".into(), |q| format!("{:.1} %", 100.0 * q));
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} | {} | {} | {} | {share} |",
+            sig(total, 4),
+            sig(s.out_of_plane_per_year_m_s(), 4),
+            sig(d.nssk_factor, 5),
+            sig(d.north_south_m_s_per_yr, 4),
+            sig(d.rest_m_s_per_yr, 3),
+        );
+    }
+    md
+}
+
 /// The table of constraints and resources per case: each window figure on the truth (every
 /// integration step) and at the control samples side by side.
 pub fn resources_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
