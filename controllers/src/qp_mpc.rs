@@ -201,28 +201,47 @@ fn command_status(status: QpStatus) -> SolveStatus {
     }
 }
 
+/// Extra general rows appended below the soft-bound and gimbal rows of the condensed QP: `rows`
+/// (m×nv over the QP's variables, inputs then slacks) with their bounds.
+#[derive(Debug, Clone)]
+pub(crate) struct ExtraRows {
+    pub rows: DMatrix<f64>,
+    pub bl: DVector<f64>,
+    pub bu: DVector<f64>,
+}
+
+/// The condensed QP of eq. 10 shared by the MPCs: prediction matrices, fixed H and A, the
+/// per-step update of f and the row bounds.
+#[derive(Debug, Clone)]
+pub(crate) struct CondensedQp {
+    /// `(state index, half-width)` of the bounded outputs ([`StateBounds::outputs`]).
+    pub outputs: Vec<(usize, f64)>,
+    pub n: usize,
+    /// Variables: 8N inputs then one slack per bounded output and step.
+    pub nv: usize,
+    /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
+    pub gamma: DMatrix<f64>,
+    /// `2 Γᵀ Q̄` (8N × 21N): the linear term is this times the free response.
+    pub lin: DMatrix<f64>,
+    /// The QP: H, A and lb, ub are fixed; f and the row bounds are updated each step.
+    pub problem: QpProblem,
+    /// Number of soft-constraint rows (2 per output and step) at the top of A.
+    pub n_soft_rows: usize,
+    /// Stage weight Q.
+    pub q: SMatrix<f64, NX, NX>,
+    /// Terminal weight P (the DARE solution).
+    pub p: SMatrix<f64, NX, NX>,
+    /// Free response c_1 … c_N of the last update.
+    pub free: DVector<f64>,
+}
+
 /// The QP MPC of eq. 10 (see the module docs).
 pub struct QpMpc {
     model: Arc<LinearModel>,
     config: QpMpcConfig,
     bounds: StateBounds,
-    /// `(state index, half-width)` of the bounded outputs ([`StateBounds::outputs`]).
-    outputs: Vec<(usize, f64)>,
-    n: usize,
-    /// Variables: 8N inputs then one slack per bounded output and step.
-    nv: usize,
-    /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
-    gamma: DMatrix<f64>,
-    /// `2 Γᵀ Q̄` (8N × 21N): the linear term is this times the free response.
-    lin: DMatrix<f64>,
-    /// The QP: H, A and lb, ub are fixed; f and the row bounds are updated each step.
-    problem: QpProblem,
-    /// Number of soft-constraint rows (2 per output and step) at the top of A.
-    n_soft_rows: usize,
-    /// Terminal weight P (the DARE solution).
-    p: SMatrix<f64, NX, NX>,
+    qp: CondensedQp,
     backend: Box<dyn QpSolver>,
-    free: DVector<f64>,
     last_solution: Option<QpSolution>,
     plan: Option<DVector<f64>>,
     plan_age: usize,
@@ -234,23 +253,23 @@ impl std::fmt::Debug for QpMpc {
         f.debug_struct("QpMpc")
             .field("config", &self.config)
             .field("bounds", &self.bounds)
-            .field("variables", &self.nv)
-            .field("rows", &self.problem.m())
+            .field("variables", &self.qp.nv)
+            .field("rows", &self.qp.problem.m())
             .field("backend", &self.backend.name())
             .finish()
     }
 }
 
-impl QpMpc {
-    /// Builds the condensed QP for `model` with the given weights, bounds and settings (all
-    /// validated here), and sets up its back-end.
-    pub fn new(
-        model: Arc<LinearModel>,
-        weights: Checked<&MpcWeights>,
+impl CondensedQp {
+    /// Builds the condensed QP for `model` with the given weights, bounds and settings, with
+    /// `extra(n, nv)` rows appended (the MILP MPC's convex-hull rows).
+    pub(crate) fn build(
+        model: &LinearModel,
+        weights: &MpcWeights,
         bounds: StateBounds,
-        config: Checked<&QpMpcConfig>,
+        config: &QpMpcConfig,
+        extra: Option<&dyn Fn(usize, usize) -> ExtraRows>,
     ) -> Result<Self, ControllerError> {
-        let (weights, config): (&MpcWeights, &QpMpcConfig) = (&weights, &config);
         for (i, w) in [bounds.along_track_m, bounds.cross_track_m]
             .iter()
             .chain(bounds.attitude_rad.iter())
@@ -330,7 +349,9 @@ impl QpMpc {
         } else {
             0
         };
-        let m = n_soft_rows + n_gimbal_rows;
+        let extra = extra.map(|e| e(n, nv));
+        let n_extra = extra.as_ref().map_or(0, |e| e.rows.nrows());
+        let m = n_soft_rows + n_gimbal_rows + n_extra;
         let mut arows = DMatrix::<f64>::zeros(m, nv);
         let mut bl = DVector::<f64>::from_element(m, -INFINITY);
         let mut bu = DVector::<f64>::from_element(m, INFINITY);
@@ -360,6 +381,12 @@ impl QpMpc {
                     bl[base + 1] = 0.0;
                 }
             }
+        }
+        if let Some(e) = &extra {
+            let base = n_soft_rows + n_gimbal_rows;
+            arows.view_mut((base, 0), (n_extra, nv)).copy_from(&e.rows);
+            bl.rows_mut(base, n_extra).copy_from(&e.bl);
+            bu.rows_mut(base, n_extra).copy_from(&e.bu);
         }
         let f_max = model.geometry.f_max;
         let mut lb = DVector::<f64>::zeros(nv);
@@ -395,22 +422,7 @@ impl QpMpc {
             socs,
             data: QpData { f, lb, ub, bl, bu },
         };
-        let backend: Box<dyn QpSolver> = match config.backend {
-            QpBackend::ActiveSet => {
-                let settings = ActiveSetSettings {
-                    warm_start: config.warm_start,
-                    ..ActiveSetSettings::default()
-                };
-                Box::new(ActiveSetSolver::new(&problem, settings)?)
-            }
-            QpBackend::Clarabel => {
-                Box::new(ClarabelSolver::new(&problem, ClarabelSettings::default())?)
-            }
-        };
         Ok(Self {
-            model,
-            config: config.clone(),
-            bounds,
             outputs: outs,
             n,
             nv,
@@ -418,54 +430,19 @@ impl QpMpc {
             lin,
             problem,
             n_soft_rows,
+            q,
             p,
-            backend,
             free: DVector::zeros(NX * n),
-            last_solution: None,
-            plan: None,
-            plan_age: 0,
-            fallbacks: 0,
         })
     }
 
-    /// The settings.
-    pub fn config(&self) -> &QpMpcConfig {
-        &self.config
-    }
-
-    /// The terminal weight P (DARE solution).
-    pub fn terminal_weight(&self) -> &SMatrix<f64, NX, NX> {
-        &self.p
-    }
-
-    /// The prediction matrix Γ (21N × 8N).
-    pub fn prediction_matrix(&self) -> &DMatrix<f64> {
-        &self.gamma
-    }
-
-    /// The QP of the most recent step (H, A fixed; f and bounds of that step).
-    pub fn last_problem(&self) -> &QpProblem {
-        &self.problem
-    }
-
-    /// The back-end's solution of the most recent step.
-    pub fn last_solution(&self) -> Option<&QpSolution> {
-        self.last_solution.as_ref()
-    }
-
-    /// Steps that fell back to the previous plan.
-    pub fn fallbacks(&self) -> u64 {
-        self.fallbacks
-    }
-
-    /// Forget warm-start information (the next solve is cold).
-    pub fn reset_warm_start(&mut self) {
-        self.backend.reset_warm_start();
-    }
-
     /// Updates the per-step data of the QP from the measured state and the forecast.
-    fn update(&mut self, x0: &StateVector, forcing: &[StateVector]) {
-        let a = &self.model.a_d;
+    pub(crate) fn update(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        x0: &StateVector,
+        forcing: &[StateVector],
+    ) {
         let mut c = *x0;
         for (k, f) in forcing.iter().take(self.n).enumerate() {
             c = a * c + f;
@@ -487,13 +464,98 @@ impl QpMpc {
         debug_assert!(self.n_soft_rows == 2 * ny * self.n);
     }
 
+    /// The cost of the free response, `Σ_{k<N} c_kᵀ Q c_k + c_Nᵀ P c_N`: the constant that
+    /// the QP objective `½ zᵀHz + fᵀz` leaves out of eq. 10's cost (the full cost is the sum).
+    pub(crate) fn free_cost(&self) -> f64 {
+        let mut total = 0.0;
+        for k in 0..self.n {
+            let c = StateVector::from_column_slice(self.free.rows(NX * k, NX).as_slice());
+            let w = if k + 1 == self.n { &self.p } else { &self.q };
+            total += c.dot(&(w * c));
+        }
+        total
+    }
+}
+
+impl QpMpc {
+    /// Builds the condensed QP for `model` with the given weights, bounds and settings (all
+    /// validated here), and sets up its back-end.
+    pub fn new(
+        model: Arc<LinearModel>,
+        weights: Checked<&MpcWeights>,
+        bounds: StateBounds,
+        config: Checked<&QpMpcConfig>,
+    ) -> Result<Self, ControllerError> {
+        let (weights, config): (&MpcWeights, &QpMpcConfig) = (&weights, &config);
+        let qp = CondensedQp::build(&model, weights, bounds, config, None)?;
+        let problem = &qp.problem;
+        let backend: Box<dyn QpSolver> = match config.backend {
+            QpBackend::ActiveSet => {
+                let settings = ActiveSetSettings {
+                    warm_start: config.warm_start,
+                    ..ActiveSetSettings::default()
+                };
+                Box::new(ActiveSetSolver::new(problem, settings)?)
+            }
+            QpBackend::Clarabel => {
+                Box::new(ClarabelSolver::new(problem, ClarabelSettings::default())?)
+            }
+        };
+        Ok(Self {
+            model,
+            config: config.clone(),
+            bounds,
+            qp,
+            backend,
+            last_solution: None,
+            plan: None,
+            plan_age: 0,
+            fallbacks: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &QpMpcConfig {
+        &self.config
+    }
+
+    /// The terminal weight P (DARE solution).
+    pub fn terminal_weight(&self) -> &SMatrix<f64, NX, NX> {
+        &self.qp.p
+    }
+
+    /// The prediction matrix Γ (21N × 8N).
+    pub fn prediction_matrix(&self) -> &DMatrix<f64> {
+        &self.qp.gamma
+    }
+
+    /// The QP of the most recent step (H, A fixed; f and bounds of that step).
+    pub fn last_problem(&self) -> &QpProblem {
+        &self.qp.problem
+    }
+
+    /// The back-end's solution of the most recent step.
+    pub fn last_solution(&self) -> Option<&QpSolution> {
+        self.last_solution.as_ref()
+    }
+
+    /// Steps that fell back to the previous plan.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+
+    /// Forget warm-start information (the next solve is cold).
+    pub fn reset_warm_start(&mut self) {
+        self.backend.reset_warm_start();
+    }
+
     /// The predicted states x_1 … x_N of the last solution.
     pub fn predicted_states(&self) -> Option<Vec<StateVector>> {
         let sol = self.last_solution.as_ref()?;
-        let u = sol.x.rows(0, NU * self.n);
-        let x = &self.free + &self.gamma * u;
+        let u = sol.x.rows(0, NU * self.qp.n);
+        let x = &self.qp.free + &self.qp.gamma * u;
         Some(
-            (0..self.n)
+            (0..self.qp.n)
                 .map(|k| StateVector::from_column_slice(x.rows(NX * k, NX).as_slice()))
                 .collect(),
         )
@@ -532,18 +594,18 @@ impl Controller for QpMpc {
     }
 
     fn horizon(&self) -> usize {
-        self.n
+        self.qp.n
     }
 
     fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError> {
-        ctx.check(self.n)
+        ctx.check(self.qp.n)
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
-        ctx.check(self.n)?;
+        ctx.check(self.qp.n)?;
         let start = Instant::now();
-        self.update(ctx.x, ctx.forcing);
-        let sol = self.backend.solve(&self.problem.data)?;
+        self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let sol = self.backend.solve(&self.qp.problem.data)?;
         let iterations = sol.iterations;
         let (u, status) = match sol.status {
             solved if solved.is_solved() => {
@@ -556,7 +618,7 @@ impl Controller for QpMpc {
                 self.reset_warm_start();
                 let next = self.plan_age + 1;
                 match self.plan.as_ref() {
-                    Some(plan) if next < self.n => {
+                    Some(plan) if next < self.qp.n => {
                         self.plan_age = next;
                         self.fallbacks += 1;
                         (self.first_move(&plan.clone(), next), SolveStatus::Fallback)

@@ -174,6 +174,7 @@ macro_rules! controllers {
 controllers! {
     QpMpc => qp_mpc: crate::qp_mpc::QpMpc,
     Lqr => lqr: crate::lqr::LqrController,
+    MilpMpc => milp_mpc: crate::milp_mpc::MilpMpc,
 }
 
 impl ControllerKind {

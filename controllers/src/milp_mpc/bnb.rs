@@ -1,0 +1,410 @@
+//! Branch and bound over the warm-started dual active-set QP ([`ActiveSetSolver`]).
+//!
+//! The relaxation of the one-at-a-time constraint of a step is the convex hull of its
+//! one-at-a-time set (see the [parent module](super)), already in the QP's rows, so the
+//! binaries never appear as variables: a node fixes, for some of the binary steps, which
+//! thruster may fire (the other three thrusters' inputs get the bounds `0 ≤ u ≤ 0`), and the
+//! node's QP is the relaxed QP with those bounds. A node whose solution fires at most one
+//! thruster in every binary step is feasible for the MIQP (an incumbent candidate); otherwise
+//! the earliest step that fires two or more is branched.
+//!
+//! **Four children, not five.** A step has five choices (off or one of four thrusters), but
+//! "off" is contained in every "thruster i only" child (u_i = 0 is allowed there), so four
+//! children cover the choices and the tree has at most `4^Nb` leaves.
+//!
+//! **Search.** Depth first, the child whose thruster fires most in the parent's relaxed
+//! solution first (a dive to a good incumbent), each child warm-started from its parent's final
+//! working set and multipliers ([`ActiveSetSolver::solve_from`]; the parent's dual point stays
+//! dual feasible after the bound change, as in DAQP's `bnb`). The objective cutoff of the
+//! active-set solver ends a child's solve as soon as its dual objective proves that it cannot
+//! beat the incumbent by the relative gap. A node is pruned when its bound (the parent's
+//! optimal value) cannot.
+//!
+//! **Incumbent.** Before the root, the assignment guessed by the caller (the previous plan
+//! shifted by one step, each binary step's dominant thruster, or off) is solved as one QP; its
+//! solution is an incumbent from the start.
+//!
+//! **Limits.** A node limit (deterministic) and a wall-clock time limit end the search with
+//! the best incumbent, the best bound and the gap at stop. Objectives and gaps are measured on
+//! the full cost: the QP objective plus the constant `offset` the condensed QP leaves out
+//! (the cost of the free response), which makes the cost non-negative and the relative gap
+//! meaningful.
+
+use crate::qp::{
+    ActiveSetSettings, ActiveSetSolver, QpData, QpError, QpProblem, QpStatus, WorkingSet,
+};
+use nalgebra::DVector;
+use std::time::{Duration, Instant};
+
+/// A step's assignment: thruster `0..4` only, [`OFF`], or [`FREE`] (relaxed).
+pub type Choice = u8;
+/// Every thruster of the step off.
+pub const OFF: Choice = 4;
+/// The step is not fixed: its one-at-a-time set is relaxed to the convex hull.
+pub const FREE: Choice = u8::MAX;
+
+/// The input variables of one step: `[thruster][component]` (sin, cos).
+pub type StepGroup = [[usize; 2]; 4];
+
+/// Settings of [`BranchAndBound`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BnbSettings {
+    /// Stop when `(incumbent − bound) ≤ rel_gap · incumbent` (full cost). 0 proves optimality.
+    pub rel_gap: f64,
+    /// Stop after this many node QPs (the root included; the incumbent's QP is not a node).
+    pub node_limit: usize,
+    /// Wall-clock limit of one search.
+    pub time_limit: Option<Duration>,
+    /// Start the root and the incumbent's QP from the root's working set of the previous search.
+    pub warm_start: bool,
+    /// A thruster fires when one of its two input components exceeds this (N).
+    pub on_tol: f64,
+}
+
+/// How a search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BnbStatus {
+    /// The tree was searched to the gap: the incumbent is optimal within `rel_gap`.
+    Optimal,
+    /// The node limit ended the search.
+    NodeLimit,
+    /// The time limit ended the search.
+    TimeLimit,
+}
+
+/// The result of one search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BnbResult {
+    /// The best one-at-a-time solution found, if any.
+    pub x: Option<DVector<f64>>,
+    /// Its QP objective `½ xᵀHx + fᵀx` (+∞ without one).
+    pub objective: f64,
+    /// Its choice per binary step (the dominant thruster, or [`OFF`]).
+    pub choices: Vec<Choice>,
+    /// How the search ended.
+    pub status: BnbStatus,
+    /// Node QPs solved (the root included).
+    pub nodes: usize,
+    /// All QPs solved (nodes and the incumbent's QP).
+    pub qps: usize,
+    /// Node QPs that ended without a solution or a proof (iteration cap, numerical failure);
+    /// they are pruned, so a nonzero count weakens the optimality claim.
+    pub failed_qps: usize,
+    /// Lower bound on the optimal QP objective at stop.
+    pub bound: f64,
+    /// `(incumbent − bound) / incumbent` on the full cost at stop (∞ without an incumbent).
+    pub gap: f64,
+}
+
+struct Node {
+    choices: Vec<Choice>,
+    start: WorkingSet,
+    /// Lower bound on the node's optimal full cost (its parent's).
+    bound: f64,
+}
+
+enum NodeOutcome {
+    Solved {
+        x: DVector<f64>,
+        cost: f64,
+        ws: WorkingSet,
+    },
+    Pruned,
+    Failed,
+    TimedOut,
+}
+
+/// Branch and bound over [`ActiveSetSolver`] (see the [module documentation](self)).
+#[derive(Debug, Clone)]
+pub struct BranchAndBound {
+    solver: ActiveSetSolver,
+    groups: Vec<StepGroup>,
+    settings: BnbSettings,
+    root_ws: WorkingSet,
+    node: QpData,
+}
+
+impl BranchAndBound {
+    /// Sets up the active-set solver for `problem` (the relaxed QP) with the input groups of
+    /// the binary steps.
+    pub fn new(
+        problem: &QpProblem,
+        groups: Vec<StepGroup>,
+        settings: BnbSettings,
+    ) -> Result<Self, QpError> {
+        let solver = ActiveSetSolver::new(
+            problem,
+            ActiveSetSettings {
+                warm_start: false,
+                ..ActiveSetSettings::default()
+            },
+        )?;
+        Ok(Self {
+            solver,
+            groups,
+            settings,
+            root_ws: WorkingSet::new(),
+            node: problem.data.clone(),
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &BnbSettings {
+        &self.settings
+    }
+
+    /// Forgets the root's working set of the previous search.
+    pub fn reset_warm_start(&mut self) {
+        self.root_ws = WorkingSet::new();
+    }
+
+    /// Number of binary steps.
+    pub fn binary_steps(&self) -> usize {
+        self.groups.len()
+    }
+
+    /// Which thruster fires in step `k` of `x`: `Some(thruster)` (the dominant one when several
+    /// do), `None` when none does; and how many fire.
+    pub fn firing(&self, x: &DVector<f64>, k: usize) -> (Choice, usize) {
+        firing(&self.groups[k], x, self.settings.on_tol)
+    }
+
+    /// Searches the MIQP with the per-step data `base`; `offset` is the constant of the full
+    /// cost, `guess` a complete assignment of the binary steps to try first as an incumbent.
+    pub fn solve(
+        &mut self,
+        base: &QpData,
+        offset: f64,
+        guess: Option<&[Choice]>,
+    ) -> Result<BnbResult, QpError> {
+        let t0 = Instant::now();
+        let nb = self.groups.len();
+        let mut best: Option<(f64, DVector<f64>)> = None;
+        let mut qps = 0;
+        let mut nodes = 0;
+        let mut failed = 0;
+        let root_start = if self.settings.warm_start {
+            self.root_ws.clone()
+        } else {
+            WorkingSet::new()
+        };
+
+        if let Some(g) = guess.filter(|g| g.len() == nb) {
+            qps += 1;
+            match self.solve_node(base, g, &root_start, None, offset, t0)? {
+                NodeOutcome::Solved { x, cost, .. } => best = Some((cost, x)),
+                NodeOutcome::TimedOut => {
+                    return Ok(self.finish(
+                        best,
+                        offset,
+                        f64::NEG_INFINITY,
+                        BnbStatus::TimeLimit,
+                        nodes,
+                        qps,
+                        failed,
+                    ));
+                }
+                NodeOutcome::Pruned | NodeOutcome::Failed => {}
+            }
+        }
+
+        let mut stack = vec![Node {
+            choices: vec![FREE; nb],
+            start: root_start,
+            bound: f64::NEG_INFINITY,
+        }];
+        let mut first = true;
+        while let Some(node) = stack.pop() {
+            let threshold = best
+                .as_ref()
+                .map(|(c, _)| c - self.settings.rel_gap * c.abs());
+            if threshold.is_some_and(|t| node.bound >= t) {
+                continue;
+            }
+            if nodes >= self.settings.node_limit {
+                let bound = open_bound(&stack, node.bound);
+                return Ok(self.finish(
+                    best,
+                    offset,
+                    bound,
+                    BnbStatus::NodeLimit,
+                    nodes,
+                    qps,
+                    failed,
+                ));
+            }
+            nodes += 1;
+            qps += 1;
+            let outcome =
+                self.solve_node(base, &node.choices, &node.start, threshold, offset, t0)?;
+            match outcome {
+                NodeOutcome::TimedOut => {
+                    let bound = open_bound(&stack, node.bound);
+                    return Ok(self.finish(
+                        best,
+                        offset,
+                        bound,
+                        BnbStatus::TimeLimit,
+                        nodes,
+                        qps,
+                        failed,
+                    ));
+                }
+                NodeOutcome::Pruned => {}
+                NodeOutcome::Failed => failed += 1,
+                NodeOutcome::Solved { x, cost, ws } => {
+                    if first {
+                        self.root_ws = ws.clone();
+                    }
+                    if threshold.is_some_and(|t| cost >= t) {
+                        // The cutoff did not trigger inside the solve, but the node cannot win.
+                    } else if let Some(k) =
+                        (0..nb).find(|&k| node.choices[k] == FREE && self.firing(&x, k).1 > 1)
+                    {
+                        let g = &self.groups[k];
+                        let mut order: [(f64, usize); 4] =
+                            std::array::from_fn(|i| (activity(g, i, &x), i));
+                        // Most active first after the pop: push in increasing activity.
+                        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+                        for &(_, i) in &order {
+                            let mut choices = node.choices.clone();
+                            choices[k] = i as Choice;
+                            stack.push(Node {
+                                choices,
+                                start: ws.clone(),
+                                bound: cost,
+                            });
+                        }
+                    } else {
+                        best = Some((cost, x));
+                    }
+                }
+            }
+            first = false;
+        }
+        let bound = best.as_ref().map_or(f64::INFINITY, |(c, _)| *c);
+        Ok(self.finish(best, offset, bound, BnbStatus::Optimal, nodes, qps, failed))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        best: Option<(f64, DVector<f64>)>,
+        offset: f64,
+        bound: f64,
+        status: BnbStatus,
+        nodes: usize,
+        qps: usize,
+        failed_qps: usize,
+    ) -> BnbResult {
+        let (objective, x, choices, gap) = match best {
+            Some((cost, x)) => {
+                let bound = bound.min(cost);
+                let gap = if cost > 0.0 {
+                    (cost - bound) / cost
+                } else {
+                    0.0
+                };
+                let choices = (0..self.groups.len())
+                    .map(|k| self.firing(&x, k).0)
+                    .collect();
+                (cost - offset, Some(x), choices, gap)
+            }
+            None => (f64::INFINITY, None, Vec::new(), f64::INFINITY),
+        };
+        BnbResult {
+            x,
+            objective,
+            choices,
+            status,
+            nodes,
+            qps,
+            failed_qps,
+            bound: bound - offset,
+            gap,
+        }
+    }
+
+    fn solve_node(
+        &mut self,
+        base: &QpData,
+        choices: &[Choice],
+        start: &WorkingSet,
+        threshold: Option<f64>,
+        offset: f64,
+        t0: Instant,
+    ) -> Result<NodeOutcome, QpError> {
+        let remaining = match self.settings.time_limit {
+            Some(limit) => match limit.checked_sub(t0.elapsed()) {
+                Some(r) if !r.is_zero() => Some(r),
+                _ => return Ok(NodeOutcome::TimedOut),
+            },
+            None => None,
+        };
+        self.solver.set_time_limit(remaining)?;
+        self.solver
+            .set_objective_cutoff(threshold.map(|t| t - offset))?;
+        apply_choices(&mut self.node, base, &self.groups, choices);
+        let sol = self.solver.solve_from(&self.node, start)?;
+        Ok(match sol.status {
+            s if s.is_solved() => NodeOutcome::Solved {
+                cost: sol.objective + offset,
+                x: sol.x,
+                ws: self.solver.working_set(),
+            },
+            QpStatus::Cutoff | QpStatus::Infeasible | QpStatus::AlmostInfeasible => {
+                NodeOutcome::Pruned
+            }
+            QpStatus::MaxTime => NodeOutcome::TimedOut,
+            _ => NodeOutcome::Failed,
+        })
+    }
+}
+
+/// The smallest bound among the open nodes and `current`.
+fn open_bound(stack: &[Node], current: f64) -> f64 {
+    stack.iter().map(|n| n.bound).fold(current, f64::min)
+}
+
+/// The largest input component of thruster `i` in step group `g`.
+fn activity(g: &StepGroup, i: usize, x: &DVector<f64>) -> f64 {
+    x[g[i][0]].max(x[g[i][1]])
+}
+
+/// `(dominant thruster or OFF, number firing)` of one step.
+pub(crate) fn firing(g: &StepGroup, x: &DVector<f64>, on_tol: f64) -> (Choice, usize) {
+    let mut count = 0;
+    let mut top = (OFF, on_tol);
+    for i in 0..4 {
+        let a = activity(g, i, x);
+        if a > on_tol {
+            count += 1;
+        }
+        if a > top.1 {
+            top = (i as Choice, a);
+        }
+    }
+    (top.0, count)
+}
+
+/// `node` = `base` with the inputs that `choices` forbids bounded to zero.
+pub fn apply_choices(node: &mut QpData, base: &QpData, groups: &[StepGroup], choices: &[Choice]) {
+    node.f.copy_from(&base.f);
+    node.lb.copy_from(&base.lb);
+    node.ub.copy_from(&base.ub);
+    node.bl.copy_from(&base.bl);
+    node.bu.copy_from(&base.bu);
+    for (g, &c) in groups.iter().zip(choices) {
+        if c == FREE {
+            continue;
+        }
+        for (i, cols) in g.iter().enumerate() {
+            if i as Choice != c {
+                for &j in cols {
+                    node.lb[j] = 0.0;
+                    node.ub[j] = 0.0;
+                }
+            }
+        }
+    }
+}

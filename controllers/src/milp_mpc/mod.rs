@@ -1,0 +1,611 @@
+//! The MILP MPC: the QP MPC's problem (eq. 10) with one thruster at a time planned by the
+//! controller.
+//!
+//! On the first `binary_horizon` steps N_b the inputs obey the one-at-a-time set
+//!
+//! ```text
+//! Σ_i b_{i,k} ≤ 1,   0 ≤ u_{i,k} ≤ f_max b_{i,k}  (both components of u_i),   b_{i,k} ∈ {0, 1}
+//! ```
+//!
+//! and after them its convex hull, so the tail stays a QP (`binary_horizon = horizon` is the
+//! full MIQP). Everything else is the QP MPC's: the same linear model, forecast, weights, soft
+//! state bounds with slacks, terminal cost and gimbal rows ([`crate::qp_mpc`], built by the same
+//! code).
+//!
+//! **The convex hull.** A step's one-at-a-time set is the union of the four boxes
+//! `B_i = {u : u_i ∈ [0, f_max]², u_j = 0 (j ≠ i)}`, each containing the origin. Its hull is
+//! `{u = Σ_i λ_i v_i : v_i ∈ B_i, λ ≥ 0, Σ λ_i ≤ 1}`, i.e. `u ≥ 0`, `max(u_{i,s}, u_{i,c}) ≤
+//! λ_i f_max`, `Σ λ_i ≤ 1`. Projecting out λ: `Σ_i max(u_{i,s}, u_{i,c}) ≤ f_max`, which is the
+//! 16 linear rows
+//!
+//! ```text
+//! Σ_i u_{i, c_i} ≤ f_max   for every choice c ∈ {sin, cos}⁴
+//! ```
+//!
+//! on top of the box of eq. 8–9 (which they imply with `u ≥ 0`). The same rows are the LP
+//! relaxation of the binaries (b_i ≥ max(u_i)/f_max), so a relaxed node of the branch and bound
+//! is the relaxed QP with some inputs bounded to zero. Gimbal-range rows are homogeneous (a
+//! cone), so the hull of the boxes cut by them is the hull rows and the gimbal rows together.
+//!
+//! **Realisable as planned.** Each period of the plan fires at most one thruster, so its
+//! boom's gimbal is set for it alone (the paper's §III caveat about two thrusters on one boom
+//! driven at once does not arise). The command carries that thruster's input only; a PWM
+//! quantizer downstream then fires exactly one thruster per period.
+//!
+//! **Back-ends.** `bnb` ([`bnb`]): branch and bound over the project's warm-started dual
+//! active-set QP, the paper's quadratic cost. `highs` ([`highs`]): a MILP with L1 costs on
+//! HiGHS.
+//!
+//! **Stops and fallback.** A search ends optimal (to `mip_rel_gap`), or on the node limit
+//! (deterministic, the primary stop) or the time limit (a safety net). On a limit the command
+//! is the best incumbent's first move with [`SolveStatus::TimeLimit`] (counted in the run's
+//! `time_limit_hits`); with no incumbent, the next move of the previous plan
+//! ([`SolveStatus::Fallback`], counted in [`MilpMpc::fallbacks`]).
+
+pub mod bnb;
+
+use crate::controller::{
+    Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
+};
+use crate::qp::{QpProblem, INFINITY};
+use crate::qp_mpc::{CondensedQp, ExtraRows, QpMpcConfig, StateBounds};
+use crate::weights::MpcWeights;
+use bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, StepGroup, OFF};
+use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
+use geokeep_model::linear::{InputVector, LinearModel, NU};
+use geokeep_model::spacecraft::N_THRUSTERS;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Which solver plans the one-at-a-time inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MilpBackend {
+    /// Branch and bound over the warm-started dual active-set QP (quadratic cost).
+    #[default]
+    Bnb,
+}
+
+impl MilpBackend {
+    /// The configuration name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MilpBackend::Bnb => "bnb",
+        }
+    }
+}
+
+/// The `[controller.milp_mpc]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MilpMpcConfig {
+    /// Prediction horizon N (steps of Δt).
+    pub horizon: usize,
+    /// Steps N_b (1 ≤ N_b ≤ N) with binaries; the convex hull after them.
+    pub binary_horizon: usize,
+    /// Back-end: `"bnb"` or `"highs"`.
+    pub backend: MilpBackend,
+    /// Wall-clock limit of one step's search (s): a safety net far above the typical solve,
+    /// so that results do not depend on the machine's speed.
+    pub time_limit_s: f64,
+    /// Node limit of one step's search (`bnb`: node QPs; `highs`: its MIP node limit): the
+    /// deterministic stop.
+    pub node_limit: usize,
+    /// Relative gap at which a search stops (on the full cost).
+    pub mip_rel_gap: f64,
+    /// Start from the previous step: the shifted previous plan as the first incumbent (MIP
+    /// start on HiGHS) and, on `bnb`, the previous root's working set.
+    pub warm_start: bool,
+    /// Exact L1 penalty ρ per unit of slack (as the QP MPC's).
+    pub slack_penalty: f64,
+    /// Quadratic slack weight (as the QP MPC's).
+    pub slack_quadratic: f64,
+    /// Absolute gimbal range `[γ_min, γ_max]` (deg) for every thruster (as the QP MPC's).
+    pub gimbal_limits_deg: Option<[f64; 2]>,
+}
+
+impl Default for MilpMpcConfig {
+    fn default() -> Self {
+        let qp = QpMpcConfig::default();
+        Self {
+            horizon: qp.horizon,
+            binary_horizon: 3,
+            backend: MilpBackend::Bnb,
+            time_limit_s: 1.0,
+            node_limit: 500,
+            mip_rel_gap: 1e-6,
+            warm_start: true,
+            slack_penalty: qp.slack_penalty,
+            slack_quadratic: qp.slack_quadratic,
+            gimbal_limits_deg: qp.gimbal_limits_deg,
+        }
+    }
+}
+
+impl MilpMpcConfig {
+    /// The QP MPC settings of the same problem (active-set back-end).
+    pub fn qp_config(&self) -> QpMpcConfig {
+        QpMpcConfig {
+            horizon: self.horizon,
+            slack_penalty: self.slack_penalty,
+            slack_quadratic: self.slack_quadratic,
+            gimbal_limits_deg: self.gimbal_limits_deg,
+            warm_start: self.warm_start,
+            ..QpMpcConfig::default()
+        }
+    }
+}
+
+impl Validate for MilpMpcConfig {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        self.qp_config().validate(prefix)?;
+        if self.binary_horizon == 0 || self.binary_horizon > self.horizon {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.binary_horizon"),
+                self.binary_horizon,
+                format!("must be in 1..={} (the horizon)", self.horizon),
+            ));
+        }
+        require_positive(&format!("{prefix}.time_limit_s"), self.time_limit_s)?;
+        if self.node_limit == 0 {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.node_limit"),
+                0,
+                "must be at least 1",
+            ));
+        }
+        require_finite(&format!("{prefix}.mip_rel_gap"), &[self.mip_rel_gap])?;
+        if !(0.0..1.0).contains(&self.mip_rel_gap) {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.mip_rel_gap"),
+                self.mip_rel_gap,
+                "must be in [0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The 16 hull rows of every step (see the module docs) over `nv` variables.
+fn hull_rows(n: usize, nv: usize, f_max: f64) -> ExtraRows {
+    let per = 1 << N_THRUSTERS;
+    let m = per * n;
+    let mut rows = DMatrix::zeros(m, nv);
+    for k in 0..n {
+        for mask in 0..per {
+            for i in 0..N_THRUSTERS {
+                rows[(per * k + mask, NU * k + 2 * i + ((mask >> i) & 1))] = 1.0;
+            }
+        }
+    }
+    ExtraRows {
+        rows,
+        bl: DVector::from_element(m, -INFINITY),
+        bu: DVector::from_element(m, f_max),
+    }
+}
+
+/// The input variables of thruster 1…4 in step `k`.
+pub fn step_group(k: usize) -> StepGroup {
+    std::array::from_fn(|i| [NU * k + 2 * i, NU * k + 2 * i + 1])
+}
+
+/// How one step's search ended, with its statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MilpOutcome {
+    /// The plan (the QP's variables), when one was found.
+    pub x: Option<DVector<f64>>,
+    /// `½ xᵀHx + fᵀx` of the relaxed QP at `x` (the `bnb` objective; for `highs` evaluated at
+    /// its plan, so the two compare on the quadratic cost).
+    pub objective: f64,
+    /// `"optimal"`, `"node_limit"`, `"time_limit"`, or a HiGHS status.
+    pub status: &'static str,
+    /// Branch-and-bound nodes.
+    pub nodes: usize,
+    /// QPs (or LPs) solved.
+    pub qps: usize,
+    /// Relative gap at stop.
+    pub gap: f64,
+    /// Wall time of the search.
+    pub solve_time: Duration,
+}
+
+enum Engine {
+    Bnb(Box<BranchAndBound>),
+}
+
+/// The MILP MPC (see the module docs).
+pub struct MilpMpc {
+    model: Arc<LinearModel>,
+    config: MilpMpcConfig,
+    qp: CondensedQp,
+    engine: Engine,
+    groups: Vec<StepGroup>,
+    plan: Option<DVector<f64>>,
+    plan_age: usize,
+    fallbacks: u64,
+    limit_hits: u64,
+    last: Option<MilpOutcome>,
+}
+
+impl std::fmt::Debug for MilpMpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MilpMpc")
+            .field("config", &self.config)
+            .field("variables", &self.qp.nv)
+            .field("rows", &self.qp.problem.m())
+            .finish()
+    }
+}
+
+impl MilpMpc {
+    /// Builds the relaxed QP (the QP MPC's plus the hull rows) and the back-end.
+    pub fn new(
+        model: Arc<LinearModel>,
+        weights: Checked<&MpcWeights>,
+        bounds: StateBounds,
+        config: Checked<&MilpMpcConfig>,
+    ) -> Result<Self, ControllerError> {
+        let config: &MilpMpcConfig = &config;
+        let qp_config = config.qp_config();
+        let f_max = model.geometry.f_max;
+        let hull = move |n: usize, nv: usize| hull_rows(n, nv, f_max);
+        let qp = CondensedQp::build(&model, &weights, bounds, &qp_config, Some(&hull))?;
+        let groups: Vec<StepGroup> = (0..config.binary_horizon).map(step_group).collect();
+        let engine = match config.backend {
+            MilpBackend::Bnb => Engine::Bnb(Box::new(BranchAndBound::new(
+                &qp.problem,
+                groups.clone(),
+                BnbSettings {
+                    rel_gap: config.mip_rel_gap,
+                    node_limit: config.node_limit,
+                    time_limit: Some(Duration::from_secs_f64(config.time_limit_s)),
+                    warm_start: config.warm_start,
+                    on_tol: ON_TOL * f_max,
+                },
+            )?)),
+        };
+        Ok(Self {
+            model,
+            config: config.clone(),
+            qp,
+            engine,
+            groups,
+            plan: None,
+            plan_age: 0,
+            fallbacks: 0,
+            limit_hits: 0,
+            last: None,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &MilpMpcConfig {
+        &self.config
+    }
+
+    /// The relaxed QP of the most recent step (the QP MPC's rows, then the hull rows).
+    pub fn last_problem(&self) -> &QpProblem {
+        &self.qp.problem
+    }
+
+    /// The constant the relaxed QP's objective leaves out of eq. 10's cost at the most recent
+    /// step (the cost of the free response).
+    pub fn objective_offset(&self) -> f64 {
+        self.qp.free_cost()
+    }
+
+    /// The input variables of thruster 1…4 of every binary step.
+    pub fn sos1_groups(&self) -> &[StepGroup] {
+        &self.groups
+    }
+
+    /// The outcome of the most recent step's search.
+    pub fn last_outcome(&self) -> Option<&MilpOutcome> {
+        self.last.as_ref()
+    }
+
+    /// Steps that fell back to the previous plan.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+
+    /// Steps whose search ended on the node or time limit.
+    pub fn limit_hits(&self) -> u64 {
+        self.limit_hits
+    }
+
+    /// The shifted previous plan's choice per binary step: the dominant thruster of step
+    /// `k + 1`, or off.
+    fn guess(&self) -> Option<Vec<Choice>> {
+        let plan = self.plan.as_ref()?;
+        let n = self.qp.n;
+        let on_tol = ON_TOL * self.model.geometry.f_max;
+        Some(
+            (0..self.groups.len())
+                .map(|k| {
+                    let j = k + 1 + self.plan_age;
+                    if j < n {
+                        bnb::firing(&step_group(j), plan, on_tol).0
+                    } else {
+                        OFF
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// Step `k` of plan `z` with only its dominant thruster, clamped to the box.
+    fn one_thruster_move(&self, z: &DVector<f64>, k: usize) -> InputVector {
+        let f_max = self.model.geometry.f_max;
+        let g = step_group(k);
+        let (c, _) = bnb::firing(&g, z, ON_TOL * f_max);
+        let mut u = InputVector::zeros();
+        if c != OFF {
+            for &j in &g[c as usize] {
+                u[j - NU * k] = z[j].clamp(0.0, f_max);
+            }
+        }
+        u
+    }
+}
+
+/// A thruster fires when an input component exceeds this fraction of f_max.
+const ON_TOL: f64 = 1e-7;
+
+impl crate::registry::Registered for MilpMpc {
+    const NAME: &'static str = "milp-mpc";
+    const HELP: &'static str =
+        "the MPC with one thruster at a time planned by binaries (branch and bound or HiGHS)";
+    type Settings = MilpMpcConfig;
+
+    fn horizon(settings: &MilpMpcConfig) -> usize {
+        settings.horizon
+    }
+
+    fn build(
+        ctx: &crate::registry::BuildContext<'_>,
+        settings: Checked<&MilpMpcConfig>,
+    ) -> Result<Self, ControllerError> {
+        Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
+    }
+}
+
+impl Controller for MilpMpc {
+    fn name(&self) -> &str {
+        "milp-mpc"
+    }
+
+    fn horizon(&self) -> usize {
+        self.qp.n
+    }
+
+    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError> {
+        ctx.check(self.qp.n)
+    }
+
+    fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
+        ctx.check(self.qp.n)?;
+        let start = Instant::now();
+        self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let guess = if self.config.warm_start {
+            self.guess()
+        } else {
+            None
+        };
+        let outcome = match &mut self.engine {
+            Engine::Bnb(b) => {
+                let offset = self.qp.free_cost();
+                let r = b.solve(&self.qp.problem.data, offset, guess.as_deref())?;
+                MilpOutcome {
+                    x: r.x,
+                    objective: r.objective,
+                    status: match r.status {
+                        BnbStatus::Optimal => "optimal",
+                        BnbStatus::NodeLimit => "node_limit",
+                        BnbStatus::TimeLimit => "time_limit",
+                    },
+                    nodes: r.nodes,
+                    qps: r.qps,
+                    gap: r.gap,
+                    solve_time: start.elapsed(),
+                }
+            }
+        };
+        let limited = outcome.status != "optimal";
+        if limited {
+            self.limit_hits += 1;
+        }
+        let (u, status) = match &outcome.x {
+            Some(x) => {
+                let u = self.one_thruster_move(x, 0);
+                self.plan = Some(x.clone());
+                self.plan_age = 0;
+                let s = if limited {
+                    SolveStatus::TimeLimit
+                } else {
+                    SolveStatus::Optimal
+                };
+                (u, s)
+            }
+            None => {
+                let next = self.plan_age + 1;
+                match self.plan.clone() {
+                    Some(plan) if next < self.qp.n => {
+                        self.plan_age = next;
+                        self.fallbacks += 1;
+                        (self.one_thruster_move(&plan, next), SolveStatus::Fallback)
+                    }
+                    _ => (InputVector::zeros(), SolveStatus::TimeLimit),
+                }
+            }
+        };
+        let stats = SolveStats {
+            iterations: outcome.qps,
+            solve_time: start.elapsed(),
+            nodes: outcome.nodes,
+        };
+        self.last = Some(outcome);
+        Ok(Command {
+            u,
+            status,
+            stats,
+            schedule: None,
+        })
+    }
+}
+
+/// Closed-loop MILP MPC recordings for benches and tests (not a stable API).
+#[doc(hidden)]
+pub mod testing {
+    use super::{MilpMpc, MilpMpcConfig};
+    use crate::controller::ControllerError;
+    use crate::qp::QpProblem;
+    use crate::qp_mpc::StateBounds;
+    use crate::weights::MpcWeights;
+    use geokeep_model::attitude::AttitudeLoopConfig;
+    use geokeep_model::error::Checked;
+    use geokeep_model::forces::PerturbationConfig;
+    use geokeep_model::linear::{idx, LinearModel, StateVector};
+    use geokeep_model::truth::{IntegratorConfig, TruthModel};
+    use std::sync::Arc;
+
+    /// One recorded step: the relaxed QP and the constant of its full cost.
+    #[derive(Debug, Clone)]
+    pub struct Recorded {
+        pub problem: QpProblem,
+        pub offset: f64,
+    }
+
+    /// The paper's truth model at 2017-01-01 over `span_s` and its linear model (Δt = 1 h).
+    pub fn paper_models(span_s: f64) -> (TruthModel, Arc<LinearModel>) {
+        let truth = TruthModel::at_epoch(
+            "2017-01-01T00:00:00Z",
+            span_s,
+            &PerturbationConfig::default(),
+            &AttitudeLoopConfig::default(),
+            &IntegratorConfig::default(),
+        )
+        .expect("valid epoch");
+        let lin = Arc::new(LinearModel::new(&truth, 3600.0).expect("paper linear model"));
+        (truth, lin)
+    }
+
+    /// Builds the MILP MPC with the paper's weights and windows.
+    pub fn paper_milp_mpc(lin: &Arc<LinearModel>, config: &MilpMpcConfig) -> MilpMpc {
+        let weights = MpcWeights::default();
+        MilpMpc::new(
+            lin.clone(),
+            Checked::new_ref(&weights, "controller.weights").expect("paper weights"),
+            StateBounds::paper(lin.r_bar),
+            Checked::new_ref(config, "controller.milp_mpc").expect("a valid configuration"),
+        )
+        .expect("paper MILP MPC")
+    }
+
+    /// The relaxed QPs of `steps` periods of the MILP MPC in closed loop on the discrete linear
+    /// model (as [`crate::qp_mpc::testing::record_closed_loop`]).
+    pub fn record_closed_loop(steps: usize, config: &MilpMpcConfig) -> Vec<Recorded> {
+        let dt = 3600.0;
+        let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + 86_400.0;
+        let (truth, lin) = paper_models(span);
+        let mut mpc = paper_milp_mpc(&lin, config);
+        let mut x = StateVector::zeros();
+        x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
+        let mut out = Vec::with_capacity(steps);
+        crate::linear_loop::run_on_linear_model(&mut mpc, &lin, &truth, x, steps, |_, m, _, _| {
+            out.push(Recorded {
+                problem: m.last_problem().clone(),
+                offset: m.objective_offset(),
+            });
+            Ok::<(), ControllerError>(())
+        })
+        .expect("MILP MPC step");
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_validation_names_fields() {
+        MilpMpcConfig::default().validate("c").unwrap();
+        let c = MilpMpcConfig {
+            binary_horizon: 16,
+            ..MilpMpcConfig::default()
+        };
+        let e = c.validate("controller.milp_mpc").unwrap_err().to_string();
+        assert!(
+            e.contains("controller.milp_mpc.binary_horizon") && e.contains("16"),
+            "{e}"
+        );
+        let c = MilpMpcConfig {
+            mip_rel_gap: 1.5,
+            ..MilpMpcConfig::default()
+        };
+        let e = c.validate("x").unwrap_err().to_string();
+        assert!(e.contains("x.mip_rel_gap") && e.contains("1.5"), "{e}");
+        let c = MilpMpcConfig {
+            time_limit_s: 0.0,
+            ..MilpMpcConfig::default()
+        };
+        assert!(c
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("x.time_limit_s"));
+        let c = MilpMpcConfig {
+            node_limit: 0,
+            ..MilpMpcConfig::default()
+        };
+        assert!(c
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("x.node_limit"));
+        let c = MilpMpcConfig {
+            horizon: 0,
+            ..MilpMpcConfig::default()
+        };
+        assert!(c
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("x.horizon"));
+    }
+
+    #[test]
+    fn hull_rows_are_the_hull_of_the_one_at_a_time_set() {
+        let f_max = 0.1;
+        let e = hull_rows(1, NU, f_max);
+        assert_eq!(e.rows.nrows(), 16);
+        let inside = |u: &[f64]| {
+            let u = DVector::from_column_slice(u);
+            u.iter().all(|&v| v >= 0.0)
+                && (0..16).all(|r| e.rows.row(r).dot(&u.transpose()) <= f_max + 1e-15)
+        };
+        // Every point of the one-at-a-time set (a corner of one box) is inside.
+        for i in 0..4 {
+            let mut u = [0.0; NU];
+            u[2 * i] = f_max;
+            u[2 * i + 1] = f_max;
+            assert!(inside(&u));
+        }
+        // Midpoint of two corners of different boxes: inside the hull.
+        let mut u = [0.0; NU];
+        u[0] = 0.5 * f_max;
+        u[1] = 0.5 * f_max;
+        u[2] = 0.5 * f_max;
+        u[3] = 0.5 * f_max;
+        assert!(inside(&u));
+        // Two thrusters at 0.6 f_max each: outside (Σ max = 1.2 f_max).
+        let mut u = [0.0; NU];
+        u[0] = 0.6 * f_max;
+        u[5] = 0.6 * f_max;
+        assert!(!inside(&u));
+    }
+}
