@@ -43,6 +43,7 @@
 //! ([`SolveStatus::Fallback`], counted in [`MilpMpc::fallbacks`]).
 
 pub mod bnb;
+pub mod highs;
 
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
@@ -66,6 +67,8 @@ pub enum MilpBackend {
     /// Branch and bound over the warm-started dual active-set QP (quadratic cost).
     #[default]
     Bnb,
+    /// A MILP with L1 costs on HiGHS.
+    Highs,
 }
 
 impl MilpBackend {
@@ -73,6 +76,7 @@ impl MilpBackend {
     pub fn as_str(self) -> &'static str {
         match self {
             MilpBackend::Bnb => "bnb",
+            MilpBackend::Highs => "highs",
         }
     }
 }
@@ -104,6 +108,8 @@ pub struct MilpMpcConfig {
     pub slack_quadratic: f64,
     /// Absolute gimbal range `[γ_min, γ_max]` (deg) for every thruster (as the QP MPC's).
     pub gimbal_limits_deg: Option<[f64; 2]>,
+    /// L1 weights of the `highs` back-end.
+    pub l1: highs::L1Weights,
 }
 
 impl Default for MilpMpcConfig {
@@ -120,6 +126,7 @@ impl Default for MilpMpcConfig {
             slack_penalty: qp.slack_penalty,
             slack_quadratic: qp.slack_quadratic,
             gimbal_limits_deg: qp.gimbal_limits_deg,
+            l1: highs::L1Weights::default(),
         }
     }
 }
@@ -164,7 +171,7 @@ impl Validate for MilpMpcConfig {
                 "must be in [0, 1)",
             ));
         }
-        Ok(())
+        self.l1.validate(&format!("{prefix}.l1"))
     }
 }
 
@@ -214,6 +221,7 @@ pub struct MilpOutcome {
 
 enum Engine {
     Bnb(Box<BranchAndBound>),
+    Highs(Box<highs::HighsMilp>),
 }
 
 /// The MILP MPC (see the module docs).
@@ -266,6 +274,9 @@ impl MilpMpc {
                     on_tol: ON_TOL * f_max,
                 },
             )?)),
+            MilpBackend::Highs => {
+                Engine::Highs(Box::new(highs::HighsMilp::new(&model, &weights, config)?))
+            }
         };
         Ok(Self {
             model,
@@ -412,6 +423,10 @@ impl Controller for MilpMpc {
                     gap: r.gap,
                     solve_time: start.elapsed(),
                 }
+            }
+            Engine::Highs(h) => {
+                let plan = self.plan.as_ref().map(|p| (p, self.plan_age + 1));
+                h.solve(&self.qp, plan)?
             }
         };
         let limited = outcome.status != "optimal";

@@ -1,0 +1,473 @@
+//! The `highs` back-end: the MILP MPC as a mixed-integer linear program on HiGHS (the `highs`
+//! crate, the solver the project already uses through `good_lp`).
+//!
+//! Same variables, rows and bounds as the relaxed QP (inputs U, slacks s; soft-bound, gimbal
+//! and hull rows), plus the binaries of the binary steps and epigraph variables for the L1
+//! state cost:
+//!
+//! ```text
+//! min  w_u Σ_{k,i,c} u_{i,k,c}  +  Σ_{k=1..N} Σ_j w_j e_{k,j}  +  ρ Σ s
+//! s.t. −e_{k,j} ≤ w-weighted… x_{k,j} = (c + Γ U)_{k,j} ≤ e_{k,j}      (j with Q_jj > 0)
+//!      the relaxed QP's rows and bounds
+//!      u_{i,k,c} ≤ f_max b_{i,k},  Σ_i b_{i,k} ≤ 1,  b ∈ {0, 1}         (k < N_b)
+//! ```
+//!
+//! **L1 weights, beside the quadratic ones.** The quadratic cost prices a deviation x_j by
+//! `Q_jj x_j²` and an input by `R u²`; the L1 cost prices them by `w_j |x_j|` and `w_u u`.
+//! The defaults of [`L1Weights`] match the marginal costs `2 Q_jj x̄_j` and `2 R_thrust ū` of
+//! the paper's weights at reference magnitudes: ū = f_max = 0.1 N, x̄ = the window
+//! half-widths (r̄ tan 0.01° ≈ 7.36 km, 0.02°) for position and attitude, 1e-6 rad/s for the
+//! body rates and 10 rad/s for the wheels. The L1 weight applies to the states whose Q_jj is
+//! positive (the paper's Q leaves the radial position out). The slack penalty is the QP's
+//! exact penalty ρ; the quadratic slack term has no L1 counterpart.
+//!
+//! **Limits and statuses.** One thread, `time_limit_s`, `mip_rel_gap`, `node_limit` as
+//! `mip_max_nodes`; each HiGHS model status maps to its own name (`"optimal"`,
+//! `"time_limit"`, `"solution_limit"` …). On a limit the best feasible point HiGHS holds is
+//! used. **MIP start:** the shifted previous plan (each binary step's dominant thruster, the
+//! others zeroed), completed with the slacks and epigraph values it implies, is passed as a
+//! feasible starting solution.
+
+use super::bnb::{firing, StepGroup, OFF};
+use super::{step_group, MilpMpcConfig, MilpOutcome, ON_TOL};
+use crate::controller::ControllerError;
+use crate::qp::{QpError, INFINITY};
+use crate::qp_mpc::CondensedQp;
+use crate::weights::MpcWeights;
+use geokeep_model::error::{require_non_negative, ConfigError, Validate};
+use geokeep_model::linear::{idx, LinearModel, NU, NX};
+use highs::{HighsModelStatus, HighsSolutionStatus, RowProblem, Sense};
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The L1 weights of the `highs` back-end (`[controller.milp_mpc.l1]`); see the module docs
+/// for how the defaults follow from the quadratic weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct L1Weights {
+    /// Per N of each input component and step (2 R_thrust f_max = 2e3).
+    pub fuel_per_n: f64,
+    /// Per m of along- and cross-track position (2 · 1e-3 km⁻² · 7.36 km = 1.47e-5 m⁻¹).
+    pub position_per_m: f64,
+    /// Per rad of attitude error (2 · 1e-3 · 3.49e-4 = 6.98e-7).
+    pub attitude_per_rad: f64,
+    /// Per rad/s of body rate (2 · 1e-3 · 1e-6 = 2e-9).
+    pub rate_per_rad_s: f64,
+    /// Per rad/s of wheel speed (2 · 1e-2 · 10 = 0.2).
+    pub wheel_per_rad_s: f64,
+}
+
+impl Default for L1Weights {
+    fn default() -> Self {
+        Self {
+            fuel_per_n: 2e3,
+            position_per_m: 1.47e-5,
+            attitude_per_rad: 6.98e-7,
+            rate_per_rad_s: 2e-9,
+            wheel_per_rad_s: 0.2,
+        }
+    }
+}
+
+impl Validate for L1Weights {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        for (name, v) in [
+            ("fuel_per_n", self.fuel_per_n),
+            ("position_per_m", self.position_per_m),
+            ("attitude_per_rad", self.attitude_per_rad),
+            ("rate_per_rad_s", self.rate_per_rad_s),
+            ("wheel_per_rad_s", self.wheel_per_rad_s),
+        ] {
+            require_non_negative(&format!("{prefix}.{name}"), v)?;
+        }
+        Ok(())
+    }
+}
+
+/// The HiGHS model status by its own name.
+pub fn status_name(s: HighsModelStatus) -> &'static str {
+    match s {
+        HighsModelStatus::NotSet => "not_set",
+        HighsModelStatus::LoadError => "load_error",
+        HighsModelStatus::ModelError => "model_error",
+        HighsModelStatus::PresolveError => "presolve_error",
+        HighsModelStatus::SolveError => "solve_error",
+        HighsModelStatus::PostsolveError => "postsolve_error",
+        HighsModelStatus::ModelEmpty => "model_empty",
+        HighsModelStatus::Infeasible => "infeasible",
+        HighsModelStatus::UnboundedOrInfeasible => "unbounded_or_infeasible",
+        HighsModelStatus::Unbounded => "unbounded",
+        HighsModelStatus::Optimal => "optimal",
+        HighsModelStatus::ObjectiveBound => "objective_bound",
+        HighsModelStatus::ObjectiveTarget => "objective_target",
+        HighsModelStatus::ReachedTimeLimit => "time_limit",
+        HighsModelStatus::ReachedIterationLimit => "iteration_limit",
+        HighsModelStatus::Unknown => "unknown",
+        HighsModelStatus::ReachedSolutionLimit => "solution_limit",
+        HighsModelStatus::ReachedInterrupt => "interrupt",
+        HighsModelStatus::ReachedMemoryLimit => "memory_limit",
+        // The enum is non-exhaustive: a status added by a later HiGHS.
+        _ => "other",
+    }
+}
+
+/// The MILP of one step and its solve (see the module docs).
+#[derive(Debug, Clone)]
+pub struct HighsMilp {
+    /// `(state index, L1 weight)` of the weighted states.
+    weighted: Vec<(usize, f64)>,
+    fuel: f64,
+    slack_penalty: f64,
+    f_max: f64,
+    nb: usize,
+    time_limit_s: f64,
+    mip_rel_gap: f64,
+    node_limit: usize,
+}
+
+/// One step's MILP in the variables `[U, s, b, e]`.
+struct Built {
+    problem: RowProblem,
+    nv: usize,
+}
+
+impl HighsMilp {
+    pub(crate) fn new(
+        model: &LinearModel,
+        weights: &MpcWeights,
+        config: &MilpMpcConfig,
+    ) -> Result<Self, ControllerError> {
+        let q = weights.q_diagonal();
+        let l1 = &config.l1;
+        let group = |j: usize| -> f64 {
+            if (idx::DR..idx::DR + 3).contains(&j) {
+                l1.position_per_m
+            } else if (idx::DTHETA..idx::DTHETA + 3).contains(&j) {
+                l1.attitude_per_rad
+            } else if (idx::DOMEGA..idx::DOMEGA + 3).contains(&j) {
+                l1.rate_per_rad_s
+            } else if (idx::WHEEL..idx::WHEEL + 3).contains(&j) {
+                l1.wheel_per_rad_s
+            } else {
+                0.0
+            }
+        };
+        let weighted = (0..NX)
+            .filter(|&j| q[j] > 0.0 && group(j) > 0.0)
+            .map(|j| (j, group(j)))
+            .collect();
+        Ok(Self {
+            weighted,
+            fuel: l1.fuel_per_n,
+            slack_penalty: config.slack_penalty,
+            f_max: model.geometry.f_max,
+            nb: config.binary_horizon,
+            time_limit_s: config.time_limit_s,
+            mip_rel_gap: config.mip_rel_gap,
+            node_limit: config.node_limit,
+        })
+    }
+
+    /// Builds the MILP from the condensed QP's current data; binaries only on the steps
+    /// `free_steps` (the others fixed by `fixed`, used by the enumeration check).
+    fn build(&self, qp: &CondensedQp, fixed: Option<&[u8]>) -> Built {
+        let p = &qp.problem;
+        let d = &p.data;
+        let nv = qp.nv;
+        let nu_all = NU * qp.n;
+        let mut pb = RowProblem::new();
+        let inf = |v: f64| {
+            if v >= INFINITY {
+                f64::INFINITY
+            } else if v <= -INFINITY {
+                f64::NEG_INFINITY
+            } else {
+                v
+            }
+        };
+        let mut cols = Vec::with_capacity(nv);
+        for j in 0..nv {
+            let cost = if j < nu_all {
+                self.fuel
+            } else {
+                self.slack_penalty
+            };
+            let (mut lo, mut hi) = (inf(d.lb[j]), inf(d.ub[j]));
+            if let Some(fixed) = fixed {
+                let k = j / NU;
+                if j < nu_all && k < fixed.len() && (j % NU) / 2 != fixed[k] as usize {
+                    lo = 0.0;
+                    hi = 0.0;
+                }
+            }
+            cols.push(pb.add_column(cost, lo..=hi));
+        }
+        // The relaxed QP's rows.
+        for r in 0..p.a.nrows() {
+            let row: Vec<_> = (0..nv)
+                .filter(|&j| p.a[(r, j)] != 0.0)
+                .map(|j| (cols[j], p.a[(r, j)]))
+                .collect();
+            pb.add_row(inf(d.bl[r])..=inf(d.bu[r]), row);
+        }
+        // Binaries.
+        if fixed.is_none() {
+            for k in 0..self.nb {
+                let g = step_group(k);
+                let b: Vec<_> = (0..4)
+                    .map(|_| pb.add_integer_column(0.0, 0.0..=1.0))
+                    .collect();
+                for i in 0..4 {
+                    for &j in &g[i] {
+                        pb.add_row(
+                            f64::NEG_INFINITY..=0.0,
+                            [(cols[j], 1.0), (b[i], -self.f_max)],
+                        );
+                    }
+                }
+                pb.add_row(f64::NEG_INFINITY..=1.0, b.iter().map(|&c| (c, 1.0)));
+            }
+        }
+        // Epigraphs of the weighted states: e ≥ ±(c + Γ U)_j.
+        for k in 0..qp.n {
+            for &(j, w) in &self.weighted {
+                let e = pb.add_column(w, 0.0..);
+                let r = NX * k + j;
+                let c = qp.free[r];
+                let g: Vec<_> = (0..NU * (k + 1))
+                    .filter(|&m| qp.gamma[(r, m)] != 0.0)
+                    .map(|m| (cols[m], qp.gamma[(r, m)]))
+                    .collect();
+                // e − Γ U ≥ c and e + Γ U ≥ −c.
+                let mut up = vec![(e, 1.0)];
+                up.extend(g.iter().map(|&(col, v)| (col, -v)));
+                pb.add_row(c..=f64::INFINITY, up);
+                let mut lo = vec![(e, 1.0)];
+                lo.extend(g.iter().copied());
+                pb.add_row(-c..=f64::INFINITY, lo);
+            }
+        }
+        Built { problem: pb, nv }
+    }
+
+    /// A feasible point of the MILP from a plan `u` (inputs only, one thruster per binary
+    /// step): slacks, binaries and epigraph values completed.
+    fn complete(&self, qp: &CondensedQp, u: &DVector<f64>) -> Vec<f64> {
+        let p = &qp.problem;
+        let nu_all = NU * qp.n;
+        let nv = qp.nv;
+        let mut x = DVector::<f64>::zeros(nv);
+        x.rows_mut(0, nu_all).copy_from(&u.rows(0, nu_all));
+        // Slacks: the smallest that meets the soft rows (two rows per slack, see qp_mpc).
+        let ny = qp.outputs.len();
+        for s in 0..ny * qp.n {
+            let (up, lo) = (2 * s, 2 * s + 1);
+            let v_up =
+                p.a.row(up)
+                    .columns(0, nu_all)
+                    .dot(&u.rows(0, nu_all).transpose());
+            let v_lo =
+                p.a.row(lo)
+                    .columns(0, nu_all)
+                    .dot(&u.rows(0, nu_all).transpose());
+            x[nu_all + s] = (v_up - p.data.bu[up]).max(p.data.bl[lo] - v_lo).max(0.0);
+        }
+        let mut out: Vec<f64> = x.iter().copied().collect();
+        for k in 0..self.nb {
+            let (c, _) = firing(&step_group(k), u, ON_TOL * self.f_max);
+            for i in 0..4 {
+                out.push(if c != OFF && c as usize == i {
+                    1.0
+                } else {
+                    0.0
+                });
+            }
+        }
+        let xs = &qp.free + &qp.gamma * u.rows(0, nu_all);
+        for k in 0..qp.n {
+            for &(j, _) in &self.weighted {
+                out.push(xs[NX * k + j].abs());
+            }
+        }
+        out
+    }
+
+    fn run(
+        &self,
+        built: Built,
+        start: Option<Vec<f64>>,
+        lp: bool,
+    ) -> Result<(HighsModelStatus, Option<Vec<f64>>, f64, usize), QpError> {
+        let nv = built.nv;
+        let mut model = built.problem.optimise(Sense::Minimise);
+        model.make_quiet();
+        model.set_option("threads", 1);
+        model.set_option("time_limit", self.time_limit_s);
+        if !lp {
+            model.set_option("mip_rel_gap", self.mip_rel_gap);
+            model.set_option(
+                "mip_max_nodes",
+                self.node_limit.min(i32::MAX as usize) as i32,
+            );
+        }
+        if let Some(s) = start {
+            // A start HiGHS rejects is only a lost warm start.
+            let _ = model.try_set_solution(Some(&s), None, None, None);
+        }
+        let solved = model.try_solve().map_err(|e| QpError::Backend {
+            backend: "highs",
+            message: format!("{e:?}"),
+        })?;
+        let status = solved.status();
+        let nodes = if lp {
+            0
+        } else {
+            solved
+                .int_info_value(c"mip_node_count")
+                .map_or(0, |v| v.max(0) as usize)
+        };
+        let feasible = matches!(
+            solved.primal_solution_status(),
+            HighsSolutionStatus::Feasible
+        );
+        let x = feasible.then(|| solved.get_solution().columns()[..nv].to_vec());
+        Ok((status, x, solved.objective_value(), nodes))
+    }
+
+    /// Solves the step's MILP; `plan` is the previous plan and its age + 1 (the shift).
+    pub(crate) fn solve(
+        &mut self,
+        qp: &CondensedQp,
+        plan: Option<(&DVector<f64>, usize)>,
+    ) -> Result<MilpOutcome, ControllerError> {
+        let t0 = Instant::now();
+        let start = plan.map(|(p, shift)| {
+            let u = shifted(p, shift, qp.n, self.nb, self.f_max);
+            self.complete(qp, &u)
+        });
+        let built = self.build(qp, None);
+        let (status, x, _obj, nodes) = self.run(built, start, false)?;
+        let x = x.map(|v| DVector::from_vec(v));
+        let objective = x
+            .as_ref()
+            .map_or(f64::INFINITY, |x| qp.problem.objective(x));
+        let gap = if status == HighsModelStatus::Optimal {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        Ok(MilpOutcome {
+            x,
+            objective,
+            status: status_name(status),
+            nodes,
+            qps: nodes.max(1),
+            gap,
+            solve_time: t0.elapsed(),
+        })
+    }
+
+    /// The L1 objective of the MILP with every binary step fixed to `choices` (an LP; for the
+    /// enumeration check), or `None` when HiGHS finds no feasible point.
+    pub(crate) fn solve_fixed(
+        &self,
+        qp: &CondensedQp,
+        choices: &[u8],
+    ) -> Result<Option<f64>, QpError> {
+        let built = self.build(qp, Some(choices));
+        let (status, x, obj, _) = self.run(built, None, true)?;
+        Ok((status == HighsModelStatus::Optimal && x.is_some()).then_some(obj))
+    }
+
+    /// The L1 objective of the MILP at its optimum, or `None`.
+    pub(crate) fn solve_objective(
+        &self,
+        qp: &CondensedQp,
+    ) -> Result<(Option<f64>, &'static str), QpError> {
+        let built = self.build(qp, None);
+        let (status, x, obj, _) = self.run(built, None, false)?;
+        Ok((x.map(|_| obj), status_name(status)))
+    }
+}
+
+/// The plan `p` shifted by `shift` steps (zeros at the end), with only the dominant thruster of
+/// each binary step kept.
+fn shifted(p: &DVector<f64>, shift: usize, n: usize, nb: usize, f_max: f64) -> DVector<f64> {
+    let mut u = DVector::zeros(NU * n);
+    for k in 0..n.saturating_sub(shift) {
+        let src = k + shift;
+        u.rows_mut(NU * k, NU).copy_from(&p.rows(NU * src, NU));
+        if k < nb {
+            let g: StepGroup = step_group(k);
+            let (c, _) = firing(&g, &u, ON_TOL * f_max);
+            for (i, cols) in g.iter().enumerate() {
+                if c == OFF || c as usize != i {
+                    for &j in cols {
+                        u[j] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+    u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::{paper_milp_mpc, paper_models};
+    use super::super::{Engine, MilpBackend, MilpMpcConfig};
+    use crate::controller::ControllerError;
+    use crate::linear_loop::run_on_linear_model;
+    use geokeep_model::linear::{idx, StateVector};
+
+    /// The MILP's optimum equals the best of the LPs of every assignment of the binary steps.
+    #[test]
+    fn highs_equals_enumeration_of_the_lps() {
+        for nb in 1..=2 {
+            let config = MilpMpcConfig {
+                binary_horizon: nb,
+                backend: MilpBackend::Highs,
+                mip_rel_gap: 0.0,
+                time_limit_s: 60.0,
+                node_limit: 1_000_000,
+                ..MilpMpcConfig::default()
+            };
+            let (truth, lin) = paper_models(4.0 * 86_400.0);
+            let mut mpc = paper_milp_mpc(&lin, &config);
+            let mut x0 = StateVector::zeros();
+            x0[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
+            let mut checked = 0;
+            run_on_linear_model(&mut mpc, &lin, &truth, x0, 30, |k, m, _, cmd| {
+                let fired = (0..4).filter(|&i| cmd.u[2 * i] > 0.0 || cmd.u[2 * i + 1] > 0.0);
+                assert!(fired.count() <= 1);
+                if k % 6 != 5 {
+                    return Ok::<(), ControllerError>(());
+                }
+                let Engine::Highs(h) = &m.engine else {
+                    unreachable!()
+                };
+                let (milp, status) = h.solve_objective(&m.qp).unwrap();
+                let milp = milp.unwrap_or_else(|| panic!("{status}"));
+                let mut best = f64::INFINITY;
+                for code in 0..5usize.pow(nb as u32) {
+                    let choices: Vec<u8> = (0..nb)
+                        .map(|k| ((code / 5usize.pow(k as u32)) % 5) as u8)
+                        .collect();
+                    if let Some(v) = h.solve_fixed(&m.qp, &choices).unwrap() {
+                        best = best.min(v);
+                    }
+                }
+                let rel = (milp - best).abs() / best.abs().max(1e-12);
+                eprintln!(
+                    "Nb = {nb}, step {k}: MILP {milp:.10e}, enumeration {best:.10e} ({rel:.1e})"
+                );
+                assert!(rel <= 1e-7, "{rel:e}");
+                checked += 1;
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!(checked, 5);
+        }
+    }
+}
