@@ -5,6 +5,7 @@ use crate::config::CheckedConfig;
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
 use geokeep_controllers::linear_loop::run_on_linear_model;
+use geokeep_controllers::milp_mpc::MilpMpc;
 use geokeep_controllers::qp::QpProblem;
 use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
 use geokeep_model::constants::j2_equilibrium_offset;
@@ -75,6 +76,71 @@ pub fn sample_qps(
                 solve_us: sol.solve_time.as_secs_f64() * 1e6,
                 iterations: sol.iterations,
                 status: format!("{:?}", sol.status),
+            },
+        )
+        .map_err(SampleError::from)
+    })?;
+    Ok(())
+}
+
+/// One sampled MIQP of the MILP MPC with its back-end's answer.
+#[derive(Debug, Clone, Serialize)]
+pub struct SampledMiqp {
+    /// The relaxed QP in the variables the solver sees (`H, f, lb, ub, A, bl, bu`; ±1e30 for no
+    /// bound): the QP MPC's rows, then the convex-hull rows of every step.
+    #[serde(flatten)]
+    pub problem: QpProblem,
+    /// One entry per binary step: the variable indices of thruster 1…4 in that step. In a
+    /// feasible point at most one of the four lists is nonzero.
+    pub sos1_groups: Vec<[[usize; 2]; 4]>,
+    /// The back-end's plan (empty when it found none).
+    pub x_opt: Vec<f64>,
+    /// `½ xᵀHx + fᵀx` at `x_opt` (null without a plan).
+    pub objective: Option<f64>,
+    /// The search's status (`"optimal"`, `"node_limit"`, `"time_limit"`, a HiGHS status).
+    pub status: String,
+    /// Branch-and-bound nodes.
+    pub nodes: usize,
+    /// Wall time of the search (µs).
+    pub solve_us: f64,
+}
+
+/// As [`sample_qps`] for the configured MILP MPC (`[controller.milp_mpc]`): calls
+/// `each(k, miqp)` for every step.
+pub fn sample_miqps(
+    cfg: &CheckedConfig,
+    count: usize,
+    mut each: impl FnMut(usize, SampledMiqp) -> std::io::Result<()>,
+) -> Result<(), SampleError> {
+    let c = &cfg.controller;
+    let n = c.milp_mpc.horizon;
+    let span = (count + n + 1) as f64 * c.dt_s;
+    let sc = Scenario::new(cfg, span);
+    let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
+    let bounds = sc.state_bounds(&lin, span);
+    let checked = cfg.controller();
+    let mut mpc = MilpMpc::new(
+        lin.clone(),
+        checked.map(|c| &c.weights),
+        bounds,
+        checked.map(|c| &c.milp_mpc),
+    )?;
+    let x = start_near_bounds(&bounds, lin.r_bar);
+    run_on_linear_model(&mut mpc, &lin, &sc.truth, x, count, |k, mpc, _, _| {
+        let out = mpc.last_outcome().expect("a step searches");
+        each(
+            k,
+            SampledMiqp {
+                problem: mpc.last_problem().clone(),
+                sos1_groups: mpc.sos1_groups().to_vec(),
+                x_opt: out
+                    .x
+                    .as_ref()
+                    .map_or(Vec::new(), |x| x.iter().copied().collect()),
+                objective: out.x.as_ref().map(|_| out.objective),
+                status: out.status.to_string(),
+                nodes: out.nodes,
+                solve_us: out.solve_time.as_secs_f64() * 1e6,
             },
         )
         .map_err(SampleError::from)

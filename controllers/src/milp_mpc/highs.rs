@@ -370,6 +370,7 @@ impl HighsMilp {
 
     /// The L1 objective of the MILP with every binary step fixed to `choices` (an LP; for the
     /// enumeration check), or `None` when HiGHS finds no feasible point.
+    #[cfg(test)]
     pub(crate) fn solve_fixed(
         &self,
         qp: &CondensedQp,
@@ -381,6 +382,7 @@ impl HighsMilp {
     }
 
     /// The L1 objective of the MILP at its optimum, or `None`.
+    #[cfg(test)]
     pub(crate) fn solve_objective(
         &self,
         qp: &CondensedQp,

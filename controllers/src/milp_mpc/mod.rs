@@ -117,11 +117,16 @@ impl Default for MilpMpcConfig {
         let qp = QpMpcConfig::default();
         Self {
             horizon: qp.horizon,
-            binary_horizon: 3,
+            // Shorter binary horizons plan on the hull tail's simultaneous firings, which they
+            // then do not get, and leave the station window (4 days on the truth with PWM:
+            // N_b = 3 2.5 % of the time, N_b = 4 1.4 %, N_b = 6 none).
+            binary_horizon: 6,
             backend: MilpBackend::Bnb,
             time_limit_s: 1.0,
             node_limit: 500,
-            mip_rel_gap: 1e-6,
+            // 1 % of the full cost: at N_b = 6 a quarter of the nodes of 1e-4 (median 37
+            // against 169 over 4 days) for the same Δv and windows.
+            mip_rel_gap: 1e-2,
             warm_start: true,
             slack_penalty: qp.slack_penalty,
             slack_quadratic: qp.slack_quadratic,
