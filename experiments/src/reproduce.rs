@@ -12,6 +12,7 @@
 //! | `sk-only` | station keeping alone: gimbals fixed at γ̄, no attitude or momentum terms |
 //! | `sigma-delta` | impulse-domain error feedback |
 //! | `milp-exact` | per-period slot assignment by HiGHS |
+//! | `milp-mpc` | the MILP MPC (one thruster at a time planned by the controller, `bnb`), sequential PWM |
 //!
 //! **Why `Q_r` per km for the paper's cases.** The paper does not give the units behind Q. On
 //! the linear model, km reproduces the paper's 84.3 m/s/yr (84.2); SI (m) holds the station
@@ -69,7 +70,7 @@ pub struct Case {
 }
 
 /// The names of [`paper_cases`], in order.
-pub const CASE_NAMES: [&str; 7] = [
+pub const CASE_NAMES: [&str; 8] = [
     "continuous",
     "continuous-si",
     "no-torque-penalty",
@@ -77,6 +78,7 @@ pub const CASE_NAMES: [&str; 7] = [
     "sk-only",
     "sigma-delta",
     "milp-exact",
+    "milp-mpc",
 ];
 
 fn dv(label: &str, value: f64, metric: PaperMetric, band: Option<f64>) -> Option<PaperFigure> {
@@ -120,6 +122,10 @@ pub fn paper_cases(base: &Config) -> Vec<Case> {
         let g = geokeep_model::spacecraft::Geometry::new(&sk.spacecraft).gamma_nominal[0];
         sk.controller.qp_mpc.gimbal_limits_deg = Some([g.to_degrees(); 2]);
     }
+    let mut milp = with_quantizer(km.clone(), QuantizerKind::Pwm);
+    milp.quantizer.pwm.pulses_per_period = 5;
+    milp.controller.kind = geokeep_controllers::registry::ControllerKind::MilpMpc;
+    milp.controller.milp_mpc.backend = geokeep_controllers::milp_mpc::MilpBackend::Bnb;
     let mut si = with_quantizer(base.clone(), QuantizerKind::Continuous);
     si.controller.weights.position_unit = LengthUnit::Metre;
     vec![
@@ -164,6 +170,13 @@ pub fn paper_cases(base: &Config) -> Vec<Case> {
             name: "milp-exact",
             description: "QP MPC, MILP slot assignment per period (HiGHS)",
             config: with_quantizer(km, QuantizerKind::MilpExact),
+            paper: None,
+        },
+        Case {
+            name: "milp-mpc",
+            description: "MILP MPC (one thruster at a time in the plan, branch and bound), \
+                          sequential PWM with N_p = 5",
+            config: milp,
             paper: None,
         },
     ]
@@ -495,6 +508,7 @@ fn checks(manifest: &Manifest, finished: &[Finished]) -> String {
         s.push_str(&format!("| {} | {} | {} |\n", r[0], r[1], r[2]));
     }
     s.push_str(&findings(finished));
+    s.push_str(&one_at_a_time(finished));
     let failed: Vec<_> = manifest
         .cases
         .iter()
@@ -621,6 +635,55 @@ fn findings(finished: &[Finished]) -> String {
     let mut s = String::from("\n### Findings\n\n");
     for n in notes {
         s.push_str(&format!("- {n}\n"));
+    }
+    s
+}
+
+/// The one-thruster-at-a-time approaches side by side: the QP MPC's plan serialised by a
+/// quantizer (sigma-delta, MILP-exact) against the MILP MPC's plan, with the continuous case
+/// (simultaneous firings, not realisable on shared gimbals) as the reference.
+fn one_at_a_time(finished: &[Finished]) -> String {
+    let names = ["continuous", "sigma-delta", "milp-exact", "milp-mpc"];
+    let rows: Vec<_> = names.iter().filter_map(|n| get(finished, n)).collect();
+    if !rows.iter().any(|f| f.name == "milp-mpc") {
+        return String::new();
+    }
+    let pct = |f: f64| format!("{:.3} %", 100.0 * f);
+    let ms = |us: f64| format!("{:.2}", us / 1e3);
+    let mut s = String::from(
+        "\n### One thruster at a time, side by side\n\n\
+         `continuous` fires simultaneously (the reference, not realisable on shared gimbals); \
+         `sigma-delta` and `milp-exact` serialise the QP MPC's plan afterwards; `milp-mpc` \
+         plans one thruster per period itself (PWM then only times it). Windows on the truth \
+         (every integration step) / at the control samples.\n\n\
+         | case | Δv (m/s/yr) | out-of-plane Δv | station outside | attitude outside | pulses \
+         | solve median / p99 / max (ms) | nodes median / p99 | limit hits |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    let base = get(finished, "continuous").map(|c| c.summary().metrics.delta_v_m_s.total_per_year);
+    for f in &rows {
+        let sm = f.summary();
+        let m = &sm.metrics;
+        let d = m.delta_v_m_s.total_per_year;
+        let rel = base.map_or(String::new(), |b| {
+            format!(" ({:+.1} %)", 100.0 * (d / b - 1.0))
+        });
+        s.push_str(&format!(
+            "| `{}` | {d:.2}{rel} | {:.2} | {} / {} | {} / {} | {} | {} / {} / {} | {:.0} / {:.0} | {} |\n",
+            f.name,
+            sm.out_of_plane_per_year_m_s(),
+            pct(m.station_keeping.time_outside_fraction),
+            pct(m.station_keeping.samples_outside_fraction),
+            pct(m.attitude.time_outside_fraction),
+            pct(m.attitude.samples_outside_fraction),
+            m.firings.pulses_per_thruster.iter().sum::<u64>(),
+            ms(m.solver.median_solve_us),
+            ms(m.solver.p99_solve_us),
+            ms(m.solver.max_solve_us),
+            m.solver.nodes_median,
+            m.solver.nodes_p99,
+            m.solver.time_limit_hits,
+        ));
     }
     s
 }
