@@ -126,6 +126,9 @@ pub struct HighsMilp {
     node_limit: usize,
 }
 
+/// Status, the QP variables of the best point (if any), the MILP objective and the nodes.
+type RunResult = (HighsModelStatus, Option<Vec<f64>>, f64, usize);
+
 /// One step's MILP in the variables `[U, s, b, e]`.
 struct Built {
     problem: RowProblem,
@@ -293,12 +296,7 @@ impl HighsMilp {
         out
     }
 
-    fn run(
-        &self,
-        built: Built,
-        start: Option<Vec<f64>>,
-        lp: bool,
-    ) -> Result<(HighsModelStatus, Option<Vec<f64>>, f64, usize), QpError> {
+    fn run(&self, built: Built, start: Option<Vec<f64>>, lp: bool) -> Result<RunResult, QpError> {
         let nv = built.nv;
         let mut model = built.problem.optimise(Sense::Minimise);
         model.make_quiet();
@@ -348,7 +346,7 @@ impl HighsMilp {
         });
         let built = self.build(qp, None);
         let (status, x, _obj, nodes) = self.run(built, start, false)?;
-        let x = x.map(|v| DVector::from_vec(v));
+        let x = x.map(DVector::from_vec);
         let objective = x
             .as_ref()
             .map_or(f64::INFINITY, |x| qp.problem.objective(x));

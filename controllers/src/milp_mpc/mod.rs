@@ -430,7 +430,14 @@ impl Controller for MilpMpc {
                 }
             }
             Engine::Highs(h) => {
-                let plan = self.plan.as_ref().map(|p| (p, self.plan_age + 1));
+                // Without a previous plan, all thrusters off: always feasible (soft bounds),
+                // so HiGHS never starts without an incumbent.
+                let off = DVector::zeros(self.qp.nv);
+                let plan = match (&self.plan, self.config.warm_start) {
+                    (Some(p), true) => Some((p, self.plan_age + 1)),
+                    (None, true) => Some((&off, 0)),
+                    (_, false) => None,
+                };
                 h.solve(&self.qp, plan)?
             }
         };
