@@ -399,6 +399,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_srp_torque_can_have_an_area_of_its_own() {
+        let torque = |area: Option<f64>| {
+            let mut c = Config::default();
+            c.spacecraft.srp.torque_area_m2 = area;
+            let c = c.check().unwrap();
+            let sc = crate::scenario::Scenario::new(&c, 86_400.0);
+            let x = sc.initial_state();
+            sc.truth.srp_torque(21_600.0, &x)
+        };
+        let (base, paper) = (torque(None), torque(Some(200.0)));
+        assert!(base.norm() > 0.0);
+        // 200 m² against the 37.5 m² facing area: the same torque direction, 5.33 times larger.
+        assert!(
+            (paper - base * (200.0 / 37.5)).norm() < 1e-12 * paper.norm(),
+            "{paper} {base}"
+        );
+        assert_eq!(torque(Some(37.5)), base);
+        let mut bad = Config::default();
+        bad.spacecraft.srp.torque_area_m2 = Some(-1.0);
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("spacecraft.srp.torque_area_m2"), "{e}");
+    }
+
+    #[test]
     fn builtins_round_trip_through_toml() {
         for name in SCENARIOS {
             let c = Config::builtin(name).unwrap();

@@ -26,6 +26,13 @@ pub struct SrpConfig {
     /// Centre of pressure relative to the centre of mass, body frame (m). **Assumption**: the
     /// paper cites a textbook formula without giving the offset.
     pub centre_of_pressure_m: [f64; 3],
+    /// Area behind the SRP *torque* (m²): the torque is `r_cp × F` with `F` the SRP force of
+    /// this area (same pressure, reflectance and Sun direction as the orbit's force). Absent:
+    /// `facing_area_m2`, one force for orbit and attitude (geokeep's default). The paper
+    /// computes its torque from the textbook formula of de Ruiter, Damaren and Forbes (2013,
+    /// p. 229) "assuming a mean surface area of 200 m²" while its force uses the facing area:
+    /// `torque_area_m2 = 200` is that reading.
+    pub torque_area_m2: Option<f64>,
 }
 
 impl Default for SrpConfig {
@@ -35,6 +42,7 @@ impl Default for SrpConfig {
             reflectance: 0.6,
             facing_area_m2: 37.5,
             centre_of_pressure_m: [0.1, 0.1, 0.5],
+            torque_area_m2: None,
         }
     }
 }
@@ -154,6 +162,11 @@ impl SpacecraftConfig {
             &format!("{s}.centre_of_pressure_m"),
             &self.srp.centre_of_pressure_m,
         )?;
+        if let Some(a) = self.srp.torque_area_m2 {
+            require_positive(&format!("{s}.torque_area_m2"), a)?;
+            // The torque's force is the orbit's force scaled by the ratio of the areas.
+            require_positive(&format!("{s}.facing_area_m2"), self.srp.facing_area_m2)?;
+        }
         // The geometry must admit a torque-free nominal angle for every thruster.
         Geometry::try_new(self, prefix).map(|_| ())
     }

@@ -59,7 +59,9 @@ pub struct TruthModel {
     pub inner: InnerLoop,
     /// Nominal orbit and desired attitude.
     pub nominal: NominalOrbit,
-    /// SRP centre of pressure relative to the CoM (m, body).
+    /// SRP centre of pressure relative to the CoM (m, body), scaled by
+    /// `torque_area_m2 / facing_area_m2` when the torque has an area of its own (the torque
+    /// `r_cp × F` is linear in both, so the lever carries the ratio).
     pub centre_of_pressure: Vector3<f64>,
     /// Maximum integration step of the attitude loop (s).
     pub step: f64,
@@ -114,7 +116,10 @@ impl TruthModel {
             inner: InnerLoop::new(att)
                 .with_wheel_max_torque(sc.wheel_max_torque_nm.unwrap_or(f64::INFINITY)),
             nominal: NominalOrbit::geostationary(gmst0 + station_longitude),
-            centre_of_pressure: Vector3::from(sc.srp.centre_of_pressure_m),
+            centre_of_pressure: Vector3::from(sc.srp.centre_of_pressure_m)
+                * sc.srp
+                    .torque_area_m2
+                    .map_or(1.0, |a| a / sc.srp.facing_area_m2),
             step: integ.step_s,
             orbit_step: integ.orbit_step_s,
             single_rate: integ.single_rate,
