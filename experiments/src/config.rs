@@ -177,6 +177,16 @@ impl Config {
         // First pass: syntax, types and unknown keys, with line/column in the message.
         let _: Config = toml::from_str(text).map_err(parse_err)?;
         let user: toml::Table = toml::from_str(text).map_err(parse_err)?;
+        let merged = Self::on_builtin(user)?;
+        check_finite(&toml::Value::Table(merged.clone()), "")?;
+        let cfg: Config = toml::Value::Table(merged).try_into().map_err(parse_err)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// A user table written over the built-in scenario it names (`scenario.name`, default
+    /// `paper`), as a table still to be deserialised and checked.
+    pub fn on_builtin(user: toml::Table) -> Result<toml::Table, LoadError> {
         let name = user
             .get("scenario")
             .and_then(|s| s.get("name"))
@@ -186,10 +196,7 @@ impl Config {
         let base = Self::builtin(&name)?;
         let mut merged = toml::Table::try_from(&base).expect("config serialises");
         merge(&mut merged, user);
-        check_finite(&toml::Value::Table(merged.clone()), "")?;
-        let cfg: Config = toml::Value::Table(merged).try_into().map_err(parse_err)?;
-        cfg.validate()?;
-        Ok(cfg)
+        Ok(merged)
     }
 
     /// Reads a TOML file (see [`Config::from_toml_str`]).

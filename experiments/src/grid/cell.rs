@@ -86,15 +86,7 @@ impl ConfigBuilder {
 
 /// A user table read as `geokeep run --config` reads a file.
 fn resolve(user: toml::Table) -> Result<CheckedConfig, String> {
-    let name = user
-        .get("scenario")
-        .and_then(|s| s.get("name"))
-        .and_then(|n| n.as_str())
-        .unwrap_or("paper")
-        .to_string();
-    let builtin = Config::builtin(&name).map_err(|e| e.to_string())?;
-    let mut merged = toml::Table::try_from(&builtin).expect("config serialises");
-    crate::config::merge(&mut merged, user);
+    let merged = Config::on_builtin(user).map_err(|e| e.to_string())?;
     let cfg: Config =
         serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
             let at = e.path().to_string();
