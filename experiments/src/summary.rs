@@ -274,10 +274,12 @@ pub fn warnings(m: &MetricsSummary, wheel_limit_rad_s: f64, th: WarningThreshold
         let bad = (s.failures + s.fallbacks) as f64 / s.solves as f64;
         if bad > th.solver_steps {
             out.push(format!(
-                "the controller's solver failed or fell back in {} of the scored steps ({} \
-                 failures, {} fallbacks of {}), above the {} threshold",
+                "the controller's solver failed, stopped on its limit or fell back in {} of the \
+                 scored steps ({} failures, {} of them stopped on the time or node limit with \
+                 the best plan found, {} fallbacks of {}), above the {} threshold",
                 pct(bad),
                 s.failures,
+                s.time_limit_hits,
                 s.fallbacks,
                 s.solves,
                 pct(th.solver_steps)
