@@ -678,7 +678,8 @@ fn run_one(args: RunArgs) -> Result<()> {
         summary.controller,
         summary.quantizer,
         m.delta_v_m_s.total,
-        summary.days_scored,
+        // Two decimals: a default short run scores a fraction such as 25.764705… days.
+        (summary.days_scored * 100.0).round() / 100.0,
         m.delta_v_m_s.total_per_year,
         100.0 * m.station_keeping.time_outside_fraction,
         100.0 * m.attitude.time_outside_fraction,

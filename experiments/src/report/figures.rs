@@ -249,7 +249,7 @@ pub fn overview(
         Some(n) => (
             format!(
                 "Fig. {n}: the scored {} days of `{}`",
-                plain(run.summary.days_scored),
+                plain((run.summary.days_scored * 100.0).round() / 100.0),
                 case.name
             ),
             format!("fig{n}_{stem}.svg"),
