@@ -173,3 +173,71 @@ fn closed_loop_fires_one_thruster_at_a_time_and_counts_limits() {
     assert!(limit > steps / 4, "{limit}");
     assert_eq!(hits as usize, limit + fallbacks as usize);
 }
+
+/// The rank-one tightening of the binary steps' input cost is exact on the one-at-a-time set:
+/// branch and bound on the tightened QP finds the optimum that enumeration finds on the QP
+/// MPC's cost, and its root relaxation is no weaker.
+#[test]
+fn tightened_relaxation_keeps_the_optimum_and_raises_the_root_bound() {
+    use geokeep_controllers::milp_mpc::{tighten_hessian, tightening_vectors};
+    use geokeep_controllers::weights::MpcWeights;
+    let nb = 3;
+    let config = MilpMpcConfig {
+        binary_horizon: nb,
+        tightened_relaxation: false,
+        ..MilpMpcConfig::default()
+    };
+    let recorded = record_closed_loop(24, &config);
+    let (_, lin) = paper_models(86_400.0 * 3.0);
+    let a = tightening_vectors(
+        &MpcWeights::default().r_matrix(&lin.geometry),
+        &lin.geometry.gamma_nominal,
+    );
+    assert!(a
+        .iter()
+        .all(|v| v.iter().all(|&c| c >= 0.0) && v.norm() > 0.0));
+    let settings = BnbSettings {
+        rel_gap: 0.0,
+        node_limit: usize::MAX,
+        time_limit: None,
+        warm_start: false,
+        on_tol: 1e-7 * lin.geometry.f_max,
+    };
+    let mut raised = 0;
+    let (mut nodes_plain, mut nodes_tight) = (0, 0);
+    for r in recorded.iter().skip(1).step_by(4) {
+        let plain = &r.problem;
+        let mut tight = plain.clone();
+        tighten_hessian(&mut tight.h, &a, nb);
+        let groups: Vec<_> = (0..nb).map(step_group).collect();
+        let (e_as, _, arg) = enumerate(plain, nb);
+        let mut b_tight = BranchAndBound::new(&tight, groups.clone(), settings.clone()).unwrap();
+        let res = b_tight.solve(&tight.data, r.offset, None).unwrap();
+        assert_eq!(res.status, BnbStatus::Optimal);
+        let scale = (e_as + r.offset).abs().max(e_as.abs());
+        assert!(
+            (res.objective - e_as).abs() <= 1e-9 * scale,
+            "tightened bnb {:.12e} ({:?}) against enumeration {:.12e} ({arg:?})",
+            res.objective,
+            res.choices,
+            e_as
+        );
+        let mut b_plain = BranchAndBound::new(plain, groups, settings.clone()).unwrap();
+        nodes_plain += b_plain.solve(&plain.data, r.offset, None).unwrap().nodes;
+        nodes_tight += res.nodes;
+        // The root relaxations: the tightened one is at least as high.
+        let root = |p: &QpProblem| {
+            let mut s = ActiveSetSolver::new(p, ActiveSetSettings::default()).unwrap();
+            s.solve(&p.data).unwrap().objective
+        };
+        let (rp, rt) = (root(plain), root(&tight));
+        assert!(rt >= rp - 1e-9 * scale, "root {rt:e} below {rp:e}");
+        if rt > rp + 1e-6 * scale {
+            raised += 1;
+        }
+    }
+    eprintln!(
+        "nodes to optimality: plain {nodes_plain}, tightened {nodes_tight}; roots raised {raised}"
+    );
+    assert!(nodes_tight <= nodes_plain, "{nodes_tight} > {nodes_plain}");
+}

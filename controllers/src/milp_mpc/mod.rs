@@ -27,6 +27,28 @@
 //! is the relaxed QP with some inputs bounded to zero. Gimbal-range rows are homogeneous (a
 //! cone), so the hull of the boxes cut by them is the hull rows and the gimbal rows together.
 //!
+//! **A tighter relaxation, exact on the one-at-a-time set.** The input cost of eq. 10 is
+//! separable by thruster: `u_kᵀ R u_k = Σ_i u_iᵀ R_ii u_i` (R is block diagonal,
+//! [`MpcWeights::r_matrix`]). On the hull two half firings cost half of one full firing, so
+//! the relaxation underestimates the cost of serialising by up to the input cost itself, and
+//! the tree has to close that gap step by step. With `tightened_relaxation` every binary step's
+//! input cost is replaced by
+//!
+//! ```text
+//! R̃_k:  uᵀ R̃ u = (Σ_i a_iᵀ u_i)² + Σ_i u_iᵀ (R_ii − a_i a_iᵀ) u_i = uᵀ R u + Σ_{i≠j} (a_iᵀu_i)(a_jᵀu_j)
+//! ```
+//!
+//! with `a_i ≥ 0` and `a_iᵀ R_ii⁻¹ a_i ≤ κ² < 1`, so R̃ is positive definite (Schur complement).
+//! On a point that fires at most one thruster the cross terms vanish: **the objective is the
+//! same on every feasible point of the MIQP** (same optimum, same leaves), while on mixed points
+//! of the hull (`u ≥ 0`) it is larger — a relaxation closer to the convex envelope
+//! `(Σ_i ‖u_i‖_{R_ii})²` of the one-at-a-time cost (the perspective relaxation of Frangioni and
+//! Gentile, 2006, to which it is the tangent at `a_i`; Atamtürk and Gómez's rank-one
+//! strengthening is the same idea). The tangent is taken at the nominal torque-free gimbal angle
+//! γ̄_i, where station-keeping firings sit: `a_i = κ R_ii d_i / √(d_iᵀ R_ii d_i)`,
+//! `d_i = (sin γ̄_i, cos γ̄_i)`, with κ² = [`TIGHTENING_KAPPA2`]. It only changes H of the binary
+//! steps; the hull tail keeps the QP MPC's cost.
+//!
 //! **Realisable as planned.** Each period of the plan fires at most one thruster, so its
 //! boom's gimbal is set for it alone (the paper's §III caveat about two thrusters on one boom
 //! driven at once does not arise). The command carries that thruster's input only; a PWM
@@ -108,6 +130,10 @@ pub struct MilpMpcConfig {
     pub slack_quadratic: f64,
     /// Absolute gimbal range `[γ_min, γ_max]` (deg) for every thruster (as the QP MPC's).
     pub gimbal_limits_deg: Option<[f64; 2]>,
+    /// Strengthen the relaxation of the binary steps' input cost with the rank-one terms of
+    /// the module docs (`bnb`; exact on the one-at-a-time set, so it changes the search, not
+    /// the optimum).
+    pub tightened_relaxation: bool,
     /// L1 weights of the `highs` back-end.
     pub l1: highs::L1Weights,
 }
@@ -131,6 +157,7 @@ impl Default for MilpMpcConfig {
             slack_penalty: qp.slack_penalty,
             slack_quadratic: qp.slack_quadratic,
             gimbal_limits_deg: qp.gimbal_limits_deg,
+            tightened_relaxation: true,
             l1: highs::L1Weights::default(),
         }
     }
@@ -196,6 +223,54 @@ fn hull_rows(n: usize, nv: usize, f_max: f64) -> ExtraRows {
         rows,
         bl: DVector::from_element(m, -INFINITY),
         bu: DVector::from_element(m, f_max),
+    }
+}
+
+/// κ² of the rank-one tightening (module docs): the share of the input cost along the nominal
+/// firing direction moved into the cross-thruster terms. Below 1 so that `R_ii − a_i a_iᵀ`
+/// stays positive definite along that direction (and H well conditioned).
+pub const TIGHTENING_KAPPA2: f64 = 0.9;
+
+/// The tangent vectors `a_i` of the rank-one tightening for the 2×2 blocks `R_ii` of `r` and the
+/// nominal gimbal angles (module docs): nonnegative, with `a_iᵀ R_ii⁻¹ a_i ≤ κ²`.
+pub fn tightening_vectors(
+    r: &nalgebra::SMatrix<f64, NU, NU>,
+    gamma_nominal: &[f64; N_THRUSTERS],
+) -> [nalgebra::Vector2<f64>; N_THRUSTERS] {
+    let kappa = TIGHTENING_KAPPA2.sqrt();
+    std::array::from_fn(|i| {
+        let rii: nalgebra::Matrix2<f64> = r.fixed_view::<2, 2>(2 * i, 2 * i).into_owned();
+        let d = nalgebra::Vector2::new(gamma_nominal[i].sin(), gamma_nominal[i].cos());
+        let dn = d.dot(&(rii * d)).sqrt();
+        let mut a = (rii * d * (kappa / dn)).map(|v| v.max(0.0));
+        // Clipping can only lengthen a in R⁻¹'s norm relative to the tangent in rare
+        // geometries; rescale to keep aᵀR⁻¹a ≤ κ².
+        let s = rii
+            .try_inverse()
+            .map_or(f64::INFINITY, |ri| a.dot(&(ri * a)));
+        if s > TIGHTENING_KAPPA2 {
+            a *= (TIGHTENING_KAPPA2 / s).sqrt();
+        }
+        a
+    })
+}
+
+/// Adds the cross-thruster blocks `2 a_i a_jᵀ` (i ≠ j) of the rank-one tightening to the input
+/// blocks of the first `nb` steps of the condensed H (`H = 2(ΓᵀQ̄Γ + R̄)`).
+pub fn tighten_hessian(h: &mut DMatrix<f64>, a: &[nalgebra::Vector2<f64>; N_THRUSTERS], nb: usize) {
+    for k in 0..nb {
+        for i in 0..N_THRUSTERS {
+            for j in 0..N_THRUSTERS {
+                if i == j {
+                    continue;
+                }
+                for ci in 0..2 {
+                    for cj in 0..2 {
+                        h[(NU * k + 2 * i + ci, NU * k + 2 * j + cj)] += 2.0 * a[i][ci] * a[j][cj];
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -265,7 +340,14 @@ impl MilpMpc {
         let qp_config = config.qp_config();
         let f_max = model.geometry.f_max;
         let hull = move |n: usize, nv: usize| hull_rows(n, nv, f_max);
-        let qp = CondensedQp::build(&model, &weights, bounds, &qp_config, Some(&hull))?;
+        let mut qp = CondensedQp::build(&model, &weights, bounds, &qp_config, Some(&hull))?;
+        if config.tightened_relaxation && config.backend == MilpBackend::Bnb {
+            let a = tightening_vectors(
+                &weights.r_matrix(&model.geometry),
+                &model.geometry.gamma_nominal,
+            );
+            tighten_hessian(&mut qp.problem.h, &a, config.binary_horizon);
+        }
         let groups: Vec<StepGroup> = (0..config.binary_horizon).map(step_group).collect();
         let engine = match config.backend {
             MilpBackend::Bnb => Engine::Bnb(Box::new(BranchAndBound::new(
