@@ -1,6 +1,6 @@
 //! One MILP MPC step per back-end and binary horizon, on recorded closed-loop problems.
 //!
-//! The states and forecasts are recorded from the default MILP MPC (`bnb`, N_b = 3) in closed
+//! The states and forecasts are recorded from the default MILP MPC (`bnb`, N_b = 6) in closed
 //! loop on the paper's linear model for `RECORDED_STEPS` periods from the J2-equilibrium start;
 //! each configuration then steps its own controller through them in order (cycling), so every
 //! step is warm-started from its predecessor as in closed loop. Before criterion's estimates, a
