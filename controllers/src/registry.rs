@@ -60,6 +60,10 @@ pub enum BoundsMode {
     /// scaled by `cos(nΔt/2)` for the orbit-rate motion, less the bend the largest
     /// perturbation acceleration can add within the period. Attitude bounds are the windows.
     Intersample,
+    /// As `Intersample`, with the largest thrust acceleration along each axis added to the
+    /// perturbation's (every thruster that pushes that way at f_max for the whole period): an
+    /// inward firing at a bound then cannot bend the path out between two samples either.
+    IntersampleThrust,
 }
 
 impl BoundsMode {
@@ -68,6 +72,7 @@ impl BoundsMode {
         match self {
             Self::Window => "window",
             Self::Intersample => "intersample",
+            Self::IntersampleThrust => "intersample-thrust",
         }
     }
 }
@@ -117,6 +122,9 @@ macro_rules! controllers {
             pub bounds: BoundsMode,
             /// Bound the attitude error (eq. 10's ±0.02°). Off only for station keeping alone.
             pub attitude_bounds: bool,
+            /// Carry the disturbance torque at the nominal state (SRP) in the forecast
+            /// ([`LinearModel::with_torque_forecast`]); the paper's eq. 7 has none.
+            pub forecast_torque: bool,
             $(
                 #[doc = concat!("Settings of `", stringify!($field), "` ([`", stringify!($ty), "`]).")]
                 pub $field: <$ty as Registered>::Settings,
@@ -131,6 +139,7 @@ macro_rules! controllers {
                     weights: MpcWeights::default(),
                     bounds: BoundsMode::Intersample,
                     attitude_bounds: true,
+                    forecast_torque: false,
                     $($field: Default::default(),)+
                 }
             }
@@ -251,12 +260,15 @@ impl Validate for ControllerConfig {
                 "must be between 60 s and one day",
             ));
         }
-        if self.bounds == BoundsMode::Intersample && self.dt_s > 6.0 * 3600.0 {
+        if self.bounds != BoundsMode::Window && self.dt_s > 6.0 * 3600.0 {
             return Err(ConfigError::invalid(
                 format!("{prefix}.dt_s"),
                 self.dt_s,
-                "must be at most 6 h with bounds = \"intersample\" (cos(nΔt/2) ≥ 0.7); \
-                 use bounds = \"window\" for longer periods",
+                format!(
+                    "must be at most 6 h with bounds = \"{}\" (cos(nΔt/2) ≥ 0.7); \
+                     use bounds = \"window\" for longer periods",
+                    self.bounds.as_str()
+                ),
             ));
         }
         self.weights.validate(&format!("{prefix}.weights"))?;

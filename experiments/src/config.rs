@@ -309,7 +309,9 @@ impl Config {
     /// The soft state bounds of the MPC from the windows (SI). With
     /// [`BoundsMode::Intersample`], `peak_accel_hill` is the largest |perturbation
     /// acceleration| along each Hill axis over the run (m/s²; see
-    /// [`crate::scenario::Scenario::peak_perturbation_hill`]).
+    /// [`crate::scenario::Scenario::peak_perturbation_hill`]); with
+    /// [`BoundsMode::IntersampleThrust`] the caller adds the peak thrust acceleration
+    /// ([`crate::scenario::peak_thrust_hill`]).
     pub fn state_bounds(&self, peak_accel_hill: [f64; 3]) -> StateBounds {
         let mut b = StateBounds::from_windows(
             geokeep_model::constants::geo_radius(),
@@ -317,7 +319,7 @@ impl Config {
             self.windows.latitude_deg,
             self.windows.attitude_deg,
         );
-        if self.controller.bounds == BoundsMode::Intersample {
+        if self.controller.bounds != BoundsMode::Window {
             let (along, cross) = intersample_bounds(
                 b.along_track_m,
                 b.cross_track_m,
@@ -343,9 +345,10 @@ impl Config {
 /// `w cos(nΔt/2) − ā (1 − cos(nΔt/2))/n²`. The along-track axis is not an oscillator in
 /// Clohessy–Wiltshire, but its libration is at n too and its forced part over half an hour is
 /// the same ā t²/2 to first order. The worst case is an acceleration pointing inwards, which
-/// bends the path outwards between two samples at the bound. Thrust is not in ā: the MPC
-/// corrects inclination near the nodes, away from the latitude bounds, but an inward thrust
-/// at a bound would bend the path by up to its own a Δt²/8 (≈ 40 m at full thrust).
+/// bends the path outwards between two samples at the bound. With `bounds = "intersample"`
+/// thrust is not in ā: the MPC corrects inclination near the nodes, away from the latitude
+/// bounds, but an inward thrust at a bound would bend the path by up to its own a Δt²/8;
+/// `bounds = "intersample-thrust"` adds it ([`crate::scenario::peak_thrust_hill`]).
 pub fn intersample_bounds(
     along_m: f64,
     cross_m: f64,

@@ -9,7 +9,7 @@ use geokeep_controllers::milp_mpc::MilpMpc;
 use geokeep_controllers::qp::QpProblem;
 use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
 use geokeep_model::constants::j2_equilibrium_offset;
-use geokeep_model::linear::{idx, LinearModel, StateVector};
+use geokeep_model::linear::{idx, StateVector};
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -55,7 +55,7 @@ pub fn sample_qps(
     let n = c.qp_mpc.horizon;
     let span = (count + n + 1) as f64 * c.dt_s;
     let sc = Scenario::new(cfg, span);
-    let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
+    let lin = Arc::new(sc.linear_model()?);
     let bounds = sc.state_bounds(&lin, span);
     let checked = cfg.controller();
     let mut mpc = QpMpc::new(
@@ -116,7 +116,7 @@ pub fn sample_miqps(
     let n = c.milp_mpc.horizon;
     let span = (count + n + 1) as f64 * c.dt_s;
     let sc = Scenario::new(cfg, span);
-    let lin = Arc::new(LinearModel::new(&sc.truth, c.dt_s)?);
+    let lin = Arc::new(sc.linear_model()?);
     let bounds = sc.state_bounds(&lin, span);
     let checked = cfg.controller();
     let mut mpc = MilpMpc::new(

@@ -12,7 +12,6 @@ use geokeep_controllers::controller::{Controller, ControllerError};
 use geokeep_controllers::registry::BuildContext;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::ephemeris::SunMoonTable;
-use geokeep_model::linear::LinearModel;
 use geokeep_model::spacecraft::Geometry;
 use geokeep_quantizers::{Quantizer, QuantizerError};
 use sha2::{Digest, Sha256};
@@ -128,7 +127,7 @@ pub fn run_with(
         Some(table) if fits(&table) => Scenario::with_ephemeris(cfg, table),
         _ => Scenario::new(cfg, span),
     };
-    let linear = Arc::new(LinearModel::new(&sc.truth, cfg.controller.dt_s)?);
+    let linear = Arc::new(sc.linear_model()?);
     let bounds = sc.state_bounds(&linear, span);
     let controller = match parts.controller {
         Some(make) => {

@@ -26,6 +26,13 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The controller's linear model of this scenario: eq. 7 at the configured control period,
+    /// with the disturbance torque in the forecast when `controller.forecast_torque` is set.
+    pub fn linear_model(&self) -> Result<LinearModel, geokeep_model::error::ConfigError> {
+        let c = &self.config.controller;
+        Ok(LinearModel::new(&self.truth, c.dt_s)?.with_torque_forecast(c.forecast_torque))
+    }
+
     /// Builds a scenario covering `span_s` seconds after the epoch.
     pub fn new(config: &CheckedConfig, span_s: f64) -> Self {
         Self::with_ephemeris(config, Arc::new(Self::ephemeris(config, span_s)))
@@ -98,12 +105,42 @@ impl Scenario {
         linear: &LinearModel,
         span_s: f64,
     ) -> geokeep_controllers::qp_mpc::StateBounds {
-        self.config
-            .state_bounds(self.peak_perturbation_hill(linear, span_s))
+        let mut peak = self.peak_perturbation_hill(linear, span_s);
+        if self.config.controller.bounds
+            == geokeep_controllers::registry::BoundsMode::IntersampleThrust
+        {
+            let thrust = peak_thrust_hill(linear);
+            for j in 0..3 {
+                peak[j] += thrust[j];
+            }
+        }
+        self.config.state_bounds(peak)
     }
 
     /// The configured initial truth state.
     pub fn initial_state(&self) -> TruthState {
         self.truth.initial_state(&self.config.initial)
     }
+}
+
+/// The largest thrust acceleration along each Hill axis at the nominal attitude (m/s²): for
+/// each axis and sign, every thruster's component that pushes that way at `f_max` (both input
+/// components in `[0, f_max]`, eq. 8–9), summed, and the larger of the two signs. The bound a
+/// plan can reach when it fires every such thruster for the whole period.
+pub fn peak_thrust_hill(linear: &LinearModel) -> [f64; 3] {
+    let b = &linear.b_c;
+    let f_max = linear.geometry.f_max;
+    std::array::from_fn(|j| {
+        let row = geokeep_model::linear::idx::DV + j;
+        let (mut pos, mut neg) = (0.0_f64, 0.0_f64);
+        for m in 0..geokeep_model::linear::NU {
+            let c = b[(row, m)] * f_max;
+            if c > 0.0 {
+                pos += c;
+            } else {
+                neg -= c;
+            }
+        }
+        pos.max(neg)
+    })
 }

@@ -64,6 +64,62 @@ fn intersample_bounds_allow_for_the_luni_solar_bend() {
     assert_eq!(b.attitude_rad, window.attitude_rad);
 }
 
+/// Peak of z'' + n²z = a over one period between two samples at `b` (RK4, 0.5 s steps).
+fn forced_oscillator_peak(n: f64, dt: f64, b: f64, a: f64) -> f64 {
+    let p = a / (n * n);
+    let v0 = n * (b - p) * (1.0 - (n * dt).cos()) / (n * dt).sin();
+    let (mut z, mut v, mut peak) = (b, v0, b);
+    let h = 0.5;
+    let f = |z: f64| a - n * n * z;
+    for _ in 0..(dt / h) as usize {
+        let (k1z, k1v) = (v, f(z));
+        let (k2z, k2v) = (v + 0.5 * h * k1v, f(z + 0.5 * h * k1z));
+        let (k3z, k3v) = (v + 0.5 * h * k2v, f(z + 0.5 * h * k2z));
+        let (k4z, k4v) = (v + h * k3v, f(z + h * k3z));
+        z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
+        v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        peak = peak.max(z);
+    }
+    peak
+}
+
+#[test]
+fn intersample_thrust_bounds_allow_for_an_inward_firing_at_the_bound() {
+    // The worst case of issue 4's oscillator with the thrust in it: every thruster that pushes
+    // inwards across the latitude (cross-track) bound at f_max for the whole period, on top of
+    // the peak perturbation. With `intersample` the path leaves the window between the two
+    // samples at the bound; with `intersample-thrust` it stays inside.
+    let mut c = paper_km(QuantizerKind::Continuous);
+    let span = 30.0 * DAY_S;
+    let plain = c.clone().check().unwrap();
+    c.controller.bounds = geokeep_experiments::config::BoundsMode::IntersampleThrust;
+    let thrust_cfg = c.check().unwrap();
+    let sc = Scenario::new(&plain, span + DAY_S);
+    let lin = LinearModel::new(&sc.truth, plain.controller.dt_s).unwrap();
+    let peak = sc.peak_perturbation_hill(&lin, span);
+    let thrust = geokeep_experiments::scenario::peak_thrust_hill(&lin);
+    let b_plain = sc.state_bounds(&lin, span);
+    let sc_t = Scenario::new(&thrust_cfg, span + DAY_S);
+    let b_thrust = sc_t.state_bounds(&lin, span);
+    let w = StateBounds::paper(lin.r_bar).cross_track_m;
+    let a = peak[2] + thrust[2];
+    println!(
+        "thrust peak {thrust:?} m/s², perturbation peak {peak:?} m/s²; cross-track bound \
+         {:.1} m (intersample) against {:.1} m (intersample-thrust), window {w:.1} m",
+        b_plain.cross_track_m, b_thrust.cross_track_m
+    );
+    // Four thrusters of 0.1 N on a few-tonne spacecraft: ~1e-5 m/s² each way out of plane.
+    assert!((1e-6..1e-3).contains(&thrust[2]), "{thrust:?}");
+    let out_plain = forced_oscillator_peak(lin.n, lin.dt, b_plain.cross_track_m, -a);
+    let out_thrust = forced_oscillator_peak(lin.n, lin.dt, b_thrust.cross_track_m, -a);
+    assert!(
+        out_plain > w,
+        "{out_plain} ≤ {w}: the plain bound already covers thrust"
+    );
+    assert!(out_thrust <= w * (1.0 + 1e-9), "{out_thrust} > {w}");
+    assert!(out_thrust > w * (1.0 - 1e-3), "{out_thrust}: not tight");
+}
+
 #[test]
 fn continuous_keeps_every_window_on_the_truth() {
     let (s, _) = run_days(&paper_km(QuantizerKind::Continuous), 3.0, 2.5);

@@ -174,6 +174,8 @@ struct ForcingNode {
     s: f64,
     /// `weight · e^{A(Δt−s)} B_w`.
     gain: MatBw,
+    /// `weight · e^{A(Δt−s)} B_τ`: the same for a body torque (`B_τ = J⁻¹` on δω̇).
+    gain_tau: MatBw,
 }
 
 /// The continuous and discrete linear model of §III-B (eq. 7) about the nominal station and
@@ -208,6 +210,9 @@ pub struct LinearModel {
     pub inner_loop: bool,
     /// The thruster geometry (B_i^f, B_i^τ, f_max, nominal angles).
     pub geometry: Geometry,
+    /// Whether the forecast carries the disturbance torque at the nominal state
+    /// ([`LinearModel::with_torque_forecast`]).
+    pub torque_forecast: bool,
     nodes: Vec<ForcingNode>,
 }
 
@@ -356,14 +361,21 @@ impl LinearModel {
             js: truth.js,
             inner_loop: truth.inner.enabled,
             geometry: truth.geometry.clone(),
+            torque_forecast: false,
             nodes: Vec::with_capacity(nodes),
         };
+        // A body torque enters like the thrust torque without feed-forward: δω̇ += J⁻¹ τ.
+        let mut b_tau = MatBw::zeros();
+        b_tau
+            .fixed_view_mut::<3, 3>(idx::DOMEGA, 0)
+            .copy_from(&truth.inertia_inv);
         for (x, w) in gx.iter().zip(&gw) {
             let s = 0.5 * dt * (x + 1.0);
             let phi = expm_balanced(&(a_c * (dt - s)));
             out.nodes.push(ForcingNode {
                 s,
                 gain: phi * bw_c * (0.5 * dt * w),
+                gain_tau: phi * b_tau * (0.5 * dt * w),
             });
         }
         Ok(out)
@@ -436,11 +448,28 @@ impl LinearModel {
         truth.nominal.c_hg(t) * p.accel
     }
 
+    /// With `on`, the forecast also carries the disturbance torque of the truth at the nominal
+    /// state ([`TruthModel::nominal_disturbance_torque`]: the SRP torque at the nominal
+    /// position with the body on the desired attitude), through `B_τ = J⁻¹` on δω̇. Without it
+    /// (the paper's eq. 7) the attitude prediction misses that torque, which the inner loop's
+    /// observer only learns after the fact.
+    pub fn with_torque_forecast(mut self, on: bool) -> Self {
+        self.torque_forecast = on;
+        self
+    }
+
     /// The discrete forcing of the interval `[t_k, t_k + Δt]`:
-    /// `∫₀^Δt e^{A(Δt−s)} B_w w(t_k + s) ds` by Gauss–Legendre quadrature.
+    /// `∫₀^Δt e^{A(Δt−s)} (B_w w(t_k + s) + B_τ τ(t_k + s)) ds` by Gauss–Legendre quadrature,
+    /// the torque term only with [`LinearModel::with_torque_forecast`].
     pub fn forcing(&self, truth: &TruthModel, t_k: f64) -> StateVector {
         self.nodes.iter().fold(StateVector::zeros(), |acc, nd| {
-            acc + nd.gain * self.w_hill(truth, t_k + nd.s)
+            let t = t_k + nd.s;
+            let f = acc + nd.gain * self.w_hill(truth, t);
+            if self.torque_forecast {
+                f + nd.gain_tau * truth.nominal_disturbance_torque(t)
+            } else {
+                f
+            }
         })
     }
 

@@ -542,3 +542,61 @@ fn analytic_jacobian_matches_finite_differences_with_thrust_torque_feedforward()
     };
     check_jacobian(att, 0.0, "loop on with thrust-torque feed-forward, t = 0");
 }
+
+#[test]
+fn torque_forecast_predicts_the_srp_torque_response() {
+    // From the nominal state, thrusters off, the SRP torque turns the body within the hour;
+    // eq. 7's forecast misses it, the torque forecast carries it.
+    let truth = common::model(
+        EPOCH,
+        3.0,
+        PerturbationConfig::default(),
+        AttitudeLoopConfig::default(),
+        5.0,
+    );
+    assert!(truth.perturbations.config.srp_torque);
+    let plain = LinearModel::new(&truth, 3600.0).unwrap();
+    let with = LinearModel::new(&truth, 3600.0)
+        .unwrap()
+        .with_torque_forecast(true);
+    let (mut e_plain, mut e_with) = (0.0f64, 0.0f64);
+    for h in [3.0, 9.0, 15.0, 21.0] {
+        let t0 = h * 3600.0;
+        let tau = truth.nominal_disturbance_torque(t0);
+        assert!(tau.norm() > 1e-7 && tau.norm() < 1e-3, "{tau}");
+        let x0 = StateVector::zeros();
+        let mut xs = plain.truth_state(&truth, t0, &x0);
+        truth.propagate(&mut xs, t0, t0 + 3600.0, &[], |_, _| {});
+        let x1 = plain.linear_state(&truth, t0 + 3600.0, &xs);
+        let att = |m: &LinearModel| {
+            let p = m.step(&x0, &InputVector::zeros(), &m.forcing(&truth, t0));
+            (x1.fixed_rows::<3>(idx::DTHETA) - p.fixed_rows::<3>(idx::DTHETA)).norm()
+        };
+        let moved = x1.fixed_rows::<3>(idx::DTHETA).norm();
+        println!(
+            "t0 {h} h: attitude moved {moved:.3e} rad; prediction error {:.3e} rad without the \
+             torque, {:.3e} rad with it",
+            att(&plain),
+            att(&with)
+        );
+        e_plain = e_plain.max(att(&plain));
+        e_with = e_with.max(att(&with));
+    }
+    assert!(e_with < 0.1 * e_plain, "{e_with:e} against {e_plain:e}");
+    // Without SRP torque in the truth the forecast adds nothing.
+    let no_torque = common::model(
+        EPOCH,
+        3.0,
+        PerturbationConfig {
+            srp_torque: false,
+            ..PerturbationConfig::default()
+        },
+        AttitudeLoopConfig::default(),
+        5.0,
+    );
+    let a = LinearModel::new(&no_torque, 3600.0).unwrap();
+    let b = LinearModel::new(&no_torque, 3600.0)
+        .unwrap()
+        .with_torque_forecast(true);
+    assert_eq!(a.forcing(&no_torque, 7200.0), b.forcing(&no_torque, 7200.0));
+}

@@ -219,6 +219,21 @@ impl TruthModel {
         }
     }
 
+    /// The disturbance torque in `F_p` at the nominal state at `t`: SRP at the nominal
+    /// position with the body on the desired attitude (`C_pg = C_dg`). Gravity gradient
+    /// vanishes there (nadir pointing with principal axes); its first-order term in the
+    /// attitude error is not modelled.
+    pub fn nominal_disturbance_torque(&self, t: f64) -> Vector3<f64> {
+        if !self.perturbations.config.srp_torque {
+            return Vector3::zeros();
+        }
+        let (rn, _) = self.nominal.position_velocity(t);
+        let sun = self.ephemeris.sun(t);
+        let sg = crate::forces::BodyOffset::new(&rn, &sun);
+        let f = self.perturbations.srp_force_at(&rn, &sun, &sg);
+        self.centre_of_pressure.cross(&(self.nominal.c_dg(t) * f))
+    }
+
     /// Latitude, station-relative longitude and attitude error at `t`.
     pub fn observables(&self, t: f64, x: &TruthState) -> Observables {
         let r = x.r();
