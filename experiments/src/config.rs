@@ -162,6 +162,9 @@ impl Config {
                 // The wheels take the known torque of each firing as it arrives, as attitude
                 // control systems do with known disturbance torques.
                 c.attitude_loop.thrust_torque_feedforward = true;
+                // The forecast carries the SRP torque, and the inter-sample margin the thrust.
+                c.controller.forecast_torque = true;
+                c.controller.bounds = BoundsMode::IntersampleThrust;
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),
