@@ -121,6 +121,8 @@ fn the_spec_of_the_design_runs_and_its_table_has_the_named_columns() {
         "scenario.station_longitude_deg",
         "dv_total_m_s_per_yr",
         "dv_out_of_plane_m_s_per_yr",
+        "dv_out_of_plane_ideal_m_s_per_yr",
+        "out_of_plane_efficiency_ratio",
         "dv_thruster_1_m_s_per_yr",
         "dv_thruster_2_m_s_per_yr",
         "dv_thruster_3_m_s_per_yr",

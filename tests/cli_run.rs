@@ -111,7 +111,7 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scored = s["days_scored"].as_f64().unwrap();
     assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
-    assert_eq!(s["schema_version"], 3);
+    assert_eq!(s["schema_version"], 4);
     assert!(s["warnings"].is_array());
     // The paper's Δv split: north-south = out-of-plane × 1/(cos δ cos γ̄), the rest beside it.
     let split = &s["delta_v_split"];
@@ -126,6 +126,14 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         "{ns} vs {oop} × {factor}"
     );
     assert!((ns + rest - total).abs() < 1e-9 * total);
+    // The ideal out-of-plane Δv and the ratio of the run's to it.
+    let ideal = split["out_of_plane_ideal_m_s_per_yr"].as_f64().unwrap();
+    let ratio = split["out_of_plane_efficiency_ratio"].as_f64().unwrap();
+    assert!(ideal > 0.0 && ideal.is_finite(), "{ideal}");
+    assert!(
+        (ratio - oop / ideal).abs() < 1e-9 * ratio,
+        "{ratio} vs {oop} / {ideal}"
+    );
     // Not `ns < total`: with the gimbals off their nominal angles the thrusters can deliver
     // north-south Δv more efficiently than 1/(cos δ cos γ̄) says, and the rest turns negative.
     assert!(ns > 0.0, "{ns} of {total}");

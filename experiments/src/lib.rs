@@ -8,6 +8,7 @@ pub mod config;
 pub mod export;
 pub mod faults;
 pub mod grid;
+pub mod ideal;
 pub mod metrics;
 pub mod plot;
 pub mod propagate;

@@ -174,10 +174,15 @@ pub fn run_with(
         .map(|i| g.nssk_factor(i))
         .sum::<f64>()
         / g.gamma_nominal.len() as f64;
+    // The scored span as the simulator sets it: whole periods, the last `scored_days`.
+    let t_end = (protocol.days * DAY_S / cfg.controller.dt_s).round() * cfg.controller.dt_s;
+    let t_score = (t_end - protocol.scored_days * DAY_S).max(0.0);
+    let drift = crate::ideal::free_drift(&sc, t_score, t_end);
     let delta_v_split = crate::summary::DeltaVSplit::new(
         metrics.delta_v_m_s.total_per_year,
         crate::summary::per_year(metrics.delta_v_m_s.hill_net[2], days_scored),
         nssk_factor,
+        drift,
     );
     let summary = Summary {
         schema_version: crate::summary::SCHEMA_VERSION,

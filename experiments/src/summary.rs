@@ -12,8 +12,8 @@ use thiserror::Error;
 
 /// Version of the `summary.json` layout. Version 1 (no `schema_version` key) was written before
 /// warnings were added; version 2 adds `schema_version` and `warnings`; version 3 the
-/// `delta_v_split`.
-pub const SCHEMA_VERSION: u32 = 3;
+/// `delta_v_split`; version 4 its ideal out-of-plane Δv and efficiency ratio.
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// The paper's split of the annual Δv (§IV): north-south station keeping is the net
 /// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
@@ -22,6 +22,10 @@ pub const SCHEMA_VERSION: u32 = 3;
 /// nominal gimbal angles; a controller that sets the two thrusters of a boom at different
 /// angles (their torques cancelling) delivers north-south Δv more efficiently, and the rest can
 /// then be negative.
+///
+/// Beside the split, the out-of-plane Δv is set against its physical minimum: the free
+/// inclination drift over the scored span, measured on the truth with the thrusters off, times
+/// the orbital speed ([`crate::ideal`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DeltaVSplit {
     /// `1 / (cos δ cos γ̄)` of the thrusters (1.3789 for the paper's geometry).
@@ -30,16 +34,36 @@ pub struct DeltaVSplit {
     pub north_south_m_s_per_yr: f64,
     /// Total Δv minus `north_south_m_s_per_yr` (m/s per year).
     pub rest_m_s_per_yr: f64,
+    /// The free inclination drift over the scored span, `|Δ(i_x, i_y)|` with the thrusters
+    /// off (deg).
+    pub free_inclination_drift_deg: f64,
+    /// The ideal out-of-plane Δv: the free drift (rad) × the orbital speed, per year (m/s per
+    /// year).
+    pub out_of_plane_ideal_m_s_per_yr: f64,
+    /// Net out-of-plane Δv / the ideal one (≥ 1 for a run that undoes the whole drift; absent
+    /// when the ideal is zero).
+    pub out_of_plane_efficiency_ratio: Option<f64>,
 }
 
 impl DeltaVSplit {
-    /// The split of a run's total and net out-of-plane Δv (both m/s per year).
-    pub fn new(total_per_year: f64, out_of_plane_per_year: f64, nssk_factor: f64) -> Self {
+    /// The split of a run's total and net out-of-plane Δv (both m/s per year), against the
+    /// free drift of its scored span.
+    pub fn new(
+        total_per_year: f64,
+        out_of_plane_per_year: f64,
+        nssk_factor: f64,
+        drift: crate::ideal::FreeDrift,
+    ) -> Self {
         let north_south = out_of_plane_per_year * nssk_factor;
+        let ideal = drift.ideal_m_s_per_yr();
+        let ratio = out_of_plane_per_year / ideal;
         Self {
             nssk_factor,
             north_south_m_s_per_yr: north_south,
             rest_m_s_per_yr: total_per_year - north_south,
+            free_inclination_drift_deg: drift.inclination_change_rad.to_degrees(),
+            out_of_plane_ideal_m_s_per_yr: ideal,
+            out_of_plane_efficiency_ratio: ratio.is_finite().then_some(ratio),
         }
     }
 }

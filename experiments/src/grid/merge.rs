@@ -328,6 +328,16 @@ pub const MEASURED: &[MeasuredColumn] = &[
     ("dv_out_of_plane_m_s_per_yr", |s| {
         Measure::Real(s.out_of_plane_per_year_m_s())
     }),
+    ("dv_out_of_plane_ideal_m_s_per_yr", |s| {
+        Measure::Real(s.delta_v_split.out_of_plane_ideal_m_s_per_yr)
+    }),
+    ("out_of_plane_efficiency_ratio", |s| {
+        Measure::Real(
+            s.delta_v_split
+                .out_of_plane_efficiency_ratio
+                .unwrap_or(f64::NAN),
+        )
+    }),
     ("dv_thruster_1_m_s_per_yr", |s| dv_thruster(s, 0)),
     ("dv_thruster_2_m_s_per_yr", |s| dv_thruster(s, 1)),
     ("dv_thruster_3_m_s_per_yr", |s| dv_thruster(s, 2)),

@@ -202,6 +202,7 @@ fn cells_table(paths: &[String], rows: &[Row], on_front: &dyn Fn(&Row) -> bool) 
             "Status",
             "Δv/yr (m/s)",
             "Out-of-plane Δv/yr (m/s)",
+            "Out-of-plane / ideal",
             "SK outside, truth / samples (%)",
             "Att. outside, truth / samples (%)",
             "Max att. error (deg)",
@@ -232,6 +233,7 @@ fn cells_table(paths: &[String], rows: &[Row], on_front: &dyn Fn(&Row) -> bool) 
                     "ok".into(),
                     sig(g("dv_total_m_s_per_yr"), 4),
                     sig(g("dv_out_of_plane_m_s_per_yr"), 4),
+                    sig(g("out_of_plane_efficiency_ratio"), 4),
                     format!(
                         "{} / {}",
                         pct(g("station_outside_time_fraction")),
@@ -252,7 +254,7 @@ fn cells_table(paths: &[String], rows: &[Row], on_front: &dyn Fn(&Row) -> bool) 
             }
             Err(_) => {
                 fields.push("**failed**".into());
-                fields.extend((0..10).map(|_| "—".to_string()));
+                fields.extend((0..11).map(|_| "—".to_string()));
             }
         }
         let _ = writeln!(md, "| {} |", fields.join(" | "));

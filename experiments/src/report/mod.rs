@@ -263,7 +263,11 @@ pub fn write_report_with_runs(
         "The paper's split of the annual Δv (§IV): north-south station keeping is the net \
          out-of-plane Δv times the nominal-geometry factor 1/(cos δ cos γ̄); the rest is \
          east-west keeping and momentum management. The paper: 84.3 = 75.8 (55 × 1.3789) + \
-         8.5 m/s/yr, and R_torque = 0 costs 3.05 m/s/yr more in momentum dumping.\n\n",
+         8.5 m/s/yr, and R_torque = 0 costs 3.05 m/s/yr more in momentum dumping. The last \
+         three columns set the out-of-plane Δv against its physical minimum: the free \
+         inclination drift over the scored window (the change of the inclination vector on \
+         the truth with the thrusters off, from the same initial state and epoch) times the \
+         orbital speed, per year; a ratio of 1 would undo the drift with ideal impulses.\n\n",
     );
     md.push_str(&tables::split_table(cases, runs));
     md.push_str("\n## Constraints and resources\n\n");

@@ -121,14 +121,14 @@ pub fn paper_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
 /// paper's figures ([`crate::summary::DeltaVSplit`]).
 pub fn split_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
     let mut md = String::from(
-        "| Case | Δv (m/s/yr) | out-of-plane Δv | × factor | north-south | east-west + momentum | share of the rest |\n\
-         |---|---:|---:|---:|---:|---:|---:|\n\
-         | paper (§IV) | 84.3 | 55 | 1.3789 | 75.8 | 8.5 | 10.1 % |\n",
+        "| Case | Δv (m/s/yr) | out-of-plane Δv | × factor | north-south | east-west + momentum | share of the rest | free inclination drift (deg) | ideal out-of-plane Δv | out-of-plane / ideal |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n\
+         | paper (§IV) | 84.3 | 55 | 1.3789 | 75.8 | 8.5 | 10.1 % | — | — | — |\n",
     );
     for (case, run) in cases.iter().zip(runs) {
         let name = format!("`{}`", cell(&case.name));
         let Some(r) = run else {
-            let _ = writeln!(md, "| {name} | failed | — | — | — | — | — |");
+            let _ = writeln!(md, "| {name} | failed | — | — | — | — | — | — | — | — |");
             continue;
         };
         let s = &r.summary;
@@ -138,12 +138,16 @@ pub fn split_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
             ratio(d.rest_m_s_per_yr, total).map_or("—".into(), |q| format!("{:.1} %", 100.0 * q));
         let _ = writeln!(
             md,
-            "| {name} | {} | {} | {} | {} | {} | {share} |",
+            "| {name} | {} | {} | {} | {} | {} | {share} | {} | {} | {} |",
             sig(total, 4),
             sig(s.out_of_plane_per_year_m_s(), 4),
             sig(d.nssk_factor, 5),
             sig(d.north_south_m_s_per_yr, 4),
             sig(d.rest_m_s_per_yr, 3),
+            sig(d.free_inclination_drift_deg, 3),
+            sig(d.out_of_plane_ideal_m_s_per_yr, 4),
+            d.out_of_plane_efficiency_ratio
+                .map_or("—".into(), |q| format!("{q:.3}")),
         );
     }
     md
