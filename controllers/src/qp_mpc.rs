@@ -233,6 +233,8 @@ pub(crate) struct CondensedQp {
     pub p: SMatrix<f64, NX, NX>,
     /// Free response c_1 … c_N of the last update.
     pub free: DVector<f64>,
+    /// The linear fuel term `r₁` added to every input entry of f ([`MpcWeights::fuel_linear`]).
+    pub fuel_linear: f64,
 }
 
 /// The QP MPC of eq. 10 (see the module docs).
@@ -433,6 +435,7 @@ impl CondensedQp {
             q,
             p,
             free: DVector::zeros(NX * n),
+            fuel_linear: weights.fuel_linear,
         })
     }
 
@@ -449,7 +452,9 @@ impl CondensedQp {
             self.free.rows_mut(NX * k, NX).copy_from(&c);
         }
         let nu_all = NU * self.n;
-        let fu = &self.lin * &self.free;
+        let mut fu = &self.lin * &self.free;
+        // u ≥ 0, so r₁ Σ u is a linear price on the thrust (zero for the paper's cost).
+        fu.add_scalar_mut(self.fuel_linear);
         let data = &mut self.problem.data;
         data.f.rows_mut(0, nu_all).copy_from(&fu);
         let ny = self.outputs.len();

@@ -72,6 +72,12 @@ pub struct MpcWeights {
     pub torque_penalty: bool,
     /// Length unit of `q_r` and `q_rdot`: `"km"` (default, the paper's reading) or `"m"`.
     pub position_unit: LengthUnit,
+    /// `r₁`, a linear fuel term (per N of input): `r₁ Σ_k Σ_j u_j,k` is added to the MPC's
+    /// cost. With `u ≥ 0` it is linear in the thrust, `r₁ Σ f_i (sin γ_i + cos γ_i)`, and
+    /// prices fuel at the margin where the quadratic `R_thrust` prices it at nearly zero, so
+    /// corrections gather nearer the nodes. 0 (the default) is the paper's cost. Used by the
+    /// MPCs' QP (the QP MPC and the MILP MPC's branch and bound); the LQR has no linear term.
+    pub fuel_linear: f64,
 }
 
 impl Default for MpcWeights {
@@ -87,6 +93,7 @@ impl Default for MpcWeights {
             r_torque: 1e4,
             torque_penalty: true,
             position_unit: LengthUnit::Kilometre,
+            fuel_linear: 0.0,
         }
     }
 }
@@ -109,6 +116,7 @@ impl Validate for MpcWeights {
         }
         require_positive(&format!("{prefix}.r_thrust"), self.r_thrust)?;
         require_non_negative(&format!("{prefix}.r_torque"), self.r_torque)?;
+        require_non_negative(&format!("{prefix}.fuel_linear"), self.fuel_linear)?;
         Ok(())
     }
 }
@@ -216,5 +224,17 @@ mod tests {
         };
         let e = w.validate("w").unwrap_err().to_string();
         assert!(e.contains("w.r_thrust"), "{e}");
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let w = MpcWeights {
+                fuel_linear: bad,
+                ..MpcWeights::default()
+            };
+            let e = w.validate("controller.weights").unwrap_err().to_string();
+            assert!(
+                e.contains("controller.weights.fuel_linear") && e.contains(&bad.to_string()),
+                "{e}"
+            );
+        }
+        assert_eq!(MpcWeights::default().fuel_linear, 0.0);
     }
 }

@@ -130,3 +130,45 @@ fn unbounded_outputs_are_left_out_of_the_qp() {
     bounds.attitude_rad[1] = f64::NAN;
     assert!(QpMpc::new(lin.clone(), w, bounds, checked()).is_err());
 }
+
+#[test]
+fn the_linear_fuel_term_adds_r1_to_every_input_entry_of_f() {
+    let (truth, lin) = setup();
+    let f_of = |fuel_linear: f64| {
+        let weights = MpcWeights {
+            fuel_linear,
+            ..MpcWeights::default()
+        };
+        let cfg = QpMpcConfig::default();
+        let mut mpc = QpMpc::new(
+            lin.clone(),
+            Checked::new_ref(&weights, "w").unwrap(),
+            StateBounds::paper(lin.r_bar),
+            Checked::new_ref(&cfg, "c").unwrap(),
+        )
+        .unwrap();
+        let mut f = None;
+        run_on_linear_model(
+            &mut mpc,
+            &lin,
+            &truth,
+            StateVector::zeros(),
+            1,
+            |_, m, _, _| {
+                f = Some(m.last_problem().data.f.clone());
+                Ok::<(), ControllerError>(())
+            },
+        )
+        .unwrap();
+        f.unwrap()
+    };
+    let (f0, f1) = (f_of(0.0), f_of(300.0));
+    let nu_all = 8 * QpMpcConfig::default().horizon;
+    for i in 0..f0.len() {
+        let expected = if i < nu_all { f0[i] + 300.0 } else { f0[i] };
+        assert!(
+            (f1[i] - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+            "f[{i}]"
+        );
+    }
+}
