@@ -6,6 +6,9 @@
 //! - `pareto.svg`: Δv against the time outside the station window and against the time
 //!   outside the attitude window, every finished cell a point, the non-dominated cells of each
 //!   pair joined by the front line and labelled;
+//! - with a numeric axis and at least one other, `tradeoff.svg`: Δv against the time outside
+//!   the attitude window, one path per combination of the other axes along the first numeric
+//!   axis (e.g. a fuel weight), the non-dominated cells joined;
 //! - for each numeric axis (numbers, or epochs as years), `axis-<n>.svg`: Δv and both
 //!   violations against that axis, one line per combination of the other factors.
 //!
@@ -148,7 +151,21 @@ pub fn write_grid_report(
              axis; the ringed cells joined by the dashed line are the Pareto front of each pair, \
              the cells that no other cell beats in both (listed in the legend).\n"
         );
-        for (n, (fi, j)) in numeric_axes(&factors).into_iter().enumerate() {
+        let numeric = numeric_axes(&factors);
+        if let (Some(&(fi, j)), true) = (numeric.first(), factors.len() > 1) {
+            let file = "tradeoff.svg";
+            tradeoff_figure(&fig_dir.join(file), &factors, fi, j, &ok)?;
+            let _ = write!(
+                md,
+                "\n### Δv against pointing along `{}`\n\n![Trade-off](figures/{file})\n\nΔv \
+                 against the time outside the attitude window on the truth: one path per \
+                 combination of the other axes, its points in the order of `{}` and labelled \
+                 by their number (#) in the table; the ringed cells joined by the dashed line \
+                 are the non-dominated ones of the pair.\n",
+                factors[fi].paths[j], factors[fi].paths[j]
+            );
+        }
+        for (n, (fi, j)) in numeric.into_iter().enumerate() {
             let file = format!("axis-{}.svg", n + 1);
             axis_figure(&fig_dir.join(&file), &factors, fi, j, &ok)?;
             let _ = write!(
@@ -388,6 +405,115 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
     Ok(file.into())
 }
 
+/// The rows grouped by their levels of every factor but `fi`, in first-seen order.
+fn lines_without<'a>(
+    factors: &[Factor],
+    fi: usize,
+    ok: &[&'a Row],
+) -> Vec<(Vec<Vec<toml::Value>>, Vec<&'a Row>)> {
+    let others: Vec<usize> = (0..factors.len()).filter(|&k| k != fi).collect();
+    let mut lines: Vec<(Vec<Vec<toml::Value>>, Vec<&Row>)> = Vec::new();
+    for r in ok {
+        let key: Vec<Vec<toml::Value>> = others.iter().map(|&k| level_of(r, factors, k)).collect();
+        match lines.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, members)) => members.push(r),
+            None => lines.push((key, vec![r])),
+        }
+    }
+    lines
+}
+
+/// The trade-off figure along numeric axis `(fi, j)`: Δv against the time outside the
+/// attitude window (truth), one path per combination of the other factors through its cells
+/// in the order of the axis, and the front of the pair.
+fn tradeoff_figure(
+    path: &Path,
+    factors: &[Factor],
+    fi: usize,
+    j: usize,
+    ok: &[&Row],
+) -> Result<(), GridError> {
+    let start: usize = factors[..fi].iter().map(|f| f.paths.len()).sum();
+    let others: Vec<usize> = (0..factors.len()).filter(|&k| k != fi).collect();
+    let point = |r: &Row| -> Option<(f64, f64)> {
+        Some((
+            100.0 * r.get("attitude_outside_time_fraction")?,
+            r.get("dv_total_m_s_per_yr")?,
+        ))
+    };
+    let pts: Vec<(f64, f64)> = ok
+        .iter()
+        .map(|r| point(r).unwrap_or((f64::NAN, f64::NAN)))
+        .collect();
+    let x_range = plot::padded_range(pts.iter().map(|p| p.0).chain([0.0, 0.1]));
+    let axis = &factors[fi].paths[j];
+    let mut panel = Panel::new(
+        &format!(
+            "Δv against the time outside the attitude window, along {}",
+            short(axis)
+        ),
+        "time outside the attitude window, on the truth (% of the scored time)",
+        "Δv (m/s per year)",
+        x_range,
+    );
+    let lines = lines_without(factors, fi, ok);
+    for (n, (key, members)) in lines.iter().enumerate() {
+        let mut along: Vec<(f64, (f64, f64), String)> = members
+            .iter()
+            .filter_map(|r| {
+                let p = point(r)?;
+                let x = axis_x(&r.values[start + j])?;
+                let label = format!(
+                    "{} ({})",
+                    r.index,
+                    super::cell::display_value(&r.values[start + j])
+                );
+                Some((x, p, label))
+            })
+            .collect();
+        along.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let name = others
+            .iter()
+            .zip(key)
+            .flat_map(|(&k, level)| {
+                factors[k]
+                    .paths
+                    .iter()
+                    .zip(level)
+                    .map(|(p, v)| format!("{}={}", short(p), super::cell::display_value(v)))
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let labels = along.iter().map(|a| a.2.clone()).collect();
+        panel.curves.push(
+            Curve::new(name, n, along.iter().map(|a| a.1).collect())
+                .styled(Style::LineAndPoints)
+                .labelled(labels),
+        );
+    }
+    let front = pareto_front(&pts.iter().map(|p| vec![p.0, p.1]).collect::<Vec<_>>());
+    let mut on: Vec<usize> = (0..pts.len()).filter(|&i| front[i]).collect();
+    on.sort_by(|&a, &b| pts[a].0.total_cmp(&pts[b].0));
+    let names: Vec<String> = on.iter().map(|&i| ok[i].index.to_string()).collect();
+    panel.curves.push(
+        Curve::new(
+            format!("Pareto front: {}", names.join(", ")),
+            lines.len(),
+            on.iter().map(|&i| pts[i]).collect(),
+        )
+        .styled(Style::DashedRings),
+    );
+    plot::render(
+        path,
+        &format!("Fuel against pointing along {axis}"),
+        &[panel],
+        1,
+        480,
+    )
+    .map_err(ReportError::from)?;
+    Ok(())
+}
+
 /// The figure of numeric axis `(fi, j)`: Δv and both violations against it, one line per
 /// combination of the other factors.
 fn axis_figure(
@@ -402,14 +528,7 @@ fn axis_figure(
     let x_of = |r: &Row| axis_x(&r.values[start + j]);
     // Lines: the rows grouped by their values of every other factor, in first-seen order.
     let others: Vec<usize> = (0..factors.len()).filter(|&k| k != fi).collect();
-    let mut lines: Vec<(Vec<Vec<toml::Value>>, Vec<&Row>)> = Vec::new();
-    for r in ok {
-        let key: Vec<Vec<toml::Value>> = others.iter().map(|&k| level_of(r, factors, k)).collect();
-        match lines.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, members)) => members.push(r),
-            None => lines.push((key, vec![r])),
-        }
-    }
+    let lines = lines_without(factors, fi, ok);
     let name_of = |key: &[Vec<toml::Value>]| -> String {
         let parts: Vec<String> = others
             .iter()
