@@ -188,7 +188,7 @@ struct QpSampleArgs {
 
 #[derive(Args, Debug, Clone)]
 struct ConfigSource {
-    /// Built-in scenario: paper or realistic.
+    /// Built-in scenario: paper, realistic or efficient.
     #[arg(long, conflicts_with = "config")]
     scenario: Option<String>,
     /// A TOML file on top of the scenario it names (`[scenario] name = ...`, default paper).

@@ -17,7 +17,7 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn config_show_prints_the_resolved_scenarios() {
-    for name in ["paper", "realistic"] {
+    for name in ["paper", "realistic", "efficient"] {
         let o = geokeep(&["config", "show", "--scenario", name]);
         assert!(o.status.success(), "{}", stderr(&o));
         let text = String::from_utf8(o.stdout).unwrap();

@@ -20,13 +20,18 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Names of the built-in scenarios.
-pub const SCENARIOS: [&str; 2] = ["paper", "realistic"];
+pub const SCENARIOS: [&str; 3] = ["paper", "realistic", "efficient"];
+
+/// The linear fuel term `r₁` of the `efficient` scenario (per N of input,
+/// `controller.weights.fuel_linear`): the largest value of `grids/fuel-pointing.toml` whose
+/// cells keep both windows on the truth with the thrust-torque feed-forward.
+pub const EFFICIENT_FUEL_LINEAR: f64 = 3000.0;
 
 /// Scenario identity, epoch and station.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScenarioConfig {
-    /// Name of the built-in base scenario (`paper` or `realistic`).
+    /// Name of the built-in base scenario (`paper`, `realistic` or `efficient`).
     pub name: String,
     /// Epoch in UTC, ISO 8601 (e.g. `2017-01-01T00:00:00Z`). **Assumption** for `paper`: the
     /// paper gives none.
@@ -138,7 +143,7 @@ pub enum LoadError {
         message: String,
     },
     /// Unknown built-in scenario.
-    #[error("scenario.name = \"{0}\": unknown scenario (built-in: paper, realistic)")]
+    #[error("scenario.name = \"{0}\": unknown scenario (built-in: paper, realistic, efficient)")]
     UnknownScenario(String),
     /// A value failed validation.
     #[error(transparent)]
@@ -161,6 +166,19 @@ impl Config {
                 c.spacecraft.wheel_max_torque_nm = Some(0.2);
                 // The wheels take the known torque of each firing as it arrives, as attitude
                 // control systems do with known disturbance torques.
+                c.attitude_loop.thrust_torque_feedforward = true;
+                Ok(c)
+            }
+            "efficient" => {
+                // The paper's spacecraft, perturbations and epoch with the controller options
+                // that bring the out-of-plane Δv near its physical minimum with both windows
+                // kept on the truth (README, "Past the paper"; grids/fuel-pointing.toml).
+                let mut c = Self::default();
+                c.scenario.name = "efficient".into();
+                c.controller.weights.fuel_linear = EFFICIENT_FUEL_LINEAR;
+                // The paper's wheels (no torque limit): with `realistic`'s 0.2 N m the
+                // feed-forward saturates during PWM pulses and the attitude leaves its window
+                // 0.1 % of the time (README).
                 c.attitude_loop.thrust_torque_feedforward = true;
                 Ok(c)
             }
@@ -278,7 +296,7 @@ impl Validate for Config {
             return Err(ConfigError::invalid(
                 "scenario.name",
                 format!("\"{}\"", self.scenario.name),
-                "unknown scenario (built-in: paper, realistic)",
+                "unknown scenario (built-in: paper, realistic, efficient)",
             ));
         }
         parse_utc(&self.scenario.epoch_utc).map_err(|e| {
@@ -437,6 +455,26 @@ mod tests {
             let back = Config::from_toml_str(&c.to_toml(), "<test>").unwrap();
             assert_eq!(back, c);
         }
+    }
+
+    #[test]
+    fn efficient_is_the_paper_with_the_fuel_term_and_the_feedforward() {
+        let c = Config::from_toml_str(
+            "[scenario]\nname = \"efficient\"\nepoch_utc = \"2021-01-01T00:00:00Z\"\n\
+             [quantizer]\nkind = \"pwm\"\n",
+            "<test>",
+        )
+        .unwrap();
+        let paper = Config::default();
+        assert_eq!(c.perturbations, paper.perturbations);
+        assert_eq!(c.initial, paper.initial);
+        assert_eq!(c.windows, paper.windows);
+        assert_eq!(c.controller.weights.fuel_linear, EFFICIENT_FUEL_LINEAR);
+        assert!(c.controller.weights.fuel_linear > 0.0);
+        assert!(c.attitude_loop.thrust_torque_feedforward);
+        assert_eq!(c.spacecraft, paper.spacecraft);
+        assert_eq!(c.scenario.station_longitude_deg, 0.0);
+        assert_eq!(c.scenario.epoch_utc, "2021-01-01T00:00:00Z");
     }
 
     #[test]
