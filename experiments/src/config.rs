@@ -494,41 +494,4 @@ mod tests {
         assert_eq!(c.spacecraft.mass_kg, 3000.0);
         assert_eq!(c.scenario.epoch_utc, "2027-01-01T00:00:00Z");
     }
-
-    #[test]
-    fn intersample_bounds_keep_the_forced_oscillator_inside_the_window() {
-        // z'' + n² z = a between two samples Δt apart, both at the tightened bound, with a
-        // pointing inwards (a < 0 for z > 0), which bends the path outwards: the worst case
-        // the derivation covers. Integrate it finely and look at the peak.
-        let n = geokeep_model::constants::OMEGA_EARTH;
-        let (w, dt, a_max) = (7358.6, 3600.0, 8e-6);
-        let a = -a_max;
-        let (_, b) = intersample_bounds(w, w, dt, [0.0, 0.0, a_max]);
-        let k = (0.5 * n * dt).cos();
-        // z = A cos nt + B sin nt + a/n² through z(0) = z(Δt) = b.
-        let p = a / (n * n);
-        let z0 = b;
-        let v0 = n * (b - p) * (1.0 - (n * dt).cos()) / (n * dt).sin();
-        let (mut z, mut v, mut peak) = (z0, v0, z0);
-        let h = 0.5;
-        for _ in 0..(dt / h) as usize {
-            let f = |z: f64| a - n * n * z;
-            let (k1z, k1v) = (v, f(z));
-            let (k2z, k2v) = (v + 0.5 * h * k1v, f(z + 0.5 * h * k1z));
-            let (k3z, k3v) = (v + 0.5 * h * k2v, f(z + 0.5 * h * k2z));
-            let (k4z, k4v) = (v + h * k3v, f(z + h * k3z));
-            z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
-            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-            peak = peak.max(z);
-        }
-        assert!((z - b).abs() < 1e-6 * w, "end {z} vs {b}");
-        assert!(peak <= w * (1.0 + 1e-12), "peak {peak} > window {w}");
-        assert!(
-            peak > w * (1.0 - 1e-3),
-            "peak {peak}: the bound is not tight"
-        );
-        // Without the forcing term the same motion would leave the window.
-        let (_, b0) = intersample_bounds(w, w, dt, [0.0; 3]);
-        assert!((b0 - w * k).abs() < 1e-9 && b0 > b);
-    }
 }

@@ -64,8 +64,10 @@ fn intersample_bounds_allow_for_the_luni_solar_bend() {
     assert_eq!(b.attitude_rad, window.attitude_rad);
 }
 
-/// Peak of z'' + n²z = a over one period between two samples at `b` (RK4, 0.5 s steps).
-fn forced_oscillator_peak(n: f64, dt: f64, b: f64, a: f64) -> f64 {
+/// z'' + n²z = a over one period Δt between two samples at `b` (RK4, 0.5 s steps): the peak
+/// and the end value (which must be `b` again).
+fn forced_oscillator(n: f64, dt: f64, b: f64, a: f64) -> (f64, f64) {
+    // z = A cos nt + B sin nt + a/n² through z(0) = z(Δt) = b.
     let p = a / (n * n);
     let v0 = n * (b - p) * (1.0 - (n * dt).cos()) / (n * dt).sin();
     let (mut z, mut v, mut peak) = (b, v0, b);
@@ -80,7 +82,29 @@ fn forced_oscillator_peak(n: f64, dt: f64, b: f64, a: f64) -> f64 {
         v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
         peak = peak.max(z);
     }
-    peak
+    (peak, z)
+}
+
+#[test]
+fn intersample_bounds_keep_the_forced_oscillator_inside_the_window() {
+    // z'' + n² z = a between two samples Δt apart, both at the tightened bound, with a
+    // pointing inwards (a < 0 for z > 0), which bends the path outwards: the worst case
+    // the derivation covers. Integrate it finely and look at the peak.
+    use geokeep_experiments::config::intersample_bounds;
+    let n = geokeep_model::constants::OMEGA_EARTH;
+    let (w, dt, a_max) = (7358.6, 3600.0, 8e-6);
+    let (_, b) = intersample_bounds(w, w, dt, [0.0, 0.0, a_max]);
+    let k = (0.5 * n * dt).cos();
+    let (peak, z) = forced_oscillator(n, dt, b, -a_max);
+    assert!((z - b).abs() < 1e-6 * w, "end {z} vs {b}");
+    assert!(peak <= w * (1.0 + 1e-12), "peak {peak} > window {w}");
+    assert!(
+        peak > w * (1.0 - 1e-3),
+        "peak {peak}: the bound is not tight"
+    );
+    // Without the forcing term the same motion would leave the window.
+    let (_, b0) = intersample_bounds(w, w, dt, [0.0; 3]);
+    assert!((b0 - w * k).abs() < 1e-9 && b0 > b);
 }
 
 #[test]
@@ -110,8 +134,9 @@ fn intersample_thrust_bounds_allow_for_an_inward_firing_at_the_bound() {
     );
     // Four thrusters of 0.1 N on a few-tonne spacecraft: ~1e-5 m/s² each way out of plane.
     assert!((1e-6..1e-3).contains(&thrust[2]), "{thrust:?}");
-    let out_plain = forced_oscillator_peak(lin.n, lin.dt, b_plain.cross_track_m, -a);
-    let out_thrust = forced_oscillator_peak(lin.n, lin.dt, b_thrust.cross_track_m, -a);
+    let (out_plain, _) = forced_oscillator(lin.n, lin.dt, b_plain.cross_track_m, -a);
+    let (out_thrust, end) = forced_oscillator(lin.n, lin.dt, b_thrust.cross_track_m, -a);
+    assert!((end - b_thrust.cross_track_m).abs() < 1e-6 * w, "end {end}");
     assert!(
         out_plain > w,
         "{out_plain} ≤ {w}: the plain bound already covers thrust"

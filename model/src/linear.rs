@@ -464,9 +464,13 @@ impl LinearModel {
     pub fn forcing(&self, truth: &TruthModel, t_k: f64) -> StateVector {
         self.nodes.iter().fold(StateVector::zeros(), |acc, nd| {
             let t = t_k + nd.s;
-            let f = acc + nd.gain * self.w_hill(truth, t);
+            // One evaluation of the perturbations at the nominal position serves both terms.
+            let (rn, _) = truth.nominal.position_velocity(t);
+            let (sun, moon) = truth.ephemeris.sun_moon(t);
+            let p = truth.perturbations.eval(t, &rn, &sun, &moon);
+            let f = acc + nd.gain * (truth.nominal.c_hg(t) * p.accel);
             if self.torque_forecast {
-                f + nd.gain_tau * truth.nominal_disturbance_torque(t)
+                f + nd.gain_tau * truth.nominal_srp_torque(t, &p.srp_force)
             } else {
                 f
             }

@@ -16,6 +16,11 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 
 const EPOCH: &str = "2017-01-01T00:00:00";
 
+/// Three days of the truth with `pert` and the paper's inner loop, 5 s steps.
+fn paper_model(pert: PerturbationConfig) -> TruthModel {
+    common::model(EPOCH, 3.0, pert, AttitudeLoopConfig::default(), 5.0)
+}
+
 fn quiet_model(att: AttitudeLoopConfig) -> TruthModel {
     common::model(EPOCH, 3.0, PerturbationConfig::none(), att, 5.0)
 }
@@ -476,13 +481,7 @@ fn forcing_of_a_constant_disturbance_is_bw_d_w() {
 
 #[test]
 fn forcing_quadrature_converges_with_the_paper_perturbations() {
-    let truth = common::model(
-        EPOCH,
-        3.0,
-        PerturbationConfig::default(),
-        AttitudeLoopConfig::default(),
-        5.0,
-    );
+    let truth = paper_model(PerturbationConfig::default());
     let l8 = LinearModel::new(&truth, 3600.0).unwrap();
     let l32 = LinearModel::with_quadrature(&truth, 3600.0, 32).unwrap();
     for t in [0.0, 7.0 * 3600.0, 30.0 * 3600.0] {
@@ -503,13 +502,7 @@ fn forcing_quadrature_converges_with_the_paper_perturbations() {
 fn one_step_prediction_matches_the_truth() {
     // From an offset state with the paper perturbations, thrusters off, one hour of truth
     // against x₁ = A_d x₀ + f₀ in the orbit block.
-    let truth = common::model(
-        EPOCH,
-        3.0,
-        PerturbationConfig::default(),
-        AttitudeLoopConfig::default(),
-        5.0,
-    );
+    let truth = paper_model(PerturbationConfig::default());
     let lin = LinearModel::new(&truth, 3600.0).unwrap();
     let mut x0 = StateVector::zeros();
     x0.fixed_rows_mut::<3>(idx::DR)
@@ -547,13 +540,7 @@ fn analytic_jacobian_matches_finite_differences_with_thrust_torque_feedforward()
 fn torque_forecast_predicts_the_srp_torque_response() {
     // From the nominal state, thrusters off, the SRP torque turns the body within the hour;
     // eq. 7's forecast misses it, the torque forecast carries it.
-    let truth = common::model(
-        EPOCH,
-        3.0,
-        PerturbationConfig::default(),
-        AttitudeLoopConfig::default(),
-        5.0,
-    );
+    let truth = paper_model(PerturbationConfig::default());
     assert!(truth.perturbations.config.srp_torque);
     let plain = LinearModel::new(&truth, 3600.0).unwrap();
     let with = LinearModel::new(&truth, 3600.0)
@@ -584,16 +571,10 @@ fn torque_forecast_predicts_the_srp_torque_response() {
     }
     assert!(e_with < 0.1 * e_plain, "{e_with:e} against {e_plain:e}");
     // Without SRP torque in the truth the forecast adds nothing.
-    let no_torque = common::model(
-        EPOCH,
-        3.0,
-        PerturbationConfig {
-            srp_torque: false,
-            ..PerturbationConfig::default()
-        },
-        AttitudeLoopConfig::default(),
-        5.0,
-    );
+    let no_torque = paper_model(PerturbationConfig {
+        srp_torque: false,
+        ..PerturbationConfig::default()
+    });
     let a = LinearModel::new(&no_torque, 3600.0).unwrap();
     let b = LinearModel::new(&no_torque, 3600.0)
         .unwrap()

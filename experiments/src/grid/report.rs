@@ -472,18 +472,7 @@ fn tradeoff_figure(
             })
             .collect();
         along.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let name = others
-            .iter()
-            .zip(key)
-            .flat_map(|(&k, level)| {
-                factors[k]
-                    .paths
-                    .iter()
-                    .zip(level)
-                    .map(|(p, v)| format!("{}={}", short(p), super::cell::display_value(v)))
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
+        let name = line_name(factors, &others, key);
         let labels = along.iter().map(|a| a.2.clone()).collect();
         panel.curves.push(
             Curve::new(name, n, along.iter().map(|a| a.1).collect())
@@ -514,6 +503,27 @@ fn tradeoff_figure(
     Ok(())
 }
 
+/// The legend name of one line of a figure: the values of the factors `others` it holds
+/// fixed (`key`, one level per factor), or "all cells" when there are none.
+fn line_name(factors: &[Factor], others: &[usize], key: &[Vec<toml::Value>]) -> String {
+    let parts: Vec<String> = others
+        .iter()
+        .zip(key)
+        .flat_map(|(&k, level)| {
+            factors[k]
+                .paths
+                .iter()
+                .zip(level)
+                .map(|(p, v)| format!("{}={}", short(p), super::cell::display_value(v)))
+        })
+        .collect();
+    if parts.is_empty() {
+        "all cells".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
 /// The figure of numeric axis `(fi, j)`: Δv and both violations against it, one line per
 /// combination of the other factors.
 fn axis_figure(
@@ -529,24 +539,7 @@ fn axis_figure(
     // Lines: the rows grouped by their values of every other factor, in first-seen order.
     let others: Vec<usize> = (0..factors.len()).filter(|&k| k != fi).collect();
     let lines = lines_without(factors, fi, ok);
-    let name_of = |key: &[Vec<toml::Value>]| -> String {
-        let parts: Vec<String> = others
-            .iter()
-            .zip(key)
-            .flat_map(|(&k, level)| {
-                factors[k]
-                    .paths
-                    .iter()
-                    .zip(level)
-                    .map(|(p, v)| format!("{}={}", short(p), super::cell::display_value(v)))
-            })
-            .collect();
-        if parts.is_empty() {
-            "all cells".into()
-        } else {
-            parts.join(", ")
-        }
-    };
+    let name_of = |key: &[Vec<toml::Value>]| line_name(factors, &others, key);
     let is_epoch = factors[fi]
         .levels
         .iter()

@@ -224,14 +224,20 @@ impl TruthModel {
     /// vanishes there (nadir pointing with principal axes); its first-order term in the
     /// attitude error is not modelled.
     pub fn nominal_disturbance_torque(&self, t: f64) -> Vector3<f64> {
+        let (rn, _) = self.nominal.position_velocity(t);
+        let (sun, moon) = self.ephemeris.sun_moon(t);
+        let p = self.perturbations.eval(t, &rn, &sun, &moon);
+        self.nominal_srp_torque(t, &p.srp_force)
+    }
+
+    /// [`TruthModel::nominal_disturbance_torque`] from the SRP force (`g`) already evaluated at
+    /// the nominal position.
+    pub fn nominal_srp_torque(&self, t: f64, srp_force_g: &Vector3<f64>) -> Vector3<f64> {
         if !self.perturbations.config.srp_torque {
             return Vector3::zeros();
         }
-        let (rn, _) = self.nominal.position_velocity(t);
-        let sun = self.ephemeris.sun(t);
-        let sg = crate::forces::BodyOffset::new(&rn, &sun);
-        let f = self.perturbations.srp_force_at(&rn, &sun, &sg);
-        self.centre_of_pressure.cross(&(self.nominal.c_dg(t) * f))
+        self.centre_of_pressure
+            .cross(&(self.nominal.c_dg(t) * srp_force_g))
     }
 
     /// Latitude, station-relative longitude and attitude error at `t`.
