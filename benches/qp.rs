@@ -1,7 +1,9 @@
-//! QP back-end benches on a closed-loop MPC sequence: active-set warm, active-set cold, and the
-//! peers Clarabel (interior point) and HiGHS (its QP solver, rebuilt per solve: the `highs`
-//! crate's model cannot be re-solved with new row bounds); and the growth of the warm solve time
-//! with the horizon N ∈ {5, 10, 15, 30, 60} (`qp/growth`), with the fitted exponent printed.
+//! QP back-end benches on a closed-loop MPC sequence: the MPC's default back-end (the active set
+//! on the slack-free QP first, `SoftBoundSolver`) warm, cold and with its working set shifted
+//! by one period, the active set on the soft QP warm and cold, and the peers Clarabel (interior
+//! point) and HiGHS (its QP solver, rebuilt per solve: the `highs` crate's model cannot be
+//! re-solved with new row bounds); and the growth of the default back-end's warm solve time with
+//! the horizon N ∈ {5, 10, 15, 30, 60} (`qp/growth`), with the fitted exponent printed.
 //!
 //! By default the sequence is 200 QPs recorded from the paper's MPC (horizon 15: 120 inputs in
 //! [0, 0.1] N plus 75 output slacks, 150 soft rows) run in closed loop on the linear model with
@@ -24,8 +26,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig};
 use geokeep_controllers::qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
+    SoftBoundSolver,
 };
-use geokeep_controllers::qp_mpc::testing::record_closed_loop;
+use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
 use geokeep_controllers::qp_mpc::QpMpcConfig;
 
 /// Closed-loop periods recorded for the default sequence.
@@ -72,6 +75,15 @@ impl<'a, S: QpSolver> Runner<'a, S> {
             order: ping_pong(problems.len()),
             next: 0,
             mode,
+        }
+    }
+
+    /// Forward order 0, 1, …, N−1 (then repeats), as the receding horizon moves: the order a
+    /// solver that shifts its working set by one step needs.
+    fn forward(solver: S, problems: &'a [QpProblem]) -> Self {
+        Runner {
+            order: (0..problems.len()).collect(),
+            ..Self::new(solver, problems, Mode::Warm)
         }
     }
 
@@ -141,7 +153,10 @@ fn qp_growth(c: &mut Criterion) {
     let mut group = c.benchmark_group("qp/growth");
     let mut points = Vec::new();
     let mut csv = String::from("horizon,variables,rows,median_us,p99_us\n");
-    println!("Warm active-set solve time against the horizon ({GROWTH_STEPS} recorded QPs each):");
+    println!(
+        "Warm hard-first active-set solve time against the horizon ({GROWTH_STEPS} recorded QPs \
+         each):"
+    );
     for n in GROWTH_HORIZONS {
         let config = QpMpcConfig {
             horizon: n,
@@ -149,7 +164,8 @@ fn qp_growth(c: &mut Criterion) {
         };
         let problems = record_closed_loop(GROWTH_STEPS, &config);
         let first = &problems[0];
-        let solver = || ActiveSetSolver::new(first, Default::default()).expect("setup");
+        // The MPC's back-end: the soft QP solved hard first.
+        let solver = || SoftBoundSolver::new(first, Default::default()).expect("setup");
         let (median, p99) = per_solve_stats(
             &format!("N = {n:>2}"),
             &mut Runner::new(solver(), &problems, Mode::Warm),
@@ -164,7 +180,7 @@ fn qp_growth(c: &mut Criterion) {
             us(p99)
         ));
         let mut warm = Runner::new(solver(), &problems, Mode::Warm);
-        group.bench_function(format!("active_set_warm_n{n}"), |b| {
+        group.bench_function(format!("hard_first_warm_n{n}"), |b| {
             b.iter(|| black_box(warm.step()))
         });
     }
@@ -202,7 +218,7 @@ fn growth_figure(
     );
     let fit: Vec<(f64, f64)> = logs.iter().map(|&(x, _)| (x, my + p * (x - mx))).collect();
     let mut panel = Panel::new(
-        "Warm active-set solve time against the horizon",
+        "Warm solve time against the horizon (active set, hard first)",
         "log10 N (horizon, steps)",
         "log10 median solve time (µs)",
         padded_range(logs.iter().map(|q| q.0)),
@@ -221,12 +237,45 @@ fn qp_backends(c: &mut Criterion) {
     let first = &problems[0];
     let (n, m) = (first.n(), first.m());
     let setup_as = || ActiveSetSolver::new(first, Default::default()).expect("active-set setup");
+    let setup_hf = || SoftBoundSolver::new(first, Default::default()).expect("hard-first setup");
     let setup_cl = || ClarabelSolver::new(first, Default::default()).expect("clarabel setup");
     let setup_hi = || HighsQpSolver::new(first).expect("highs setup");
 
     println!(
         "QP sequence: {} problems, n = {n}, m = {m} (solve_time per solve, one pass)",
         problems.len()
+    );
+    // The shift of the recorded MPC's constraints by one period (the default sequence only).
+    let shift = std::env::var_os("GEOKEEP_QP_SEQUENCE")
+        .is_none()
+        .then(|| closed_loop_shift(&QpMpcConfig::default()));
+    let setup_shifted = || {
+        let mut s = setup_hf();
+        s.set_shift(shift.as_deref())
+            .expect("shift of the recorded MPC");
+        s
+    };
+    let mut hard_first = Runner::new(setup_hf(), &problems, Mode::Warm);
+    per_solve_stats("hard-first warm", &mut hard_first);
+    println!(
+        "{:<18} the hard QP answered {} of {} solves",
+        "",
+        hard_first.solver.hard_accepted(),
+        hard_first.solver.hard_accepted() + hard_first.solver.soft_solves()
+    );
+    if shift.is_some() {
+        per_solve_stats(
+            "hard-first shifted",
+            &mut Runner::forward(setup_shifted(), &problems),
+        );
+        per_solve_stats(
+            "hard-first forward",
+            &mut Runner::forward(setup_hf(), &problems),
+        );
+    }
+    per_solve_stats(
+        "hard-first cold",
+        &mut Runner::new(setup_hf(), &problems, Mode::Cold),
     );
     per_solve_stats(
         "active-set warm",
@@ -243,6 +292,14 @@ fn qp_backends(c: &mut Criterion) {
     per_solve_stats("highs", &mut Runner::new(setup_hi(), &problems, Mode::Warm));
 
     let mut group = c.benchmark_group(format!("qp/mpc_n{n}_m{m}"));
+    let mut hf = Runner::new(setup_hf(), &problems, Mode::Warm);
+    group.bench_function("hard_first_warm", |b| b.iter(|| black_box(hf.step())));
+    if shift.is_some() {
+        let mut hfs = Runner::forward(setup_shifted(), &problems);
+        group.bench_function("hard_first_shifted", |b| b.iter(|| black_box(hfs.step())));
+    }
+    let mut hfc = Runner::new(setup_hf(), &problems, Mode::Cold);
+    group.bench_function("hard_first_cold", |b| b.iter(|| black_box(hfc.step())));
     let mut warm = Runner::new(setup_as(), &problems, Mode::Warm);
     group.bench_function("active_set_warm", |b| b.iter(|| black_box(warm.step())));
     let mut cold = Runner::new(setup_as(), &problems, Mode::Cold);
@@ -252,6 +309,7 @@ fn qp_backends(c: &mut Criterion) {
     let mut hi = Runner::new(setup_hi(), &problems, Mode::Warm);
     group.bench_function("highs", |b| b.iter(|| black_box(hi.step())));
     group.bench_function("active_set_setup", |b| b.iter(|| black_box(setup_as())));
+    group.bench_function("hard_first_setup", |b| b.iter(|| black_box(setup_hf())));
     group.finish();
 }
 

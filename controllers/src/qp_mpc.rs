@@ -29,7 +29,7 @@ use crate::controller::{
 };
 use crate::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpProblem,
-    QpSolution, QpSolver, QpStatus, SocConstraint, INFINITY,
+    QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver, INFINITY,
 };
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
@@ -84,6 +84,10 @@ pub struct QpMpcConfig {
     pub input_bounds: bool,
     /// Warm-start each solve from the previous one (active-set back-end).
     pub warm_start: bool,
+    /// Solve the QP without slacks first and keep its answer when it is the soft QP's optimum
+    /// (feasible, every soft-bound multiplier below `slack_penalty`); otherwise solve the soft
+    /// QP ([`crate::qp::soft`]; active-set back-end). Same optimum, a smaller QP. Default true.
+    pub hard_first: bool,
     /// The split horizon (Caverly, Di Cairano, Weiss, ACC 2018): the inclination states
     /// δr_{h,3}, δṙ_{h,3} are weighted on x_1 … x_{N_i} only, with the terminal weight P's
     /// inclination block at x_{N_i}, while every other state keeps the full horizon N and its
@@ -108,6 +112,7 @@ impl Default for QpMpcConfig {
             gimbal_limits_deg: None,
             input_bounds: true,
             warm_start: true,
+            hard_first: true,
             inclination_horizon: None,
         }
     }
@@ -284,12 +289,15 @@ pub(crate) struct CondensedQp {
     pub nv: usize,
     /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
     pub gamma: DMatrix<f64>,
-    /// `2 Γᵀ Q̄` (8N × 21N): the linear term is this times the free response.
-    pub lin: DMatrix<f64>,
+    /// `A_dᵀ` and `B_dᵀ`, for the adjoint recursion of the linear term ([`Self::update`]).
+    pub a_t: SMatrix<f64, NX, NX>,
+    pub b_t: SMatrix<f64, NU, NX>,
     /// The QP: H, A and lb, ub are fixed; f and the row bounds are updated each step.
     pub problem: QpProblem,
     /// Number of soft-constraint rows (2 per output and step) at the top of A.
     pub n_soft_rows: usize,
+    /// Number of gimbal-range rows (2 per thruster and step) below them.
+    pub n_gimbal_rows: usize,
     /// Terminal weight P (the DARE solution).
     pub p: SMatrix<f64, NX, NX>,
     /// The weight of each predicted state x_1 … x_N (Q, …, Q, P; see
@@ -385,7 +393,6 @@ impl CondensedQp {
             qbar.view_mut((NX * k, NX * k), (NX, NX)).copy_from(&blk);
         }
         let gtq = gamma.transpose() * &qbar;
-        let lin = &gtq * 2.0;
         let outs = bounds.outputs();
         let ny = outs.len();
         let nu_all = NU * n;
@@ -490,9 +497,11 @@ impl CondensedQp {
             n,
             nv,
             gamma,
-            lin,
+            a_t: a.transpose(),
+            b_t: b.transpose(),
             problem,
             n_soft_rows,
+            n_gimbal_rows,
             p,
             stage_weights,
             free: DVector::zeros(NX * n),
@@ -501,6 +510,11 @@ impl CondensedQp {
     }
 
     /// Updates the per-step data of the QP from the measured state and the forecast.
+    ///
+    /// The linear term of the inputs is `2 Γᵀ Q̄ c`; its block j is
+    /// `2 B_dᵀ Σ_{k ≥ j} (A_dᵀ)^{k−j} W_k c_k`, computed by the adjoint (costate) recursion
+    /// `λ_{N−1} = W_{N−1} c_{N−1}`, `λ_j = W_j c_j + A_dᵀ λ_{j+1}`, `f_j = 2 B_dᵀ λ_j`: O(N n_x²)
+    /// instead of the dense product's O(N² n_x n_u), and Γ's zero blocks are never touched.
     pub(crate) fn update(
         &mut self,
         a: &SMatrix<f64, NX, NX>,
@@ -512,12 +526,17 @@ impl CondensedQp {
             c = a * c + f;
             self.free.rows_mut(NX * k, NX).copy_from(&c);
         }
-        let nu_all = NU * self.n;
-        let mut fu = &self.lin * &self.free;
-        // u ≥ 0, so r₁ Σ u is a linear price on the thrust (zero for the paper's cost).
-        fu.add_scalar_mut(self.fuel_linear);
         let data = &mut self.problem.data;
-        data.f.rows_mut(0, nu_all).copy_from(&fu);
+        let mut lam = StateVector::zeros();
+        for k in (0..self.n).rev() {
+            let ck = StateVector::from_column_slice(self.free.rows(NX * k, NX).as_slice());
+            lam = self.stage_weights[k] * ck + self.a_t * lam;
+            let fk: InputVector = (self.b_t * lam) * 2.0;
+            // u ≥ 0, so r₁ Σ u is a linear price on the thrust (zero for the paper's cost).
+            for (i, v) in fk.iter().enumerate() {
+                data.f[NU * k + i] = v + self.fuel_linear;
+            }
+        }
         let ny = self.outputs.len();
         for k in 0..self.n {
             for (j, &(si, w)) in self.outputs.iter().enumerate() {
@@ -528,6 +547,36 @@ impl CondensedQp {
             }
         }
         debug_assert!(self.n_soft_rows == 2 * ny * self.n);
+    }
+
+    /// How the QP's constraints (bounds then rows, [`SoftBoundSolver::set_shift`]) move from
+    /// one period to the next: every bound and row of step k ≥ 1 becomes the same one of
+    /// step k − 1; step 0's and the extra rows have no successor.
+    pub(crate) fn shift_map(&self) -> Vec<Option<usize>> {
+        let (n, nv, m) = (self.n, self.nv, self.problem.m());
+        let ny = self.outputs.len();
+        let nu_all = NU * n;
+        let mut map = vec![None; nv + m];
+        // Per-step blocks: (first index, block size) of inputs, slacks, soft rows, gimbal rows.
+        let n_gimbal = if self.n_gimbal_rows > 0 {
+            2 * N_THRUSTERS
+        } else {
+            0
+        };
+        let blocks = [
+            (0, NU),
+            (nu_all, ny),
+            (nv, 2 * ny),
+            (nv + self.n_soft_rows, n_gimbal),
+        ];
+        for (start, size) in blocks {
+            for k in 1..n {
+                for i in 0..size {
+                    map[start + size * k + i] = Some(start + size * (k - 1) + i);
+                }
+            }
+        }
+        map
     }
 
     /// The cost of the free response, `Σ_{k<N} c_kᵀ Q c_k + c_Nᵀ P c_N`: the constant that
@@ -560,7 +609,14 @@ impl QpMpc {
                     warm_start: config.warm_start,
                     ..ActiveSetSettings::default()
                 };
-                Box::new(ActiveSetSolver::new(problem, settings)?)
+                if config.hard_first {
+                    // The working set shifted by one period (`SoftBoundSolver::set_shift`)
+                    // saves 40 % of the iterations but not time (the shifted set is factorised
+                    // afresh; `cargo bench --bench qp`), so the same set is reused.
+                    Box::new(SoftBoundSolver::new(problem, settings)?)
+                } else {
+                    Box::new(ActiveSetSolver::new(problem, settings)?)
+                }
             }
             QpBackend::Clarabel => {
                 Box::new(ClarabelSolver::new(problem, ClarabelSettings::default())?)
@@ -805,6 +861,29 @@ pub mod testing {
     use geokeep_model::linear::{idx, LinearModel, StateVector};
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
     use std::sync::Arc;
+
+    /// The shift of the constraints from one period to the next of the MPC that
+    /// [`record_closed_loop`] runs (see `SoftBoundSolver::set_shift`).
+    pub fn closed_loop_shift(config: &QpMpcConfig) -> Vec<Option<usize>> {
+        let truth = TruthModel::at_epoch(
+            "2017-01-01T00:00:00Z",
+            86_400.0 * 3.0,
+            &PerturbationConfig::default(),
+            &AttitudeLoopConfig::default(),
+            &IntegratorConfig::default(),
+        )
+        .expect("valid epoch");
+        let lin = Arc::new(LinearModel::new(&truth, 3600.0).expect("paper linear model"));
+        let weights = MpcWeights::default();
+        let mpc = QpMpc::new(
+            lin.clone(),
+            Checked::new_ref(&weights, "controller.weights").expect("paper weights"),
+            StateBounds::paper(lin.r_bar),
+            Checked::new_ref(config, "controller.qp_mpc").expect("a valid configuration"),
+        )
+        .expect("paper MPC");
+        mpc.qp.shift_map()
+    }
 
     /// The QPs of `steps` periods of the paper's MPC (default weights, paper windows, `config`)
     /// in closed loop on the discrete linear model of the paper's truth model (epoch

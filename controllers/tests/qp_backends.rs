@@ -1,11 +1,14 @@
 //! QP back-ends: the active-set solver against Clarabel on random strictly convex QPs, KKT
-//! conditions, warm versus cold starts, infeasibility, bad input and second-order cones.
+//! conditions, warm versus cold starts, infeasibility, bad input, second-order cones, and the
+//! soft-bound QP solved hard first against the soft QP itself.
 
 use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
 use geokeep_controllers::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpError,
-    QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint,
+    QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver,
 };
+use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
+use geokeep_controllers::qp_mpc::QpMpcConfig;
 use nalgebra::{DMatrix, DVector};
 
 const INF: f64 = f64::INFINITY;
@@ -976,4 +979,145 @@ fn highs_qp_agrees_with_the_active_set_and_reports_infeasibility() {
     });
     let e = HighsQpSolver::new(&c).unwrap_err().to_string();
     assert!(e.contains("highs") && e.contains("cone"), "{e}");
+}
+
+/// Solves `p` with the hard-first wrapper and with the plain active set on the soft QP (and
+/// Clarabel), and checks they agree; returns (hard accepted, relative objective gap to Clarabel).
+fn check_hard_first(hard: &mut SoftBoundSolver, plain: &mut ActiveSetSolver, p: &QpProblem) {
+    let a = hard.solve(&p.data).unwrap();
+    let b = plain.solve(&p.data).unwrap();
+    assert_eq!(a.status, QpStatus::Optimal);
+    assert_eq!(b.status, QpStatus::Optimal);
+    let scale = inf_norm(&b.x).max(1.0);
+    let dx = inf_norm(&(&a.x - &b.x)) / scale;
+    assert!(dx <= 1e-8, "hard first and soft differ by {dx:e}");
+    let dobj = (a.objective - b.objective).abs() / b.objective.abs().max(1.0);
+    assert!(dobj <= 1e-9, "objectives differ by {dobj:e}");
+    let k = kkt(p, &a);
+    assert!(
+        k.stationarity <= 1e-9 && k.primal <= 1e-8 && k.complementarity <= 1e-8,
+        "{k:?}"
+    );
+}
+
+#[test]
+fn hard_first_is_the_soft_optimum_on_the_closed_loop_mpc_qps() {
+    let problems = record_closed_loop(60, &QpMpcConfig::default());
+    let first = &problems[0];
+    let mut hard = SoftBoundSolver::new(first, ActiveSetSettings::default()).unwrap();
+    // The paper's MPC: 5 bounded outputs over 15 steps.
+    assert_eq!(hard.pairs().len(), 75);
+    let mut plain = active_set(first);
+    let mut reference = clarabel(first);
+    let mut worst_ipm: f64 = 0.0;
+    for p in &problems {
+        check_hard_first(&mut hard, &mut plain, p);
+        let a = hard.solve(&p.data).unwrap();
+        let c = reference.solve(&p.data).unwrap();
+        worst_ipm = worst_ipm.max((a.objective - c.objective).abs() / c.objective.abs().max(1.0));
+    }
+    eprintln!(
+        "hard accepted {}, soft solves {}, worst objective gap to Clarabel {worst_ipm:.1e}",
+        hard.hard_accepted(),
+        hard.soft_solves()
+    );
+    assert!(hard.hard_accepted() > 0);
+    assert!(worst_ipm <= 1e-9, "{worst_ipm:e}");
+
+    // Shifting the working set by one period (the MPC's default) changes the start, not the
+    // answer; a malformed shift is a named error.
+    let shift = closed_loop_shift(&QpMpcConfig::default());
+    let mut shifted = SoftBoundSolver::new(first, ActiveSetSettings::default()).unwrap();
+    shifted.set_shift(Some(&shift)).unwrap();
+    let mut plain2 = active_set(first);
+    let (mut it_shifted, mut it_same) = (0, 0);
+    for p in &problems {
+        let before = shifted.hard_accepted();
+        check_hard_first(&mut shifted, &mut plain2, p);
+        assert_eq!(shifted.hard_accepted(), before + 1);
+    }
+    let mut same = SoftBoundSolver::new(first, ActiveSetSettings::default()).unwrap();
+    shifted.reset_warm_start();
+    for p in &problems {
+        it_shifted += shifted.solve(&p.data).unwrap().iterations;
+        it_same += same.solve(&p.data).unwrap().iterations;
+    }
+    eprintln!("iterations over the sequence: shifted {it_shifted}, same set {it_same}");
+    let e = shifted
+        .set_shift(Some(&shift[1..]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shift"), "{e}");
+    let mut twice = shift.clone();
+    twice[0] = twice[8];
+    let e = shifted.set_shift(Some(&twice)).unwrap_err().to_string();
+    assert!(e.contains("two constraints"), "{e}");
+
+    // Windows that cannot be kept: the along-track sides of step 1 crossed (the hard QP is
+    // infeasible on its face), and the same window moved far outside what one period of
+    // thrust reaches (the hard QP's infeasibility is found by the solver).
+    let pair = hard.pairs()[0];
+    let mut q = problems[30].clone();
+    q.data.bu[pair.upper_row] = -1e3;
+    let before = hard.soft_solves();
+    check_hard_first(&mut hard, &mut plain, &q);
+    assert_eq!(hard.soft_solves(), before + 1);
+    let mut q = problems[30].clone();
+    q.data.bu[pair.upper_row] = -1e3;
+    q.data.bl[pair.lower_row] = -1e3 - 0.01;
+    let before = hard.soft_solves();
+    check_hard_first(&mut hard, &mut plain, &q);
+    assert_eq!(hard.soft_solves(), before + 1);
+    let s = hard.solve(&q.data).unwrap();
+    assert!(s.x.iter().skip(120).any(|v| *v > 1.0), "a slack is used");
+
+    // A penalty below the bounds' multipliers: the hard QP is optimal but not the soft optimum.
+    let mut r = problems[30].clone();
+    for pr in hard.pairs().to_vec() {
+        r.data.f[pr.slack] = 1e-9;
+    }
+    let before = hard.soft_solves();
+    check_hard_first(&mut hard, &mut plain, &r);
+    assert_eq!(hard.soft_solves(), before + 1);
+
+    // And back: the next ordinary QP is the hard QP's again.
+    let before = hard.hard_accepted();
+    check_hard_first(&mut hard, &mut plain, &problems[31]);
+    assert_eq!(hard.hard_accepted(), before + 1);
+}
+
+#[test]
+fn hard_first_agrees_on_the_ill_conditioned_regression_set() {
+    let mut rng = SplitMix64::new(0x5EED_00C0);
+    let mut accepted = 0;
+    for case in 0..24 {
+        let rho = if case % 2 == 0 { 1e6 } else { 1e8 };
+        let p = ill_conditioned_mpc_like(&mut rng, rho);
+        let mut hard = SoftBoundSolver::new(&p, ActiveSetSettings::default()).unwrap();
+        assert_eq!(hard.pairs().len(), 12, "case {case}");
+        let a = hard.solve(&p.data).unwrap();
+        let c = clarabel(&p).solve(&p.data).unwrap();
+        assert_eq!(a.status, QpStatus::Optimal, "case {case}");
+        let obj = (a.objective - c.objective).abs() / c.objective.abs().max(1.0);
+        assert!(obj <= 1e-9, "case {case}: {obj:e}");
+        let k = kkt(&p, &a);
+        assert!(
+            k.stationarity <= 1e-9 && k.primal <= 1e-9,
+            "case {case}: {k:?}"
+        );
+        accepted += hard.hard_accepted();
+    }
+    eprintln!("hard QP accepted in {accepted} of 24");
+}
+
+#[test]
+fn hard_first_without_soft_bounds_is_the_plain_solver() {
+    let p = small_problem();
+    let mut hard = SoftBoundSolver::new(&p, ActiveSetSettings::default()).unwrap();
+    assert!(hard.pairs().is_empty());
+    let a = hard.solve(&p.data).unwrap();
+    let b = active_set(&p).solve(&p.data).unwrap();
+    assert_eq!(a.status, b.status);
+    assert!(inf_norm(&(&a.x - &b.x)) <= 1e-12);
+    assert_eq!(hard.soft_solves(), 1);
 }

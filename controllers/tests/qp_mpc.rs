@@ -233,3 +233,59 @@ fn month_inside_bounds(
     // Active soft bounds sit on the window to the solver's primal tolerance.
     assert!(worst.iter().all(|w| *w <= 1.0 + 1e-6), "{worst:?}");
 }
+
+#[test]
+fn the_linear_term_is_two_gamma_transpose_qbar_times_the_free_response() {
+    let (truth, lin, bounds) = setup(2.0);
+    let weights = MpcWeights::default();
+    let cfg = QpMpcConfig::default();
+    let mut mpc = QpMpc::new(
+        lin.clone(),
+        Checked::new_ref(&weights, "w").unwrap(),
+        bounds,
+        Checked::new_ref(&cfg, "c").unwrap(),
+    )
+    .unwrap();
+    let n = cfg.horizon;
+    let forcing: Vec<StateVector> = (0..n)
+        .map(|k| lin.forcing(&truth, k as f64 * 3600.0))
+        .collect();
+    let mut x = StateVector::zeros();
+    x[idx::DR + 1] = 300.0;
+    x[idx::DV + 2] = 0.01;
+    x[idx::DTHETA] = 1e-4;
+    x[idx::WHEEL + 1] = 3.0;
+    let ctx = StepContext {
+        t: 0.0,
+        x: &x,
+        forcing: &forcing,
+    };
+    mpc.step(&ctx).unwrap();
+    // The free response by its definition, c_1 = A x_0 + f_0, c_{k+1} = A c_k + f_k.
+    let nx = 21;
+    let mut c = nalgebra::DVector::zeros(nx * n);
+    let mut ck = x;
+    for (k, f) in forcing.iter().enumerate() {
+        ck = lin.a_d * ck + f;
+        c.rows_mut(nx * k, nx).copy_from(&ck);
+    }
+    // Q̄ = blkdiag(Q, …, Q, P).
+    let q = weights.q_matrix();
+    let p = mpc.terminal_weight();
+    let mut qbar = nalgebra::DMatrix::zeros(nx * n, nx * n);
+    for k in 0..n {
+        let w = if k + 1 == n { *p } else { q };
+        for i in 0..nx {
+            for j in 0..nx {
+                qbar[(nx * k + i, nx * k + j)] = w[(i, j)];
+            }
+        }
+    }
+    let gamma = mpc.prediction_matrix();
+    let want = gamma.transpose() * (&qbar * &c) * 2.0;
+    let f = &mpc.last_problem().data.f;
+    let scale = want.amax();
+    let err = (f.rows(0, 8 * n) - &want).amax();
+    assert!(scale > 0.0);
+    assert!(err <= 1e-12 * scale, "{err:e} of {scale:e}");
+}

@@ -274,6 +274,20 @@ impl WorkingSet {
         self.entries.iter().map(|e| (e.index, e.upper))
     }
 
+    /// The set with every constraint index `j` replaced by `map(j)`, sides and multipliers
+    /// kept; entries mapped to `None` are left out. An MPC's working set shifted by one step
+    /// is the start of the next period's QP (the multipliers keep their signs, so it stays
+    /// dual feasible).
+    pub fn mapped(&self, mut map: impl FnMut(usize) -> Option<usize>) -> WorkingSet {
+        WorkingSet {
+            entries: self
+                .entries
+                .iter()
+                .filter_map(|e| map(e.index).map(|index| WorkingEntry { index, ..*e }))
+                .collect(),
+        }
+    }
+
     /// The side of constraint `index` (`Some(true)` upper) if it is in the set.
     pub fn side(&self, index: usize) -> Option<bool> {
         self.entries

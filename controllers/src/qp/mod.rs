@@ -21,7 +21,10 @@
 //!   an objective cutoff and the dual objective as a lower bound;
 //! - [`ClarabelSolver`]: the interior-point solver Clarabel on the sparse form, the reference
 //!   and the only one that accepts second-order cones;
-//! - [`HighsQpSolver`]: HiGHS's QP solver, a peer for the benchmarks (cold, rebuilt per solve).
+//! - [`HighsQpSolver`]: HiGHS's QP solver, a peer for the benchmarks (cold, rebuilt per solve);
+//! - [`SoftBoundSolver`]: the active set on a QP with soft bounds (slack pairs), solving the
+//!   slack-free QP first and the soft one only when the hard answer is not the soft optimum;
+//!   the MPC's default.
 //!
 //! Infeasibility, iteration and time limits and numerical failures are outcomes ([`QpStatus`]),
 //! not errors; [`QpError`] is for malformed input.
@@ -37,12 +40,14 @@ pub mod active_set;
 pub mod clarabel;
 pub mod highs_qp;
 mod kernels;
+pub mod soft;
 #[doc(hidden)]
 pub mod testing;
 
 pub use active_set::{ActiveSetSettings, ActiveSetSolver, WorkingSet};
 pub use clarabel::{ClarabelSettings, ClarabelSolver};
 pub use highs_qp::HighsQpSolver;
+pub use soft::{soft_pairs, SoftBoundSolver, SoftPair};
 
 /// Bounds of at least this magnitude mean "no bound".
 pub const INFINITY: f64 = 1e30;
