@@ -295,8 +295,8 @@ impl SoftBoundSolver {
                 HardRow::Pair(p) => {
                     let pair = &self.pairs[p];
                     let rho = data.f[pair.slack];
-                    // NaN fails the test as well.
-                    if !(y.abs() < rho) {
+                    // A NaN multiplier is not below ρ either.
+                    if y.abs().partial_cmp(&rho) != Some(std::cmp::Ordering::Less) {
                         return None;
                     }
                     y_rows[pair.upper_row] = y.max(0.0);
