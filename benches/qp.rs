@@ -166,9 +166,13 @@ fn qp_growth(c: &mut Criterion) {
         let first = &problems[0];
         // The MPC's back-end: the soft QP solved hard first.
         let solver = || SoftBoundSolver::new(first, Default::default()).expect("setup");
-        let (median, p99) = per_solve_stats(
-            &format!("N = {n:>2}"),
-            &mut Runner::new(solver(), &problems, Mode::Warm),
+        let mut runner = Runner::new(solver(), &problems, Mode::Warm);
+        let (median, p99) = per_solve_stats(&format!("N = {n:>2}"), &mut runner);
+        let (hard, soft) = (runner.solver.hard_accepted(), runner.solver.soft_solves());
+        println!(
+            "{:<18} the hard QP answered {hard} of {} solves",
+            "",
+            hard + soft
         );
         let us = |d: Duration| d.as_secs_f64() * 1e6;
         points.push((n as f64, us(median)));

@@ -1080,10 +1080,14 @@ fn hard_first_is_the_soft_optimum_on_the_closed_loop_mpc_qps() {
     check_hard_first(&mut hard, &mut plain, &r);
     assert_eq!(hard.soft_solves(), before + 1);
 
-    // And back: the next ordinary QP is the hard QP's again.
-    let before = hard.hard_accepted();
-    check_hard_first(&mut hard, &mut plain, &problems[31]);
-    assert_eq!(hard.hard_accepted(), before + 1);
+    // Two rejections in a row: the next two solves go to the soft QP directly (the same
+    // answer), and then the hard QP answers again.
+    let (accepted, soft) = (hard.hard_accepted(), hard.soft_solves());
+    for p in &problems[31..34] {
+        check_hard_first(&mut hard, &mut plain, p);
+    }
+    assert_eq!(hard.soft_solves(), soft + 2);
+    assert_eq!(hard.hard_accepted(), accepted + 1);
 }
 
 #[test]

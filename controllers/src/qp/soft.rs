@@ -28,6 +28,11 @@
 //! Optimization*, 2nd ed., Wiley 1987, §14.3). Otherwise — the hard QP is infeasible (a window
 //! cannot be kept), or keeping a bound is dearer than ρ — the soft QP is solved as before.
 //!
+//! The soft QP's answer is always the right one, so the hard QP may be skipped at no cost to
+//! the result: after a rejected hard solve the next 1, 2, 4, 8, then 16 solves go to the soft
+//! QP directly (doubling while the rejections go on; one accepted hard solve resets it), which
+//! bounds the price of stretches where the windows cannot be kept.
+//!
 //! Each of the two QPs keeps its own warm start. After a hard solve that did not end optimal
 //! the next hard solve starts from the last optimal hard working set (still dual feasible for
 //! any data) rather than cold. The pairs are found in the structure of H and A at setup
@@ -123,7 +128,13 @@ pub struct SoftBoundSolver {
     hard_to_soft: Vec<usize>,
     /// Hard-QP constraint index → its index at the next solve ([`Self::set_shift`]).
     shift: Option<Vec<Option<usize>>>,
+    /// Consecutive rejected hard solves, and solves left that go to the soft QP directly.
+    rejections: u32,
+    skip_hard: u32,
 }
+
+/// The most solves that go to the soft QP directly after rejected hard ones.
+const MAX_SKIP: u32 = 16;
 
 impl SoftBoundSolver {
     /// Sets both QPs up for the H and A of `problem` ([`soft_pairs`] finds the soft bounds;
@@ -201,6 +212,8 @@ impl SoftBoundSolver {
             soft_to_hard,
             hard_to_soft,
             shift: None,
+            rejections: 0,
+            skip_hard: 0,
         })
     }
 
@@ -350,7 +363,9 @@ impl QpSolver for SoftBoundSolver {
         let t0 = Instant::now();
         data.validate(self.n, self.m)?;
         let mut hard_iterations = 0;
-        if !self.pairs.is_empty() && self.data_fits(data) {
+        let try_hard = self.skip_hard == 0;
+        self.skip_hard = self.skip_hard.saturating_sub(1);
+        if try_hard && !self.pairs.is_empty() && self.data_fits(data) {
             fill_hard_data(
                 &self.keep,
                 &self.rows,
@@ -375,9 +390,14 @@ impl QpSolver for SoftBoundSolver {
             hard_iterations = sol.iterations;
             if let Some(mut lifted) = self.lift(data, &sol) {
                 self.hard_accepted += 1;
+                self.rejections = 0;
                 lifted.solve_time = t0.elapsed();
                 return Ok(lifted);
             }
+            // While the windows cannot be kept (a short horizon, a large offset) the hard QP
+            // is rejected period after period; skip it for 1, 2, 4, … up to MAX_SKIP solves.
+            self.skip_hard = (1u32 << self.rejections.min(4)).min(MAX_SKIP);
+            self.rejections += 1;
         }
         self.soft_solves += 1;
         let mut sol = self.soft.solve(data)?;
@@ -391,6 +411,8 @@ impl QpSolver for SoftBoundSolver {
         self.soft.reset_warm_start();
         self.last_good = None;
         self.hard_warm = false;
+        self.rejections = 0;
+        self.skip_hard = 0;
     }
 
     fn name(&self) -> &'static str {
