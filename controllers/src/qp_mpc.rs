@@ -862,12 +862,12 @@ pub mod testing {
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
     use std::sync::Arc;
 
-    /// The shift of the constraints from one period to the next of the MPC that
-    /// [`record_closed_loop`] runs (see `SoftBoundSolver::set_shift`).
-    pub fn closed_loop_shift(config: &QpMpcConfig) -> Vec<Option<usize>> {
+    /// The paper's truth model over `span` seconds from 2017-01-01, its linear model at
+    /// Δt = 1 h and the paper's MPC on it (default weights, paper windows, `config`).
+    fn paper_mpc(span: f64, config: &QpMpcConfig) -> (TruthModel, Arc<LinearModel>, QpMpc) {
         let truth = TruthModel::at_epoch(
             "2017-01-01T00:00:00Z",
-            86_400.0 * 3.0,
+            span,
             &PerturbationConfig::default(),
             &AttitudeLoopConfig::default(),
             &IntegratorConfig::default(),
@@ -882,7 +882,13 @@ pub mod testing {
             Checked::new_ref(config, "controller.qp_mpc").expect("a valid configuration"),
         )
         .expect("paper MPC");
-        mpc.qp.shift_map()
+        (truth, lin, mpc)
+    }
+
+    /// The shift of the constraints from one period to the next of the MPC that
+    /// [`record_closed_loop`] runs (see `SoftBoundSolver::set_shift`).
+    pub fn closed_loop_shift(config: &QpMpcConfig) -> Vec<Option<usize>> {
+        paper_mpc(86_400.0 * 3.0, config).2.qp.shift_map()
     }
 
     /// The QPs of `steps` periods of the paper's MPC (default weights, paper windows, `config`)
@@ -893,24 +899,7 @@ pub mod testing {
         const DAY: f64 = 86_400.0;
         let dt = 3600.0;
         let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + DAY;
-        let truth = TruthModel::at_epoch(
-            "2017-01-01T00:00:00Z",
-            span,
-            &PerturbationConfig::default(),
-            &AttitudeLoopConfig::default(),
-            &IntegratorConfig::default(),
-        )
-        .expect("valid epoch");
-        let lin = Arc::new(LinearModel::new(&truth, dt).expect("paper linear model"));
-        let bounds = StateBounds::paper(lin.r_bar);
-        let weights = MpcWeights::default();
-        let mut mpc = QpMpc::new(
-            lin.clone(),
-            Checked::new_ref(&weights, "controller.weights").expect("paper weights"),
-            bounds,
-            Checked::new_ref(config, "controller.qp_mpc").expect("a valid configuration"),
-        )
-        .expect("paper MPC");
+        let (truth, lin, mut mpc) = paper_mpc(span, config);
         let mut x = StateVector::zeros();
         x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
         let mut out = Vec::with_capacity(steps);

@@ -981,9 +981,13 @@ fn highs_qp_agrees_with_the_active_set_and_reports_infeasibility() {
     assert!(e.contains("highs") && e.contains("cone"), "{e}");
 }
 
-/// Solves `p` with the hard-first wrapper and with the plain active set on the soft QP (and
-/// Clarabel), and checks they agree; returns (hard accepted, relative objective gap to Clarabel).
-fn check_hard_first(hard: &mut SoftBoundSolver, plain: &mut ActiveSetSolver, p: &QpProblem) {
+/// Solves `p` with the hard-first wrapper and with the plain active set on the soft QP, checks
+/// they agree, and returns the hard-first solution.
+fn check_hard_first(
+    hard: &mut SoftBoundSolver,
+    plain: &mut ActiveSetSolver,
+    p: &QpProblem,
+) -> QpSolution {
     let a = hard.solve(&p.data).unwrap();
     let b = plain.solve(&p.data).unwrap();
     assert_eq!(a.status, QpStatus::Optimal);
@@ -998,6 +1002,7 @@ fn check_hard_first(hard: &mut SoftBoundSolver, plain: &mut ActiveSetSolver, p: 
         k.stationarity <= 1e-9 && k.primal <= 1e-8 && k.complementarity <= 1e-8,
         "{k:?}"
     );
+    a
 }
 
 #[test]
@@ -1011,8 +1016,7 @@ fn hard_first_is_the_soft_optimum_on_the_closed_loop_mpc_qps() {
     let mut reference = clarabel(first);
     let mut worst_ipm: f64 = 0.0;
     for p in &problems {
-        check_hard_first(&mut hard, &mut plain, p);
-        let a = hard.solve(&p.data).unwrap();
+        let a = check_hard_first(&mut hard, &mut plain, p);
         let c = reference.solve(&p.data).unwrap();
         worst_ipm = worst_ipm.max((a.objective - c.objective).abs() / c.objective.abs().max(1.0));
     }
