@@ -134,14 +134,9 @@ fn per_solve_stats<S: QpSolver>(label: &str, runner: &mut Runner<'_, S>) -> (Dur
     (percentile(&times, 0.5), percentile(&times, 0.99))
 }
 
-/// Least-squares slope of log y against log x: the observed exponent of y ∝ x^p.
+/// The observed exponent of y ∝ x^p (least squares on the logs).
 fn exponent(points: &[(f64, f64)]) -> f64 {
-    let n = points.len() as f64;
-    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
-    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
-    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
-    sxy / sxx
+    geokeep_experiments::plot::power_law_exponent(points).unwrap_or(f64::NAN)
 }
 
 /// Horizons of the growth pass.

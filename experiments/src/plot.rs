@@ -78,6 +78,8 @@ pub enum Style {
     /// A dashed line with a ring around each sample (e.g. a front through points that
     /// another curve draws).
     DashedRings,
+    /// A dashed line alone (e.g. a fit through the samples of another curve).
+    Dashed,
 }
 
 /// One curve of a panel, in display units.
@@ -181,6 +183,23 @@ pub fn step_points(points: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
         out.push((end, y));
     }
     out
+}
+
+/// The exponent `p` of the power law `y ∝ x^p` fitted by least squares to `ln y` against
+/// `ln x`; `None` unless at least two points with positive, finite coordinates and distinct
+/// `x` remain (the others are left out).
+pub fn power_law_exponent(points: &[(f64, f64)]) -> Option<f64> {
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|&&(x, y)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|&(x, y)| (x.ln(), y.ln()))
+        .collect();
+    let n = logs.len() as f64;
+    let mx = logs.iter().map(|q| q.0).sum::<f64>() / n;
+    let my = logs.iter().map(|q| q.1).sum::<f64>() / n;
+    let sxx: f64 = logs.iter().map(|q| (q.0 - mx) * (q.0 - mx)).sum();
+    let sxy: f64 = logs.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    (logs.len() >= 2 && sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// The samples of `points` inside `[x0, x1]` with finite values, reduced to at most two per
@@ -496,6 +515,12 @@ fn draw_panel<DB: DrawingBackend>(
                 chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
                 Mark::DashedRing(colour)
             }
+            Style::Dashed => {
+                let points: Vec<(f64, f64)> =
+                    curve.points.iter().copied().filter(|p| in_x(&p)).collect();
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
+                Mark::Dashed(colour)
+            }
             Style::Points => Mark::Point(colour),
         };
         if matches!(curve.style, Style::Points | Style::LineAndPoints) {
@@ -568,6 +593,23 @@ fn draw_panel<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_power_law_exponent_is_the_log_log_slope() {
+        // y = 3 x^-1.5 exactly, and one point that cannot be on log axes.
+        let pts: Vec<(f64, f64)> = [900.0, 1800.0, 3600.0, 0.0]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(-1.5)))
+            .collect();
+        let p = power_law_exponent(&pts).unwrap();
+        assert!((p + 1.5).abs() < 1e-12, "{p}");
+        // Noisy points: the least-squares slope of the logs, (ln 4 − ln 1) / (ln 2 − ln 1) = 2
+        // for the two end points, pulled by the middle one.
+        let q = power_law_exponent(&[(1.0, 1.0), (1.5, 4.0), (2.0, 4.0)]).unwrap();
+        assert!(q > 2.0 && q < 4.0, "{q}");
+        assert_eq!(power_law_exponent(&[(1.0, 2.0)]), None);
+        assert_eq!(power_law_exponent(&[(1.0, 2.0), (1.0, 3.0)]), None);
+    }
 
     #[test]
     fn envelope_keeps_extremes_and_bounds_the_count() {

@@ -10,7 +10,11 @@
 //!   the attitude window, one path per combination of the other axes along the first numeric
 //!   axis (e.g. a fuel weight), the non-dominated cells joined;
 //! - for each numeric axis (numbers, or epochs as years), `axis-<n>.svg`: Δv and both
-//!   violations against that axis, one line per combination of the other factors.
+//!   violations against that axis, one line per combination of the other factors (the other
+//!   columns of a `[[zip]]` group move with the axis when its values tell the levels apart);
+//! - for each numeric axis whose values are all positive numbers, `cost-<n>.svg`: each cell's
+//!   wall time against it on log–log axes with the least-squares power law of every line, its
+//!   exponent stated in the report (how the cost grows with, e.g., 1/Δt or the horizon).
 //!
 //! - with a seed axis (a path ending in `seed`, e.g. `uncertainty.seed`), the distribution
 //!   over the seeds of Δv and of the time outside each window, per combination of the other
@@ -173,14 +177,43 @@ pub fn write_grid_report(
                 factors[fi].paths[j], factors[fi].paths[j]
             );
         }
-        for (n, (fi, j)) in numeric.into_iter().enumerate() {
+        let mut cost_axes = Vec::new();
+        for (n, &(fi, j)) in numeric.iter().enumerate() {
             let file = format!("axis-{}.svg", n + 1);
             axis_figure(&fig_dir.join(&file), &factors, fi, j, &ok)?;
             let _ = write!(
                 md,
                 "\n### Against `{}`\n\n![{}](figures/{file})\n\nOne line per combination of \
-                 the other axes.\n",
-                factors[fi].paths[j], factors[fi].paths[j]
+                 the other axes{}.\n",
+                factors[fi].paths[j],
+                factors[fi].paths[j],
+                alongside(&factors, fi, j)
+                    .map(|a| format!("; {a} move with it ([[zip]])"))
+                    .unwrap_or_default()
+            );
+            if is_quantity(&factors[fi], j) {
+                cost_axes.push((fi, j));
+            }
+        }
+        for (n, (fi, j)) in cost_axes.into_iter().enumerate() {
+            let file = format!("cost-{}.svg", n + 1);
+            let fits = cost_figure(&fig_dir.join(&file), &factors, fi, j, &ok)?;
+            let axis = &factors[fi].paths[j];
+            let _ = write!(
+                md,
+                "\n### Wall time against `{axis}`\n\n![wall time against {axis}](figures/{file})\n\n\
+                 Each cell's wall time against `{axis}` on log–log axes, one line per combination \
+                 of the other axes, with its least-squares power law: {}. Wall times compare \
+                 only between cells that ran under the same load (one cell per core, e.g. \
+                 `--jobs 1`, on an otherwise idle machine).\n",
+                if fits.is_empty() {
+                    "no line has two cells".to_string()
+                } else {
+                    fits.iter()
+                        .map(|(name, p)| format!("{name}: wall time ∝ {}^{p:.2}", short(axis)))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                }
             );
         }
     }
@@ -424,9 +457,21 @@ fn pareto_figure(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<Stri
 /// The key of a figure's line: `(path, value)` of every axis column but the plotted one.
 type LineKey = Vec<(String, toml::Value)>;
 
+/// Whether column `j` of factor `fi` tells its levels apart (every level has its own value), so
+/// that in a `[[zip]]` group the other columns move with it along its axis.
+fn leads_its_group(factors: &[Factor], fi: usize, j: usize) -> bool {
+    let f = &factors[fi];
+    f.levels
+        .iter()
+        .enumerate()
+        .all(|(a, la)| f.levels[..a].iter().all(|lb| lb[j] != la[j]))
+}
+
 /// The rows grouped by their values of every axis column but column `j` of factor `fi`, in
-/// first-seen order. For a `[[zip]]` group the group's other columns are part of the key, so
-/// that a line never joins levels which differ in another column of the group.
+/// first-seen order. In a `[[zip]]` group whose levels column `j` tells apart, the group's
+/// other columns move with it and are left out of the key too (a line along `controller.dt_s`
+/// zipped with the horizon runs through all its levels); otherwise they are part of the key,
+/// so that a line never joins levels which differ in another column of the group.
 fn lines_without<'a>(
     factors: &[Factor],
     fi: usize,
@@ -434,7 +479,12 @@ fn lines_without<'a>(
     ok: &[&'a Row],
 ) -> Vec<(LineKey, Vec<&'a Row>)> {
     let paths: Vec<&String> = factors.iter().flat_map(|f| &f.paths).collect();
-    let skip: usize = factors[..fi].iter().map(|f| f.paths.len()).sum::<usize>() + j;
+    let start: usize = factors[..fi].iter().map(|f| f.paths.len()).sum();
+    let skipped = if leads_its_group(factors, fi, j) {
+        start..start + factors[fi].paths.len()
+    } else {
+        start + j..start + j + 1
+    };
     // A column with one value in every level tells the lines nothing: left out of the names.
     let constant: Vec<bool> = factors
         .iter()
@@ -448,7 +498,7 @@ fn lines_without<'a>(
             .iter()
             .zip(&r.values)
             .enumerate()
-            .filter(|&(c, _)| c != skip && !constant[c])
+            .filter(|&(c, _)| !skipped.contains(&c) && !constant[c])
             .map(|(_, (p, v))| ((*p).clone(), v.clone()))
             .collect();
         match lines.iter_mut().find(|(k, _)| *k == key) {
@@ -550,6 +600,79 @@ fn line_name(key: &LineKey) -> String {
         .join(", ")
 }
 
+/// The other columns of a `[[zip]]` group that move with column `j` along its axis (see
+/// [`lines_without`]), as text; `None` when there are none.
+fn alongside(factors: &[Factor], fi: usize, j: usize) -> Option<String> {
+    let f = &factors[fi];
+    let others: Vec<String> = (0..f.paths.len())
+        .filter(|&c| c != j && f.levels.iter().any(|l| l[c] != f.levels[0][c]))
+        .map(|c| format!("`{}`", f.paths[c]))
+        .collect();
+    (f.zipped && !others.is_empty() && leads_its_group(factors, fi, j)).then(|| others.join(", "))
+}
+
+/// Whether column `j` of a factor is a positive quantity (numbers, all > 0; not epochs), so
+/// that a power law in it means something.
+fn is_quantity(f: &Factor, j: usize) -> bool {
+    f.levels.iter().all(|l| match &l[j] {
+        toml::Value::Integer(i) => *i > 0,
+        toml::Value::Float(x) => x.is_finite() && *x > 0.0,
+        _ => false,
+    })
+}
+
+/// `cost-<n>.svg` of positive numeric axis `(fi, j)`: log10 of each cell's wall time against
+/// log10 of the axis, one line per combination of the other factors with its least-squares
+/// power law drawn dashed. Returns the fitted exponent of every line with two cells or more.
+fn cost_figure(
+    path: &Path,
+    factors: &[Factor],
+    fi: usize,
+    j: usize,
+    ok: &[&Row],
+) -> Result<Vec<(String, f64)>, GridError> {
+    let axis = &factors[fi].paths[j];
+    let start: usize = factors[..fi].iter().map(|f| f.paths.len()).sum();
+    let x_of = |r: &Row| axis_x(&r.values[start + j]);
+    let lines = lines_without(factors, fi, j, ok);
+    let xs: Vec<f64> = ok.iter().filter_map(|r| x_of(r)).map(f64::log10).collect();
+    let mut panel = Panel::new(
+        "Wall time of a cell",
+        &format!("log10 {axis}"),
+        "log10 wall time (s)",
+        plot::padded_range(xs.into_iter()),
+    );
+    let mut fits = Vec::new();
+    for (n, (key, members)) in lines.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = members
+            .iter()
+            .filter_map(|r| Some((x_of(r)?, r.get("wall_time_s")?)))
+            .filter(|&(x, w)| x > 0.0 && w > 0.0)
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let logs: Vec<(f64, f64)> = pts.iter().map(|&(x, w)| (x.log10(), w.log10())).collect();
+        let name = line_name(key);
+        panel
+            .curves
+            .push(Curve::new(name.clone(), n, logs.clone()).styled(Style::LineAndPoints));
+        if let Some(p) = plot::power_law_exponent(&pts) {
+            // The fitted line through the mean of the logs.
+            let k = logs.len() as f64;
+            let mx = logs.iter().map(|q| q.0).sum::<f64>() / k;
+            let my = logs.iter().map(|q| q.1).sum::<f64>() / k;
+            let fit = logs.iter().map(|&(x, _)| (x, my + p * (x - mx))).collect();
+            panel.curves.push(
+                Curve::new(format!("{name}: ∝ {}^{p:.2}", short(axis)), n, fit)
+                    .styled(Style::Dashed),
+            );
+            fits.push((name, p));
+        }
+    }
+    plot::render(path, &format!("Wall time against {axis}"), &[panel], 1, 420)
+        .map_err(ReportError::from)?;
+    Ok(fits)
+}
+
 /// The figure of numeric axis `(fi, j)`: Δv and both violations against it, one line per
 /// combination of the other factors.
 fn axis_figure(
@@ -569,10 +692,10 @@ fn axis_figure(
         .levels
         .iter()
         .all(|l| matches!(l[j], toml::Value::String(_)));
-    let x_label = if is_epoch {
-        format!("{axis} (year)")
-    } else {
-        axis.clone()
+    let x_label = match (is_epoch, alongside(factors, fi, j)) {
+        (true, _) => format!("{axis} (year)"),
+        (false, Some(a)) => format!("{axis} (with {} alongside)", a.replace('`', "")),
+        (false, None) => axis.clone(),
     };
     let xs: Vec<f64> = ok.iter().filter_map(|r| x_of(r)).collect();
     let x_range = plot::padded_range(xs.into_iter());
@@ -896,6 +1019,91 @@ mod tests {
         assert_eq!(quantile(&[0.0, 10.0], 0.25), 2.5);
         assert_eq!(Distribution::of(&[f64::NAN]), None);
         assert!(is_seed("uncertainty.seed") && !is_seed("quantizer.kind"));
+    }
+
+    /// A finished row with every measured column 1 except the wall time.
+    fn row(index: usize, values: Vec<toml::Value>, wall_s: f64) -> Row {
+        use super::super::merge::{Measure, MEASURED};
+        let measured = MEASURED
+            .iter()
+            .map(|(n, _)| Measure::Real(if *n == "wall_time_s" { wall_s } else { 1.0 }))
+            .collect();
+        Row {
+            index,
+            id: format!("{index:03}"),
+            values,
+            label: String::new(),
+            measured: Ok(measured),
+            warnings: Vec::new(),
+        }
+    }
+
+    fn zip(levels: &[(f64, i64)]) -> Factor {
+        Factor {
+            paths: vec!["controller.dt_s".into(), "controller.qp_mpc.horizon".into()],
+            levels: levels
+                .iter()
+                .map(|&(d, n)| vec![toml::Value::Float(d), toml::Value::Integer(n)])
+                .collect(),
+            zipped: true,
+        }
+    }
+
+    /// The cells of `kind` × `periods`, the wall time `w0 (3600 / Δt)^p` for kind `a` and
+    /// twice that for `b`.
+    fn cells(periods: &Factor, p: f64) -> (Vec<Factor>, Vec<Row>) {
+        let kind = Factor {
+            paths: vec!["quantizer.kind".into()],
+            levels: vec![vec!["a".into()], vec!["b".into()]],
+            zipped: false,
+        };
+        let mut rows = Vec::new();
+        for (k, kl) in kind.levels.iter().enumerate() {
+            for pl in &periods.levels {
+                let dt = pl[0].as_float().unwrap();
+                let wall = (1.0 + k as f64) * 20.0 * (3600.0 / dt).powf(p);
+                let values = kl.iter().chain(pl).cloned().collect();
+                rows.push(row(rows.len(), values, wall));
+            }
+        }
+        (vec![kind, periods.clone()], rows)
+    }
+
+    #[test]
+    fn a_zipped_axis_carries_its_partners_along_its_lines() {
+        let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
+        let ok: Vec<&Row> = rows.iter().collect();
+        // Along Δt: one line per kind through all three periods (the horizon moves with it).
+        let lines = lines_without(&factors, 1, 0, &ok);
+        assert_eq!(lines.len(), 2);
+        assert!(lines.iter().all(|(_, m)| m.len() == 3));
+        assert_eq!(line_name(&lines[0].0), "kind=a");
+        assert_eq!(
+            alongside(&factors, 1, 0).as_deref(),
+            Some("`controller.qp_mpc.horizon`")
+        );
+        // A zip whose Δt repeats cannot be followed along Δt: the horizon stays in the key.
+        let (factors, rows) = cells(&zip(&[(3600.0, 15), (3600.0, 20), (1800.0, 30)]), 1.0);
+        let ok: Vec<&Row> = rows.iter().collect();
+        assert_eq!(lines_without(&factors, 1, 0, &ok).len(), 6);
+        assert_eq!(alongside(&factors, 1, 0), None);
+    }
+
+    #[test]
+    fn the_cost_figure_states_the_power_law_of_each_line() {
+        let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
+        let ok: Vec<&Row> = rows.iter().collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cost.svg");
+        let fits = cost_figure(&path, &factors, 1, 0, &ok).unwrap();
+        assert_eq!(fits.len(), 2);
+        for (name, p) in &fits {
+            // Wall time ∝ (1/Δt)^1.4 is Δt^-1.4 for either kind.
+            assert!((p + 1.4).abs() < 1e-9, "{name}: {p}");
+        }
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains("dt_s^-1.40"), "the legend states the exponent");
+        assert!(is_quantity(&factors[1], 0) && !is_quantity(&factors[0], 0));
     }
 
     #[test]
