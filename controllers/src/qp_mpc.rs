@@ -309,6 +309,44 @@ pub(crate) struct CondensedQp {
     pub fuel_linear: f64,
 }
 
+/// The last solved plan of an MPC and the periods since it was solved: a step whose solve
+/// fails applies the plan's next move instead (shared by the QP and the MILP MPC).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LastPlan {
+    plan: Option<DVector<f64>>,
+    age: usize,
+    fallbacks: u64,
+}
+
+impl LastPlan {
+    /// A new plan, solved this period.
+    pub fn accept(&mut self, plan: DVector<f64>) {
+        self.plan = Some(plan);
+        self.age = 0;
+    }
+
+    /// The plan, if any, and the periods since it was solved.
+    pub fn get(&self) -> Option<(&DVector<f64>, usize)> {
+        self.plan.as_ref().map(|p| (p, self.age))
+    }
+
+    /// Falls back one more period: the index of the plan's next move when it has one within
+    /// a horizon of `n` steps (counted as a fallback), else `None`.
+    pub fn fall_back(&mut self, n: usize) -> Option<usize> {
+        let next = self.age + 1;
+        (self.plan.is_some() && next < n).then(|| {
+            self.age = next;
+            self.fallbacks += 1;
+            next
+        })
+    }
+
+    /// Steps that fell back.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+}
+
 /// The QP MPC of eq. 10 (see the module docs).
 pub struct QpMpc {
     model: Arc<LinearModel>,
@@ -317,9 +355,7 @@ pub struct QpMpc {
     qp: CondensedQp,
     backend: Box<dyn QpSolver>,
     last_solution: Option<QpSolution>,
-    plan: Option<DVector<f64>>,
-    plan_age: usize,
-    fallbacks: u64,
+    plan: LastPlan,
 }
 
 impl std::fmt::Debug for QpMpc {
@@ -629,9 +665,7 @@ impl QpMpc {
             qp,
             backend,
             last_solution: None,
-            plan: None,
-            plan_age: 0,
-            fallbacks: 0,
+            plan: LastPlan::default(),
         })
     }
 
@@ -662,7 +696,7 @@ impl QpMpc {
 
     /// Steps that fell back to the previous plan.
     pub fn fallbacks(&self) -> u64 {
-        self.fallbacks
+        self.plan.fallbacks()
     }
 
     /// Forget warm-start information (the next solve is cold).
@@ -730,19 +764,15 @@ impl Controller for QpMpc {
         let iterations = sol.iterations;
         let (u, status) = match sol.status {
             solved if solved.is_solved() => {
-                self.plan = Some(sol.x.clone());
-                self.plan_age = 0;
+                self.plan.accept(sol.x.clone());
                 (self.first_move(&sol.x, 0), command_status(solved))
             }
             failed => {
                 // Fall back to the next move of the last good plan, when there is one.
                 self.reset_warm_start();
-                let next = self.plan_age + 1;
-                match self.plan.as_ref() {
-                    Some(plan) if next < self.qp.n => {
-                        self.plan_age = next;
-                        self.fallbacks += 1;
-                        (self.first_move(&plan.clone(), next), SolveStatus::Fallback)
+                match (self.plan.fall_back(self.qp.n), self.plan.get()) {
+                    (Some(next), Some((plan, _))) => {
+                        (self.first_move(plan, next), SolveStatus::Fallback)
                     }
                     _ => (InputVector::zeros(), command_status(failed)),
                 }
@@ -771,6 +801,23 @@ pub fn variable_count(n: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_last_plan_falls_back_through_its_moves_and_restarts_on_a_new_plan() {
+        let mut p = LastPlan::default();
+        assert_eq!(p.fall_back(3), None, "no plan, no fallback");
+        p.accept(DVector::from_element(6, 1.0));
+        assert_eq!(p.fall_back(3), Some(1));
+        assert_eq!(p.get().map(|(_, age)| age), Some(1));
+        assert_eq!(p.fall_back(3), Some(2));
+        // Move 3 is past a horizon of 3: nothing left to apply, not counted.
+        assert_eq!(p.fall_back(3), None);
+        assert_eq!(p.fallbacks(), 2);
+        p.accept(DVector::from_element(6, 2.0));
+        assert_eq!(p.get().map(|(x, age)| (x[0], age)), Some((2.0, 0)));
+        assert_eq!(p.fall_back(3), Some(1));
+        assert_eq!(p.fallbacks(), 3);
+    }
 
     #[test]
     fn config_validation_names_fields() {

@@ -71,7 +71,7 @@ use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
 use crate::qp::{QpProblem, INFINITY};
-use crate::qp_mpc::{CondensedQp, ExtraRows, QpMpcConfig, StateBounds};
+use crate::qp_mpc::{CondensedQp, ExtraRows, LastPlan, QpMpcConfig, StateBounds};
 use crate::weights::MpcWeights;
 use bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, StepGroup, OFF};
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
@@ -311,9 +311,7 @@ pub struct MilpMpc {
     qp: CondensedQp,
     engine: Engine,
     groups: Vec<StepGroup>,
-    plan: Option<DVector<f64>>,
-    plan_age: usize,
-    fallbacks: u64,
+    plan: LastPlan,
     limit_hits: u64,
     last: Option<MilpOutcome>,
 }
@@ -371,9 +369,7 @@ impl MilpMpc {
             qp,
             engine,
             groups,
-            plan: None,
-            plan_age: 0,
-            fallbacks: 0,
+            plan: LastPlan::default(),
             limit_hits: 0,
             last: None,
         })
@@ -407,7 +403,7 @@ impl MilpMpc {
 
     /// Steps that fell back to the previous plan.
     pub fn fallbacks(&self) -> u64 {
-        self.fallbacks
+        self.plan.fallbacks()
     }
 
     /// Steps whose search ended on the node or time limit.
@@ -418,13 +414,13 @@ impl MilpMpc {
     /// The shifted previous plan's choice per binary step: the dominant thruster of step
     /// `k + 1`, or off.
     fn guess(&self) -> Option<Vec<Choice>> {
-        let plan = self.plan.as_ref()?;
+        let (plan, age) = self.plan.get()?;
         let n = self.qp.n;
         let on_tol = ON_TOL * self.model.geometry.f_max;
         Some(
             (0..self.groups.len())
                 .map(|k| {
-                    let j = k + 1 + self.plan_age;
+                    let j = k + 1 + age;
                     if j < n {
                         bnb::firing(&step_group(j), plan, on_tol).0
                     } else {
@@ -515,8 +511,8 @@ impl Controller for MilpMpc {
                 // Without a previous plan, all thrusters off: always feasible (soft bounds),
                 // so HiGHS never starts without an incumbent.
                 let off = DVector::zeros(self.qp.nv);
-                let plan = match (&self.plan, self.config.warm_start) {
-                    (Some(p), true) => Some((p, self.plan_age + 1)),
+                let plan = match (self.plan.get(), self.config.warm_start) {
+                    (Some((p, age)), true) => Some((p, age + 1)),
                     (None, true) => Some((&off, 0)),
                     (_, false) => None,
                 };
@@ -530,8 +526,7 @@ impl Controller for MilpMpc {
         let (u, status) = match &outcome.x {
             Some(x) => {
                 let u = self.one_thruster_move(x, 0);
-                self.plan = Some(x.clone());
-                self.plan_age = 0;
+                self.plan.accept(x.clone());
                 let s = if limited {
                     SolveStatus::TimeLimit
                 } else {
@@ -539,17 +534,12 @@ impl Controller for MilpMpc {
                 };
                 (u, s)
             }
-            None => {
-                let next = self.plan_age + 1;
-                match self.plan.clone() {
-                    Some(plan) if next < self.qp.n => {
-                        self.plan_age = next;
-                        self.fallbacks += 1;
-                        (self.one_thruster_move(&plan, next), SolveStatus::Fallback)
-                    }
-                    _ => (InputVector::zeros(), SolveStatus::TimeLimit),
+            None => match (self.plan.fall_back(self.qp.n), self.plan.get()) {
+                (Some(next), Some((plan, _))) => {
+                    (self.one_thruster_move(plan, next), SolveStatus::Fallback)
                 }
-            }
+                _ => (InputVector::zeros(), SolveStatus::TimeLimit),
+            },
         };
         let stats = SolveStats {
             iterations: outcome.qps,
