@@ -13,6 +13,7 @@ pub mod milp_exact;
 pub mod pwm;
 pub mod registry;
 pub mod sigma_delta;
+pub mod slot_bnb;
 
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::Geometry;

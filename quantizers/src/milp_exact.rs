@@ -53,6 +53,7 @@
 
 use crate::pwm::{Overflow, PwmConfig, SequentialPwm};
 use crate::registry::Registered;
+use crate::slot_bnb::{AggregatedProblem, Outcome};
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
@@ -68,7 +69,7 @@ use good_lp::{
 };
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// How the slot MILP is given to the solver.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -83,6 +84,64 @@ pub enum Formulation {
     Slots,
 }
 
+/// Which solver takes the aggregated MILP (`quantizer.milp_exact.solver`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum MilpExactSolver {
+    /// The crate's own branch and bound ([`crate::slot_bnb`]): the same optimum, well under a
+    /// millisecond per period.
+    #[default]
+    Exact,
+    /// HiGHS through `good_lp`.
+    Highs,
+}
+
+impl MilpExactSolver {
+    /// Every solver, in documentation order.
+    pub const ALL: [MilpExactSolver; 2] = [MilpExactSolver::Exact, MilpExactSolver::Highs];
+
+    /// The configuration name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MilpExactSolver::Exact => "exact",
+            MilpExactSolver::Highs => "highs",
+        }
+    }
+
+    /// Parses a configuration name; the error names `quantizer.milp_exact.solver`, the value
+    /// and the known names.
+    pub fn parse(name: &str) -> Result<Self, ConfigError> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.as_str() == name)
+            .ok_or_else(|| {
+                ConfigError::invalid(
+                    "quantizer.milp_exact.solver",
+                    format!("\"{name}\""),
+                    "unknown solver (known: exact, highs)",
+                )
+            })
+    }
+}
+
+impl std::fmt::Display for MilpExactSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl Serialize for MilpExactSolver {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for MilpExactSolver {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::parse(&name).map_err(serde::de::Error::custom)
+    }
+}
+
 /// The `[quantizer.milp_exact]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -95,11 +154,17 @@ pub struct MilpExactConfig {
     pub torque_weight: f64,
     /// Tie-breaking penalty `ε` on on-time, relative: `ε f_max` N s per second of on-time.
     pub on_time_penalty: f64,
-    /// Wall-clock limit of one solve (s).
+    /// Wall-clock limit of one solve (s); a period that reaches it falls back to sequential
+    /// PWM (see the module docs). Applies to both solvers.
     pub time_limit_s: f64,
-    /// How the MILP is posed to HiGHS: `"aggregated"` (default) or `"slots"` (see the module
-    /// docs); both have the same optimum.
+    /// How the MILP is posed: `"aggregated"` (default) or `"slots"` (see the module docs);
+    /// both have the same optimum.
     pub formulation: Formulation,
+    /// The solver of the aggregated formulation: `"exact"` (default; the crate's branch and
+    /// bound, [`crate::slot_bnb`]) or `"highs"` (HiGHS). Both find the optimum; `"exact"`
+    /// takes tens of microseconds per period against tens of milliseconds. The `"slots"`
+    /// formulation is always solved by HiGHS, whatever this field says.
+    pub solver: MilpExactSolver,
     /// Also evaluate the off-grid sequential one-pulse schedule and keep it when strictly
     /// better (see the module docs).
     pub sequential_candidate: bool,
@@ -114,6 +179,7 @@ impl Default for MilpExactConfig {
             on_time_penalty: 1e-6,
             time_limit_s: 1.0,
             formulation: Formulation::Aggregated,
+            solver: MilpExactSolver::Exact,
             sequential_candidate: true,
         }
     }
@@ -243,8 +309,81 @@ impl MilpExact {
         l1_mismatch(&self.geometry, schedule, u, dt, self.cfg.torque_weight)
     }
 
-    /// Builds and solves the MILP; `None` when HiGHS fails or stops at the time limit.
+    /// The MILP objective of a schedule: the L1 mismatch plus the tie-breaking term
+    /// `ε f_max Σ` on-time (N s).
+    pub fn objective(&self, schedule: &FiringSchedule, u: &InputVector, dt: f64) -> f64 {
+        let on: f64 = schedule.firings.iter().map(|f| f.t_off - f.t_on).sum();
+        self.mismatch(schedule, u, dt) + self.cfg.on_time_penalty * self.geometry.f_max * on
+    }
+
+    /// The aggregated MILP of one period for the command `u` at the gimbal angles `gamma`.
+    pub fn aggregated_problem(
+        &self,
+        u: &InputVector,
+        dt: f64,
+        gamma: &[f64; N_THRUSTERS],
+    ) -> AggregatedProblem {
+        let g = &self.geometry;
+        let (fc, tc, _) = commanded_impulse(g, u, dt);
+        let w = self.cfg.torque_weight;
+        AggregatedProblem {
+            per_second: std::array::from_fn(|i| {
+                let (f, t) = (
+                    g.force(i, g.f_max, gamma[i]),
+                    g.torque(i, g.f_max, gamma[i]),
+                );
+                [f[0], f[1], f[2], t[0], t[1], t[2]]
+            }),
+            target: [fc[0], fc[1], fc[2], tc[0], tc[1], tc[2]],
+            weight: [1.0, 1.0, 1.0, w, w, w],
+            on_time_cost: self.cfg.on_time_penalty * g.f_max,
+            slots: self.cfg.slots,
+            slot_len: dt / self.cfg.slots as f64,
+            min_on_time: self.cfg.min_on_time_s,
+        }
+    }
+
+    /// Solves the MILP with the configured solver; `None` when the solver fails or stops at
+    /// the time limit.
     fn solve(&self, u: &InputVector, dt: f64, gamma: &[f64; N_THRUSTERS]) -> Option<SlotTimes> {
+        match (self.cfg.formulation, self.cfg.solver) {
+            (Formulation::Aggregated, MilpExactSolver::Exact) => self.solve_exact(u, dt, gamma),
+            _ => self.solve_highs(u, dt, gamma),
+        }
+    }
+
+    /// The aggregated MILP by [`crate::slot_bnb`], laid out by [`slot_layout`].
+    fn solve_exact(
+        &self,
+        u: &InputVector,
+        dt: f64,
+        gamma: &[f64; N_THRUSTERS],
+    ) -> Option<SlotTimes> {
+        let start = Instant::now();
+        let deadline = Duration::try_from_secs_f64(self.cfg.time_limit_s)
+            .ok()
+            .and_then(|d| start.checked_add(d));
+        let problem = self.aggregated_problem(u, dt, gamma);
+        match problem.solve(deadline) {
+            Outcome::Optimal(sol) => Some(slot_layout(
+                &sol.counts,
+                &sol.totals,
+                problem.slots,
+                problem.slot_len,
+                problem.min_on_time,
+            )),
+            Outcome::TimeLimit { .. } | Outcome::LpFailure => None,
+        }
+    }
+
+    /// Builds and solves the MILP with HiGHS; `None` when HiGHS fails or stops at the time
+    /// limit.
+    fn solve_highs(
+        &self,
+        u: &InputVector,
+        dt: f64,
+        gamma: &[f64; N_THRUSTERS],
+    ) -> Option<SlotTimes> {
         let g = &self.geometry;
         let n_s = self.cfg.slots;
         let len = dt / n_s as f64;
