@@ -5,6 +5,8 @@
 //! a quarter of the thrusters off. Each criterion iteration schedules one period, cycling
 //! through the set (the sigma-delta state evolves as it would in closed loop). A first pass
 //! also times every command once per quantizer and prints the median and the max.
+//! `milp-exact` runs with its default solver (the crate's branch and bound) and, as
+//! `milp-exact-highs`, with HiGHS on the same commands.
 
 mod common;
 
@@ -15,6 +17,7 @@ use std::time::Instant;
 use criterion::{criterion_group, criterion_main, Criterion};
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, SpacecraftConfig};
+use geokeep_quantizers::milp_exact::MilpExactSolver;
 use geokeep_quantizers::{build, QuantizerConfig, QuantizerKind};
 
 const DT: f64 = 3600.0;
@@ -49,11 +52,23 @@ fn bench(c: &mut Criterion) {
     let geometry = Geometry::new(&SpacecraftConfig::default());
     let cmds = commands(geometry.f_max);
     let mut group = c.benchmark_group("quantizer_period");
-    for kind in QuantizerKind::ALL {
-        let cfg = QuantizerConfig {
-            kind,
-            ..QuantizerConfig::default()
-        };
+    // Every quantizer with its defaults, and milp-exact once more with HiGHS as the solver.
+    let mut highs = QuantizerConfig {
+        kind: QuantizerKind::MilpExact,
+        ..QuantizerConfig::default()
+    };
+    highs.milp_exact.solver = MilpExactSolver::Highs;
+    let cases = QuantizerKind::ALL
+        .map(|kind| {
+            let cfg = QuantizerConfig {
+                kind,
+                ..QuantizerConfig::default()
+            };
+            (kind.as_str().to_string(), cfg)
+        })
+        .into_iter()
+        .chain([("milp-exact-highs".to_string(), highs)]);
+    for (name, cfg) in cases {
         let checked = Checked::new_ref(&cfg, "quantizer").expect("default configuration");
         let mut q = build(checked, &geometry).expect("default configuration");
 
@@ -68,13 +83,13 @@ fn bench(c: &mut Criterion) {
             .collect();
         times.sort_by(|a, b| a.partial_cmp(b).unwrap());
         println!(
-            "{kind}: single pass over {N_COMMANDS} commands: median {:.2} µs, max {:.2} µs",
+            "{name}: single pass over {N_COMMANDS} commands: median {:.2} µs, max {:.2} µs",
             1e6 * times[N_COMMANDS / 2],
             1e6 * times[N_COMMANDS - 1]
         );
 
         let mut k = 0usize;
-        group.bench_function(kind.as_str(), |b| {
+        group.bench_function(name.as_str(), |b| {
             b.iter(|| {
                 let u = &cmds[k % N_COMMANDS];
                 let out = q
