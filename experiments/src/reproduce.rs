@@ -11,7 +11,7 @@
 //! | `pwm` | sequential PWM, N_p = 5 (§IV) |
 //! | `sk-only` | station keeping alone: gimbals fixed at γ̄, no attitude or momentum terms |
 //! | `sigma-delta` | impulse-domain error feedback |
-//! | `milp-exact` | per-period slot assignment by HiGHS |
+//! | `milp-exact` | per-period slot assignment by an exact MILP (branch and bound) |
 //! | `milp-mpc` | the MILP MPC (one thruster at a time planned by the controller, `bnb`), sequential PWM |
 //!
 //! **Why `Q_r` per km for the paper's cases.** The paper does not give the units behind Q. On
@@ -168,7 +168,7 @@ pub fn paper_cases(base: &Config) -> Vec<Case> {
         },
         Case {
             name: "milp-exact",
-            description: "QP MPC, MILP slot assignment per period (HiGHS)",
+            description: "QP MPC, MILP slot assignment per period (exact branch and bound)",
             config: with_quantizer(km, QuantizerKind::MilpExact),
             paper: None,
         },

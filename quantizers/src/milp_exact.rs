@@ -1,4 +1,5 @@
-//! Exact slot assignment by mixed-integer linear programming (HiGHS through `good_lp`).
+//! Exact slot assignment by mixed-integer linear programming: the crate's own branch and
+//! bound ([`crate::slot_bnb`], the default) or HiGHS through `good_lp`.
 //!
 //! The period `[t0, t0 + Δt]` is split into `S` slots of `L = Δt / S`. Per period the MILP
 //! chooses which thruster fires in which slot and for how long:
@@ -31,9 +32,18 @@
 //! `[t_min, L]` can add up to `T_i` exactly when `t_min n_i ≤ T_i ≤ L n_i`, and the slots are
 //! shared when `Σ_i n_i ≤ S`. [`Formulation::Aggregated`] solves that (four integers `n_i`,
 //! four continuous `T_i`) and lays the pieces out afterwards (fewest slots, full slots first);
-//! it has the same optimum as the slot model ([`Formulation::Slots`], kept for checking) and
-//! solves several times faster (about 5–60 ms against 30–700 ms per period on the paper's
-//! spacecraft, most of it HiGHS's fixed cost).
+//! it has the same optimum as the slot model ([`Formulation::Slots`], kept for checking).
+//! With HiGHS it solves several times faster than the slot model (about 5–60 ms against
+//! 30–700 ms per period on the paper's spacecraft, most of it HiGHS's fixed cost).
+//!
+//! **Solvers.** `solver = "exact"` (the default, [`MilpExactSolver::Exact`]) solves the
+//! aggregated model by the crate's LP-based branch and bound over the counts `n_i`, each
+//! node's LP relaxation by a dense primal simplex with Bland's anti-cycling rule
+//! ([`crate::slot_bnb`] derives the relaxation and the branching). It finds the same optimum
+//! as HiGHS (checked against it on several hundred periods: equal within `1e-9` relative, or
+//! lower by HiGHS's own tolerances) in tens of microseconds per period, against tens of
+//! milliseconds with `solver = "highs"`, which is kept. The slot model is always solved by
+//! HiGHS, whatever `solver` says.
 //!
 //! **The off-grid candidate.** Starting every firing at a slot start costs up to one slot per
 //! thruster: a thruster needs `⌈T_i / L⌉` slots for an on-time `T_i`, and four of those may not
@@ -45,11 +55,14 @@
 //! never worse than sequential PWM with one pulse per period.
 //!
 //! **Limits and fallback.** Each solve runs single-threaded with a wall-clock limit
-//! `time_limit_s`. If HiGHS fails or stops at the limit, the period falls back to the
-//! sequential PWM schedule with one pulse per period and the same minimum on-time
-//! ([`crate::pwm::SequentialPwm`], overflow `scale`), and `fallback` is set. With a fixed input
-//! and a solve that finishes, the output is deterministic (HiGHS is deterministic on one
-//! thread); only whether the time limit is reached depends on the machine.
+//! `time_limit_s` (the exact solver checks it before every node). If the solver fails (HiGHS
+//! errs, or a node LP of the exact solver reaches its pivot limit) or stops at the limit, the
+//! period falls back to the sequential PWM schedule with one pulse per period and the same
+//! minimum on-time ([`crate::pwm::SequentialPwm`], overflow `scale`), `fallback` is set and
+//! [`MilpExact::fallbacks`] counts it. With a fixed input and a solve that finishes, the
+//! output is deterministic (the exact solver has a fixed order of nodes and pivots; HiGHS is
+//! deterministic on one thread); only whether the time limit is reached depends on the
+//! machine.
 
 use crate::pwm::{Overflow, PwmConfig, SequentialPwm};
 use crate::registry::Registered;
@@ -553,7 +566,8 @@ fn slot_layout(
 
 impl Registered for MilpExact {
     const NAME: &'static str = "milp-exact";
-    const HELP: &'static str = "per-period slot assignment by HiGHS, one thruster at a time";
+    const HELP: &'static str =
+        "per-period slot assignment by an exact MILP (branch and bound, or HiGHS), one thruster at a time";
     type Settings = MilpExactConfig;
 
     fn build(
