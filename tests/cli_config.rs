@@ -134,6 +134,11 @@ const BAD: &[(&str, &str, &[&str])] = &[
         &["mass_kg"],
     ),
     (
+        "bad-milp-solver",
+        "[quantizer.milp_exact]\nsolver = \"fast\"\n",
+        &["quantizer.milp_exact.solver", "fast"],
+    ),
+    (
         "unknown-scenario",
         "[scenario]\nname = \"mars\"\n",
         &["scenario.name", "mars"],
