@@ -75,12 +75,14 @@ fn inclination_vector_of(h: &nalgebra::Vector3<f64>) -> [f64; 2] {
 }
 
 /// The free drift of `sc`'s truth over `[t_score, t_end]` (s), the thrusters off from the
-/// configured initial state at t = 0. Not cached; see [`free_drift`].
+/// configured initial state at t = 0: the orbit alone, which with the thrusters off is the
+/// truth's orbit bit for bit ([`geokeep_model::truth::TruthModel::propagate_orbit_free`]).
+/// Not cached; see [`free_drift`].
 pub fn propagate_free_drift(sc: &Scenario, t_score: f64, t_end: f64) -> FreeDrift {
     let mut x = sc.initial_state();
-    sc.truth.propagate(&mut x, 0.0, t_score, &[], |_, _| {});
+    sc.truth.propagate_orbit_free(&mut x, 0.0, t_score);
     let i0 = inclination_vector_at(sc, t_score, &x);
-    sc.truth.propagate(&mut x, t_score, t_end, &[], |_, _| {});
+    sc.truth.propagate_orbit_free(&mut x, t_score, t_end);
     let i1 = inclination_vector_at(sc, t_end, &x);
     FreeDrift {
         inclination_change_rad: (i1[0] - i0[0]).hypot(i1[1] - i0[1]),

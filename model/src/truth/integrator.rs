@@ -157,6 +157,63 @@ impl TruthModel {
         }
     }
 
+    /// The orbit alone from `t0` to `t1` with the thrusters off: `r` and `v` of `x` are
+    /// propagated, its attitude part is left as it is. With no thrust the orbit's acceleration
+    /// does not depend on the attitude (eq. 1a), so in the multi-rate scheme this takes the
+    /// orbit steps of [`TruthModel::propagate`] with no firings, with the same arithmetic, and
+    /// gives its `r` and `v` bit for bit, without the attitude sub-steps that are most of its
+    /// cost (e.g. for the thrusters-off reference of the out-of-plane efficiency). With
+    /// `single_rate` it is [`TruthModel::propagate`].
+    pub fn propagate_orbit_free(&self, x: &mut TruthState, t0: f64, t1: f64) {
+        debug_assert!(t1 >= t0);
+        if self.single_rate {
+            let y = x.0;
+            self.propagate(x, t0, t1, &[], |_, _| {});
+            x.0.as_mut_slice()[idx::Q..].copy_from_slice(&y.as_slice()[idx::Q..]);
+            return;
+        }
+        if t1 - t0 <= 0.0 {
+            return;
+        }
+        let off = self.drive(&ThrustInput::default());
+        // Unused with the thrusters off (the thrust is the only term that reads it).
+        let no_attitude = [[0.0; 3]; 3];
+        // The orbit steps of `multirate_segment` over one segment [t0, t1].
+        let len = t1 - t0;
+        let orbit_step = self.orbit_step.max(2.0 * self.step);
+        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
+        let big = len / n_orbit as f64;
+        let mut tc0 = self.time_context(t0);
+        for k in 0..n_orbit {
+            let ts = tc0.t;
+            let te = if k + 1 == n_orbit {
+                t1
+            } else {
+                t0 + (k + 1) as f64 * big
+            };
+            let hb = te - ts;
+            let xs = as_array_mut(&mut x.0);
+            let r0 = Vector3::new(xs[idx::R], xs[idx::R + 1], xs[idx::R + 2]);
+            let v0 = Vector3::new(xs[idx::V], xs[idx::V + 1], xs[idx::V + 2]);
+            let (a0, _) = self.orbit_accel(&tc0.terms, &r0, &no_attitude, &off);
+            let tch = self.time_context(ts + 0.5 * hb);
+            let tc1 = self.time_context(te);
+            let hh = 0.5 * hb;
+            let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
+            let (a2, _) = self.orbit_accel(&tch.terms, &r2, &no_attitude, &off);
+            let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
+            let (a3, _) = self.orbit_accel(&tch.terms, &r3, &no_attitude, &off);
+            let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
+            let (a4, _) = self.orbit_accel(&tc1.terms, &r4, &no_attitude, &off);
+            let h6 = hb / 6.0;
+            let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
+            let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+            xs[idx::R..idx::V].copy_from_slice(r1.as_slice());
+            xs[idx::V..idx::Q].copy_from_slice(v1.as_slice());
+            tc0 = tc1;
+        }
+    }
+
     /// One segment between switch times, compiled for AVX where the CPU has it. AVX only
     /// changes the instruction encoding (three-operand forms, wider registers), never the
     /// arithmetic: no fused multiply-add, no reassociation, so results are bit-identical.
@@ -386,6 +443,31 @@ mod tests {
     use crate::attitude::AttitudeLoopConfig;
     use crate::forces::PerturbationConfig;
     use crate::truth::InitialStateConfig;
+
+    #[test]
+    fn the_free_orbit_alone_is_the_free_truths_orbit_bit_for_bit() {
+        for single_rate in [false, true] {
+            let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+            m.single_rate = single_rate;
+            let init = InitialStateConfig {
+                attitude_error_deg: [0.1, -0.1, 0.2],
+                ..Default::default()
+            };
+            let (mut full, mut orbit) = (m.initial_state(&init), m.initial_state(&init));
+            // Two spans, as the thrusters-off reference takes them, the first not a whole
+            // number of orbit steps.
+            for (a, b) in [(0.0, 7_000.3), (7_000.3, 2.0 * 86_400.0)] {
+                m.propagate(&mut full, a, b, &[], |_, _| {});
+                m.propagate_orbit_free(&mut orbit, a, b);
+                assert_eq!(full.r(), orbit.r(), "single_rate = {single_rate}");
+                assert_eq!(full.v(), orbit.v(), "single_rate = {single_rate}");
+            }
+            // The attitude part is the initial one, untouched.
+            let x0 = m.initial_state(&init);
+            assert_eq!(orbit.0.as_slice()[idx::Q..], x0.0.as_slice()[idx::Q..]);
+            assert_ne!(full.0.as_slice()[idx::Q..], x0.0.as_slice()[idx::Q..]);
+        }
+    }
 
     #[test]
     fn avx_and_generic_segments_are_bit_identical() {
