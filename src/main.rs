@@ -159,7 +159,7 @@ struct ReproduceArgs {
     #[arg(long)]
     fail_on_warning: bool,
     /// Comma-separated subset of the cases (default: all of continuous, continuous-si,
-    /// no-torque-penalty, pwm, sk-only, sigma-delta, milp-exact).
+    /// no-torque-penalty, pwm, sk-only, sigma-delta, milp-exact, milp-mpc).
     #[arg(long, value_delimiter = ',')]
     cases: Vec<String>,
     /// Worker threads (default: one per core).

@@ -134,3 +134,16 @@ fn bad_reproduce_options_are_rejected_and_write_nothing() {
         assert!(!out.exists(), "{a:?} wrote {}", out.display());
     }
 }
+
+#[test]
+fn the_help_names_every_case() {
+    let o = geokeep(&["reproduce", "--help"]);
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    for name in geokeep_experiments::reproduce::CASE_NAMES {
+        assert!(
+            help.contains(name),
+            "`reproduce --help` misses the case {name}:\n{help}"
+        );
+    }
+}

@@ -244,6 +244,15 @@ pub struct Manifest {
     pub cases: Vec<ReportCase>,
 }
 
+/// A case's expected cost relative to the others (all run the same protocol), for the order
+/// in which they start: 3 for the MILP MPC (a branch and bound per period), 1 for the rest.
+fn relative_cost(config: &Config) -> u32 {
+    match config.controller.kind {
+        geokeep_controllers::registry::ControllerKind::MilpMpc => 3,
+        _ => 1,
+    }
+}
+
 /// Runs `cases` in parallel on the current rayon pool, writes each into `dir/<case>/`, then
 /// `dir/reproduce.json` and the report. `progress(case index, fraction)` is called from the
 /// worker threads.
@@ -262,10 +271,15 @@ pub fn reproduce(
         source,
     })?;
     let start = Instant::now();
-    let outcomes: Vec<CaseOutcome> = cases
-        .par_iter()
-        .enumerate()
-        .map(|(i, c)| {
+    // Longest first, each case to the next free worker (a greedy schedule): the MILP MPC's year
+    // costs about three times another case's, and started last it would be the whole tail.
+    let mut order: Vec<usize> = (0..cases.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(relative_cost(&cases[i].config)));
+    let mut outcomes: Vec<(usize, CaseOutcome)> = order
+        .into_iter()
+        .par_bridge()
+        .map(|i| {
+            let c = &cases[i];
             let t0 = Instant::now();
             let result = run(&configs[i], protocol, |f| progress(i, f)).and_then(|(s, out)| {
                 write_outputs(&dir.join(c.name), &c.config, &s, &out)?;
@@ -275,14 +289,17 @@ pub fn reproduce(
                 Ok(s) => (Some(s), None),
                 Err(e) => (None, Some(e.to_string())),
             };
-            CaseOutcome {
+            let outcome = CaseOutcome {
                 name: c.name.into(),
                 summary,
                 error,
                 wall_time_s: t0.elapsed().as_secs_f64(),
-            }
+            };
+            (i, outcome)
         })
         .collect();
+    outcomes.sort_by_key(|(i, _)| *i);
+    let outcomes: Vec<CaseOutcome> = outcomes.into_iter().map(|(_, o)| o).collect();
     let manifest = Manifest {
         schema_version: crate::summary::SCHEMA_VERSION,
         days: protocol.days,
