@@ -157,6 +157,41 @@ impl TruthModel {
         }
     }
 
+    /// The orbit steps of the multi-rate scheme over a segment of length `len`: their number
+    /// and length (at most `orbit_step`, and at least two attitude steps of `step` each).
+    #[inline(always)]
+    fn orbit_steps(&self, len: f64) -> (usize, f64) {
+        let orbit_step = self.orbit_step.max(2.0 * self.step);
+        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
+        (n_orbit, len / n_orbit as f64)
+    }
+
+    /// Stages 2–4 of one orbit RK4 step of length `hb` and its end point `(r1, v1)`, from the
+    /// start `(r0, v0)` and stage 1's acceleration `a0`, with the time contexts and attitudes
+    /// (`C_pg` rows) at the step's midpoint and end.
+    #[inline(always)]
+    fn orbit_rk4_end(
+        &self,
+        [tch, tc1]: [&TimeContext; 2],
+        (r0, v0, a0): (&Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+        hb: f64,
+        [c_mid, c_end]: [&[[f64; 3]; 3]; 2],
+        u: &Drive,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (r0, v0, a0) = (*r0, *v0, *a0);
+        let hh = 0.5 * hb;
+        let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
+        let (a2, _) = self.orbit_accel(&tch.terms, &r2, c_mid, u);
+        let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
+        let (a3, _) = self.orbit_accel(&tch.terms, &r3, c_mid, u);
+        let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
+        let (a4, _) = self.orbit_accel(&tc1.terms, &r4, c_end, u);
+        let h6 = hb / 6.0;
+        let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
+        let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+        (r1, v1)
+    }
+
     /// The orbit alone from `t0` to `t1` with the thrusters off: `r` and `v` of `x` are
     /// propagated, its attitude part is left as it is. With no thrust the orbit's acceleration
     /// does not depend on the attitude (eq. 1a), so in the multi-rate scheme this takes the
@@ -179,10 +214,7 @@ impl TruthModel {
         // Unused with the thrusters off (the thrust is the only term that reads it).
         let no_attitude = [[0.0; 3]; 3];
         // The orbit steps of `multirate_segment` over one segment [t0, t1].
-        let len = t1 - t0;
-        let orbit_step = self.orbit_step.max(2.0 * self.step);
-        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
-        let big = len / n_orbit as f64;
+        let (n_orbit, big) = self.orbit_steps(t1 - t0);
         let mut tc0 = self.time_context(t0);
         for k in 0..n_orbit {
             let ts = tc0.t;
@@ -198,16 +230,13 @@ impl TruthModel {
             let (a0, _) = self.orbit_accel(&tc0.terms, &r0, &no_attitude, &off);
             let tch = self.time_context(ts + 0.5 * hb);
             let tc1 = self.time_context(te);
-            let hh = 0.5 * hb;
-            let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
-            let (a2, _) = self.orbit_accel(&tch.terms, &r2, &no_attitude, &off);
-            let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
-            let (a3, _) = self.orbit_accel(&tch.terms, &r3, &no_attitude, &off);
-            let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
-            let (a4, _) = self.orbit_accel(&tc1.terms, &r4, &no_attitude, &off);
-            let h6 = hb / 6.0;
-            let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
-            let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+            let (r1, v1) = self.orbit_rk4_end(
+                [&tch, &tc1],
+                (&r0, &v0, &a0),
+                hb,
+                [&no_attitude, &no_attitude],
+                &off,
+            );
             xs[idx::R..idx::V].copy_from_slice(r1.as_slice());
             xs[idx::V..idx::Q].copy_from_slice(v1.as_slice());
             tc0 = tc1;
@@ -320,11 +349,7 @@ impl TruthModel {
         buffer: &mut Vec<[f64; ATT_DIM]>,
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
-        let len = b - a;
-        // At least two attitude steps of `step` per orbit step.
-        let orbit_step = self.orbit_step.max(2.0 * self.step);
-        let n_orbit = (len / orbit_step - 1e-9).ceil().max(1.0) as usize;
-        let big = len / n_orbit as f64;
+        let (n_orbit, big) = self.orbit_steps(b - a);
         let mut m = (big / self.step - 1e-9).ceil().max(1.0) as usize;
         m += m % 2;
         let h = big / m as f64;
@@ -376,16 +401,8 @@ impl TruthModel {
             let tc1 = self.time_context(t1);
             let c_mid = dcm_rows_from_quat(&q_mid);
             let c_end = dcm_rows_from_quat(&att_quat(&y));
-            let hh = 0.5 * hb;
-            let (r2, v2) = (r0 + v0 * hh, v0 + a0 * hh);
-            let (a2, _) = self.orbit_accel(&tch.terms, &r2, &c_mid, u);
-            let (r3, v3) = (r0 + v2 * hh, v0 + a2 * hh);
-            let (a3, _) = self.orbit_accel(&tch.terms, &r3, &c_mid, u);
-            let (r4, v4) = (r0 + v3 * hb, v0 + a3 * hb);
-            let (a4, _) = self.orbit_accel(&tc1.terms, &r4, &c_end, u);
-            let h6 = hb / 6.0;
-            let r1 = r0 + (v0 + (v2 + v3) * 2.0 + v4) * h6;
-            let v1 = v0 + (a0 + (a2 + a3) * 2.0 + a4) * h6;
+            let (r1, v1) =
+                self.orbit_rk4_end([&tch, &tc1], (&r0, &v0, &a0), hb, [&c_mid, &c_end], u);
 
             // Observe every sub-step: position and velocity from the cubic Hermite
             // interpolant of the orbit step's end points, exact at its end.
