@@ -23,13 +23,13 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig};
-use geokeep_controllers::qp::{
+use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
+use geokeep_controllers::qp_mpc::QpMpcConfig;
+use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig};
+use geokeep_qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
     SoftBoundSolver,
 };
-use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
-use geokeep_controllers::qp_mpc::QpMpcConfig;
 
 /// Closed-loop periods recorded for the default sequence.
 const RECORDED_STEPS: usize = 200;

@@ -1,7 +1,7 @@
 //! The MILP MPC end to end: closed loop on the truth, the limit path, and the exported MIQPs
 //! checked by an outside enumeration (Clarabel on every assignment).
 
-use geokeep_controllers::qp::{ClarabelSettings, ClarabelSolver, QpProblem, QpSolver};
+use geokeep_qp::{ClarabelSettings, ClarabelSolver, QpProblem, QpSolver};
 use std::process::Command;
 
 fn run(args: &[&str]) -> std::process::Output {

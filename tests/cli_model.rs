@@ -1,6 +1,6 @@
 //! `geokeep model export` and `geokeep qp-sample` end to end.
 
-use geokeep_controllers::qp::QpProblem;
+use geokeep_qp::QpProblem;
 use std::process::Command;
 
 fn run(args: &[&str]) -> std::process::Output {

@@ -8,11 +8,11 @@
 //! horizon. A solver that fails to find a solution is an *outcome* ([`SolveStatus`]), reported
 //! in the [`Command`]; [`ControllerError`] is reserved for bugs and bad configuration.
 
-use crate::qp::QpError;
+use crate::riccati::RiccatiError;
 use geokeep_model::error::ConfigError;
 use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{InputVector, StateVector};
-use geokeep_model::riccati::RiccatiError;
+use geokeep_qp::QpError;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 use thiserror::Error;

@@ -14,10 +14,10 @@
 use crate::controller::{
     saturate, Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
+use crate::riccati::dare_fixed;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU, NX};
-use geokeep_model::riccati::dare_fixed;
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;

@@ -27,15 +27,15 @@
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpProblem,
-    QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver, INFINITY,
-};
+use crate::riccati::{dare_fixed_with, DareOptions};
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector, NU, NX};
-use geokeep_model::riccati::{dare_fixed_with, DareOptions};
 use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpProblem,
+    QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver, INFINITY,
+};
 use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -86,7 +86,7 @@ pub struct QpMpcConfig {
     pub warm_start: bool,
     /// Solve the QP without slacks first and keep its answer when it is the soft QP's optimum
     /// (feasible, every soft-bound multiplier below `slack_penalty`); otherwise solve the soft
-    /// QP ([`crate::qp::soft`]; active-set back-end). Same optimum, a smaller QP. Default true.
+    /// QP ([`geokeep_qp::soft`]; active-set back-end). Same optimum, a smaller QP. Default true.
     pub hard_first: bool,
     /// The split horizon (Caverly, Di Cairano, Weiss, ACC 2018): the inclination states
     /// δr_{h,3}, δṙ_{h,3} are weighted on x_1 … x_{N_i} only, with the terminal weight P's
@@ -900,13 +900,13 @@ mod tests {
 pub mod testing {
     use super::{QpMpc, QpMpcConfig, StateBounds};
     use crate::controller::ControllerError;
-    use crate::qp::QpProblem;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
     use geokeep_model::error::Checked;
     use geokeep_model::forces::PerturbationConfig;
     use geokeep_model::linear::{idx, LinearModel, StateVector};
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
+    use geokeep_qp::QpProblem;
     use std::sync::Arc;
 
     /// The paper's truth model over `span` seconds from 2017-01-01, its linear model at

@@ -3,12 +3,12 @@
 
 use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, StepContext};
 use geokeep_controllers::lqr::LqrController;
+use geokeep_controllers::riccati::spectral_radius;
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::Checked;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector};
-use geokeep_model::riccati::spectral_radius;
 use geokeep_model::truth::{IntegratorConfig, TruthModel};
 use nalgebra::{DMatrix, Vector3};
 use std::sync::Arc;

@@ -8,10 +8,10 @@ use geokeep_controllers::milp_mpc::bnb::{
 };
 use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, paper_models, record_closed_loop};
 use geokeep_controllers::milp_mpc::{step_group, MilpMpcConfig};
-use geokeep_controllers::qp::{
+use geokeep_model::linear::{idx, StateVector};
+use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolver,
 };
-use geokeep_model::linear::{idx, StateVector};
 
 /// The best objective over all 5^nb assignments of the binary steps, by the active set (cold)
 /// and by Clarabel, with the assignment.

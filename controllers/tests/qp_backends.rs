@@ -2,13 +2,13 @@
 //! conditions, warm versus cold starts, infeasibility, bad input, second-order cones, and the
 //! soft-bound QP solved hard first against the soft QP itself.
 
-use geokeep_controllers::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
-use geokeep_controllers::qp::{
+use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
+use geokeep_controllers::qp_mpc::QpMpcConfig;
+use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpError,
     QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver,
 };
-use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
-use geokeep_controllers::qp_mpc::QpMpcConfig;
 use nalgebra::{DMatrix, DVector};
 
 const INF: f64 = f64::INFINITY;
@@ -936,7 +936,7 @@ fn backends_agree_on_ill_conditioned_mpc_like_qps() {
 
 #[test]
 fn highs_qp_agrees_with_the_active_set_and_reports_infeasibility() {
-    use geokeep_controllers::qp::HighsQpSolver;
+    use geokeep_qp::HighsQpSolver;
     let problems = mpc_like_sequence(&MpcLikeConfig {
         steps: 40,
         ..MpcLikeConfig::default()

@@ -3,15 +3,15 @@
 
 use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
 use geokeep_controllers::linear_loop::run_on_linear_model;
-use geokeep_controllers::qp::{ClarabelSettings, ClarabelSolver, QpSolution, QpSolver, QpStatus};
 use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
+use geokeep_controllers::riccati::dare_fixed;
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::Checked;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
-use geokeep_model::riccati::dare_fixed;
 use geokeep_model::truth::{IntegratorConfig, TruthModel};
+use geokeep_qp::{ClarabelSettings, ClarabelSolver, QpSolution, QpSolver, QpStatus};
 use std::sync::Arc;
 
 const DAY: f64 = 86_400.0;

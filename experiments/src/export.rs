@@ -4,10 +4,10 @@
 
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
+use geokeep_controllers::riccati::dare_fixed;
 use geokeep_controllers::weights::MpcWeights;
 use geokeep_model::error::Validate;
 use geokeep_model::linear::{input_names, state_names, LinearModel};
-use geokeep_model::riccati::dare_fixed;
 use geokeep_model::spacecraft::N_THRUSTERS;
 use nalgebra::{Dim, Matrix, RawStorage};
 use serde_json::{json, Value};

@@ -15,9 +15,9 @@
 use crate::simulate::SimulationError;
 use geokeep_controllers::controller::StepContext;
 use geokeep_controllers::controller::{Command, Controller, ControllerError, SolveStatus};
-use geokeep_controllers::qp::testing::SplitMix64;
 use geokeep_model::error::{require_non_negative, ConfigError};
 use geokeep_model::linear::InputVector;
+use geokeep_model::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
 /// The `[faults]` table (a testing aid; `Default`: no faults).

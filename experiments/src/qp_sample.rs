@@ -6,10 +6,10 @@ use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
 use geokeep_controllers::linear_loop::run_on_linear_model;
 use geokeep_controllers::milp_mpc::MilpMpc;
-use geokeep_controllers::qp::QpProblem;
 use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
 use geokeep_model::constants::j2_equilibrium_offset;
 use geokeep_model::linear::{idx, StateVector};
+use geokeep_qp::QpProblem;
 use serde::Serialize;
 use std::sync::Arc;
 

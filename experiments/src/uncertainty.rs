@@ -25,10 +25,10 @@
 //! commanded firings only: its thrust-torque feed-forward uses the nominal thrust, angle and
 //! geometry ([`TruthModel::propagate_with_known`]).
 
-use geokeep_controllers::qp::testing::SplitMix64;
 use geokeep_model::error::{require_non_negative, ConfigError};
 use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{idx, StateVector};
+use geokeep_model::rng::SplitMix64;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::TruthModel;
 use nalgebra::{Matrix3, Rotation3, Vector3};

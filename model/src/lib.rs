@@ -15,7 +15,7 @@ pub mod forces;
 pub mod linear;
 pub mod nutation;
 pub mod precession;
-pub mod riccati;
+pub mod rng;
 pub mod rotation;
 pub mod spacecraft;
 pub mod time;

@@ -30,7 +30,7 @@
 //! (the cost of the free response), which makes the cost non-negative and the relative gap
 //! meaningful.
 
-use crate::qp::{
+use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, QpData, QpError, QpProblem, QpStatus, WorkingSet,
 };
 use nalgebra::DVector;

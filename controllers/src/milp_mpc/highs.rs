@@ -31,11 +31,11 @@
 use super::bnb::{firing, StepGroup, OFF};
 use super::{step_group, MilpMpcConfig, MilpOutcome, ON_TOL};
 use crate::controller::ControllerError;
-use crate::qp::{QpError, INFINITY};
 use crate::qp_mpc::CondensedQp;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_non_negative, ConfigError, Validate};
 use geokeep_model::linear::{idx, LinearModel, NU, NX};
+use geokeep_qp::{QpError, INFINITY};
 use highs::{HighsModelStatus, HighsSolutionStatus, RowProblem, Sense};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};

@@ -70,13 +70,13 @@ pub mod highs;
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::qp::{QpProblem, INFINITY};
 use crate::qp_mpc::{CondensedQp, ExtraRows, LastPlan, QpMpcConfig, StateBounds};
 use crate::weights::MpcWeights;
 use bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, StepGroup, OFF};
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU};
 use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_qp::{QpProblem, INFINITY};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -561,7 +561,6 @@ impl Controller for MilpMpc {
 pub mod testing {
     use super::{MilpMpc, MilpMpcConfig};
     use crate::controller::ControllerError;
-    use crate::qp::QpProblem;
     use crate::qp_mpc::StateBounds;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
@@ -569,6 +568,7 @@ pub mod testing {
     use geokeep_model::forces::PerturbationConfig;
     use geokeep_model::linear::{idx, LinearModel, StateVector};
     use geokeep_model::truth::{IntegratorConfig, TruthModel};
+    use geokeep_qp::QpProblem;
     use std::sync::Arc;
 
     /// One recorded step: the relaxed QP and the constant of its full cost.

@@ -10,7 +10,7 @@ use geokeep_quantizers::FiringSchedule;
 pub const DT: f64 = 3600.0;
 
 /// The deterministic generator of the controllers' QP test helpers.
-pub use geokeep_controllers::qp::testing::SplitMix64;
+pub use geokeep_model::rng::SplitMix64;
 
 /// The paper's spacecraft geometry.
 pub fn geometry() -> Geometry {

@@ -1,14 +1,13 @@
 //! The DARE solver: closed-form scalar cases, a textbook 2×2 case against the Riccati
 //! recursion, and the paper's GEO model (residual, stabilising gain).
 
-mod common;
-
+use geokeep_controllers::riccati::{
+    dare, dare_fixed, dare_relative_residual, dare_with, spectral_radius, DareOptions,
+};
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::{LinearModel, NU, NX};
-use geokeep_model::riccati::{
-    dare, dare_fixed, dare_relative_residual, dare_with, spectral_radius, DareOptions,
-};
+use geokeep_model::truth::{IntegratorConfig, TruthModel};
 use nalgebra::{DMatrix, SMatrix};
 
 fn scalar(v: f64) -> DMatrix<f64> {
@@ -79,7 +78,9 @@ fn unstable_and_non_detectable_cases() {
     let q = DMatrix::zeros(2, 2);
     assert!(matches!(
         dare(&a, &b, &q, &r),
-        Err(geokeep_model::riccati::RiccatiError::NotStabilising(_))
+        Err(geokeep_controllers::riccati::RiccatiError::NotStabilising(
+            _
+        ))
     ));
     // A marginal mode that neither Q nor B sees: no stabilising solution.
     let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.5]);
@@ -107,13 +108,17 @@ fn paper_q_r(lin: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>) {
 
 #[test]
 fn paper_model_residual_and_stability() {
-    let truth = common::model(
+    let truth = TruthModel::at_epoch(
         "2017-01-01T00:00:00",
-        2.0,
-        PerturbationConfig::none(),
-        AttitudeLoopConfig::default(),
-        5.0,
-    );
+        3.0 * 86_400.0,
+        &PerturbationConfig::none(),
+        &AttitudeLoopConfig::default(),
+        &IntegratorConfig {
+            step_s: 5.0,
+            ..IntegratorConfig::default()
+        },
+    )
+    .unwrap();
     for (label, unit) in [("Q_r in m", 1.0), ("Q_r in km", 1e-6)] {
         let lin = LinearModel::new(&truth, 3600.0).unwrap();
         let a = DMatrix::from_column_slice(NX, NX, lin.a_d.as_slice());
@@ -147,7 +152,7 @@ fn paper_model_residual_and_stability() {
         );
         // Element-wise, scaled by the magnitudes of the terms on the diagonal (the state
         // units differ by orders of magnitude, so the norm-wise figure could hide a block).
-        let res = geokeep_model::riccati::dare_residual(&a, &b, &q, &r, &sol.p);
+        let res = geokeep_controllers::riccati::dare_residual(&a, &b, &q, &r, &sol.p);
         let atpa = a.transpose() * &sol.p * &a;
         let corr = a.transpose() * &sol.p * &b * &sol.k;
         let t = q.abs() + atpa.abs() + sol.p.abs() + corr.abs();

@@ -1576,7 +1576,7 @@ impl QpSolver for ActiveSetSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+    use crate::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
 
     /// Inputs per QP of the MPC-like sequence (8 inputs × 15 steps), then 75 slacks.
     const NU_ALL: usize = 120;
