@@ -9,7 +9,7 @@ use geokeep_model::constants::DAY_S;
 use geokeep_model::ephemeris::sun_moon_j2000;
 use geokeep_model::time::{format_utc, parse_utc};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -318,7 +318,7 @@ fn run(cli: Cli) -> Result<()> {
                 &cfg.controller.weights,
                 cfg.controller.dt_s,
             )?;
-            write_atomically(&out, |w| {
+            geokeep_experiments::atomic::write(&out, |w| {
                 serde_json::to_writer(&mut *w, &v)?;
                 writeln!(w)?;
                 Ok(())
@@ -387,7 +387,7 @@ fn propagate(args: PropagateArgs) -> Result<()> {
     require_positive_arg("--out-step", args.out_step)?;
     let sc = Scenario::new(&cfg, args.days * DAY_S);
     let pb = progress_bar(1000, "propagate");
-    write_atomically(&args.out, |w| {
+    geokeep_experiments::atomic::write(&args.out, |w| {
         propagate_csv(&sc, args.days, args.out_step, w, |f| {
             pb.set_position((f * 1000.0) as u64)
         })?;
@@ -714,7 +714,7 @@ fn qp_sample(args: QpSampleArgs) -> Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let pb = progress_bar(args.count as u64, "qp-sample");
     fn write<T: serde::Serialize>(path: PathBuf, value: &T) -> std::io::Result<()> {
-        write_atomically(&path, |w| {
+        geokeep_experiments::atomic::write(&path, |w| {
             serde_json::to_writer(&mut *w, value)?;
             writeln!(w)?;
             Ok(())
@@ -747,22 +747,4 @@ fn progress_bar(len: u64, msg: &'static str) -> ProgressBar {
     );
     pb.set_message(msg);
     pb
-}
-
-/// Writes `path` atomically (temporary file + rename, [`geokeep_experiments::atomic`]), creating
-/// its directory; a failed or interrupted run leaves no partial file.
-fn write_atomically(
-    path: &Path,
-    body: impl FnOnce(&mut BufWriter<std::fs::File>) -> Result<()>,
-) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    if path.file_name().is_none() {
-        bail!("{}: not a file path", path.display());
-    }
-    geokeep_experiments::atomic::write_with(path, body)
-        .with_context(|| format!("writing {}", path.display()))
 }

@@ -1,8 +1,11 @@
 //! Atomic file output: every file geokeep writes goes to a temporary name in its own directory
 //! and is renamed into place, so a failed or interrupted write leaves no partial file.
+//!
+//! [`write`] is the one way the project writes a file: the run outputs, the reports and their
+//! figures, the grid's manifest and table, and every file the command line writes.
 
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
@@ -38,15 +41,55 @@ fn host_name() -> &'static str {
     })
 }
 
+/// A file could not be written (or its directory created).
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", .path.display())]
+pub struct WriteError {
+    /// The file (or the directory that could not be created).
+    pub path: PathBuf,
+    /// The cause.
+    #[source]
+    pub source: std::io::Error,
+}
+
 /// Writes `path` through `body` into a temporary file beside it, syncs it and renames it into
-/// place; on any error the temporary file is removed and `path` is untouched. The temporary
-/// name carries the host name, the process id and a counter, so parallel writers never
-/// collide, even processes on different machines that share a file system (and may have equal
-/// process ids), such as the shards of a grid.
-pub fn write_with<E: From<std::io::Error>>(
+/// place, creating its directory first; on any error the temporary file is removed and `path`
+/// is untouched. The temporary name carries the host name, the process id and a counter, so
+/// parallel writers never collide, even processes on different machines that share a file
+/// system (and may have equal process ids), such as the shards of a grid.
+pub fn write(
     path: &Path,
-    body: impl FnOnce(&mut BufWriter<std::fs::File>) -> Result<(), E>,
-) -> Result<(), E> {
+    body: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    if path.file_name().is_none() {
+        return Err(WriteError {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
+        });
+    }
+    write_with(path, body).map_err(|source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// [`write`] of a byte string.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    write(path, |w| w.write_all(bytes))
+}
+
+fn write_with(
+    path: &Path,
+    body: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -86,7 +129,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("x.txt");
         let seen = std::cell::RefCell::new(Vec::new());
-        write_with::<std::io::Error>(&path, |_| {
+        write(&path, |_| {
             for e in std::fs::read_dir(&dir)? {
                 seen.borrow_mut()
                     .push(e?.file_name().to_string_lossy().into_owned());
@@ -99,6 +142,22 @@ mod tests {
         assert!(is_temporary_name(&seen[0]), "{}", seen[0]);
         assert!(seen[0].contains(host_name()), "{}", seen[0]);
         assert!(!is_temporary_name("x.txt") && !is_temporary_name(".hidden"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_body_leaves_neither_the_file_nor_a_temporary_and_names_the_path() {
+        let dir = std::env::temp_dir().join(format!("geokeep-atomic-fail-{}", std::process::id()));
+        let path = dir.join("sub").join("y.txt");
+        let err = write(&path, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("body failed"))
+        })
+        .unwrap_err();
+        assert_eq!(err.path, path);
+        assert!(err.to_string().contains("y.txt") && err.to_string().contains("body failed"));
+        assert!(!path.exists());
+        assert_eq!(std::fs::read_dir(dir.join("sub")).unwrap().count(), 0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

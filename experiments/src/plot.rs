@@ -28,14 +28,8 @@ pub enum PlotError {
         message: String,
     },
     /// Writing the file failed.
-    #[error("{}: {source}", .path.display())]
-    Io {
-        /// The figure's file.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
 }
 
 /// Width of one panel, its legend column included (px).
@@ -360,12 +354,7 @@ pub fn render(
         }
         root.present().map_err(|e| plot_err(&e))?;
     }
-    crate::atomic::write_with(path, |w| std::io::Write::write_all(w, svg.as_bytes())).map_err(
-        |source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-    )?;
+    crate::atomic::write_bytes(path, svg.as_bytes())?;
     Ok(svg.len())
 }
 

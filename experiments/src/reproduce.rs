@@ -28,11 +28,12 @@
 //! (`hill_net[2]`). Left free, the gimbals would be used for torque-blind station keeping
 //! and the wheels would run away (≈ 7·10⁴ rad/s in a year).
 
+use crate::atomic::write;
 use crate::config::Config;
 use crate::report::{
     read_runs, write_report_with_runs, CaseRun, PaperFigure, PaperMetric, ReportCase, ReportError,
 };
-use crate::run::{run, write_atomic, write_outputs, RunError, Summary};
+use crate::run::{run, write_outputs, RunError, Summary};
 use crate::simulate::Protocol;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_quantizers::QuantizerKind;
@@ -266,9 +267,11 @@ pub fn reproduce(
         .iter()
         .map(|c| c.config.clone().check())
         .collect::<Result<_, _>>()?;
-    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
-        path: dir.display().to_string(),
-        source,
+    std::fs::create_dir_all(dir).map_err(|source| {
+        RunError::from(crate::atomic::WriteError {
+            path: dir.to_path_buf(),
+            source,
+        })
     })?;
     let start = Instant::now();
     // Longest first, each case to the next free worker (a greedy schedule): the MILP MPC's year
@@ -317,10 +320,11 @@ pub fn reproduce(
             })
             .collect(),
     };
-    write_atomic(&dir.join("reproduce.json"), |w| {
+    write(&dir.join("reproduce.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &manifest)?;
         writeln!(w)
-    })?;
+    })
+    .map_err(RunError::from)?;
     let report = write_reproduction_report(dir)?;
     Ok(Reproduction {
         cases: outcomes,

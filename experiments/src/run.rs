@@ -5,6 +5,7 @@
 //! `summary.json`. Every file is written to a temporary name and renamed into place, and
 //! `summary.json` last: a run is done exactly when its summary exists.
 
+use crate::atomic::write;
 use crate::config::{CheckedConfig, Config};
 use crate::scenario::Scenario;
 use crate::simulate::{simulate, Protocol, RunOutput, SimulationError};
@@ -50,13 +51,8 @@ pub enum RunError {
         configured: usize,
     },
     /// Writing the outputs failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
 }
 
 pub use crate::summary::Summary;
@@ -200,17 +196,6 @@ pub fn run_with(
     Ok((summary, out))
 }
 
-/// Writes `body` to `path` atomically ([`crate::atomic::write_with`]).
-pub fn write_atomic(
-    path: &Path,
-    body: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), RunError> {
-    crate::atomic::write_with(path, body).map_err(|source| RunError::Io {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
 /// Writes a run's outputs into `dir` (created if needed); `summary.json` last.
 pub fn write_outputs(
     dir: &Path,
@@ -218,18 +203,14 @@ pub fn write_outputs(
     summary: &Summary,
     out: &RunOutput,
 ) -> Result<(), RunError> {
-    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
-    write_atomic(&dir.join("config.toml"), |w| {
+    write(&dir.join("config.toml"), |w| {
         writeln!(w, "# config_hash = \"{}\"", summary.config_hash)?;
         w.write_all(cfg.to_toml().as_bytes())
     })?;
-    write_atomic(&dir.join("timeseries.csv"), |w| {
+    write(&dir.join("timeseries.csv"), |w| {
         crate::timeseries::write(w, &out.periods)
     })?;
-    write_atomic(&dir.join("firings.csv"), |w| {
+    write(&dir.join("firings.csv"), |w| {
         writeln!(w, "thruster,t_on_s,t_off_s,gamma_deg,thrust_N")?;
         for f in &out.firings {
             writeln!(
@@ -244,8 +225,9 @@ pub fn write_outputs(
         }
         Ok(())
     })?;
-    write_atomic(&dir.join("summary.json"), |w| {
+    write(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, summary)?;
         writeln!(w)
-    })
+    })?;
+    Ok(())
 }

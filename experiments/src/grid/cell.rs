@@ -14,8 +14,9 @@
 //! interrupted write are removed first.
 
 use super::GridError;
+use crate::atomic::write;
 use crate::config::{CheckedConfig, Config};
-use crate::run::{config_hash, run_with, write_atomic, write_outputs, Parts, RunError};
+use crate::run::{config_hash, run_with, write_outputs, Parts, RunError};
 use crate::simulate::Protocol;
 use crate::summary::Summary;
 use geokeep_model::ephemeris::SunMoonTable;
@@ -233,14 +234,15 @@ impl Cell {
     /// Writes `config.toml` and `error.txt` (first line: the configuration hash) of a failed
     /// cell.
     fn record_failure(&self, dir: &Path, message: &str) -> Result<(), RunError> {
-        write_atomic(&dir.join("config.toml"), |w| {
+        write(&dir.join("config.toml"), |w| {
             writeln!(w, "# config_hash = \"{}\"", self.config_hash)?;
             w.write_all(self.config.to_toml().as_bytes())
         })?;
-        write_atomic(&dir.join(ERROR_FILE), |w| {
+        write(&dir.join(ERROR_FILE), |w| {
             writeln!(w, "{}", error_header(&self.config_hash))?;
             writeln!(w, "{message}")
-        })
+        })?;
+        Ok(())
     }
 }
 

@@ -131,17 +131,16 @@ impl Manifest {
 
     /// Writes `dir/grid.toml` atomically (creating `dir`).
     pub fn write(&self, dir: &Path) -> Result<(), GridError> {
-        std::fs::create_dir_all(dir).map_err(|e| GridError::io(dir, e))?;
         let path = Self::path(dir);
         let text = toml::to_string(self).expect("the manifest serialises");
-        crate::atomic::write_with(&path, |w| {
+        crate::atomic::write(&path, |w| {
             writeln!(
                 w,
                 "# The grid as resolved: its base, protocol, axes and cells (written by geokeep)."
             )?;
             w.write_all(text.as_bytes())
         })
-        .map_err(|e| GridError::io(&path, e))
+        .map_err(GridError::from)
     }
 
     /// Reads `dir/grid.toml`.
@@ -463,7 +462,7 @@ pub fn merge(dir: &Path) -> Result<Merged, GridError> {
     let paths = status.manifest.axis_paths();
     let csv = dir.join("grid.csv");
     let mut rows = Vec::with_capacity(status.states.len());
-    crate::atomic::write_with(&csv, |w| {
+    crate::atomic::write(&csv, |w| {
         let header: Vec<String> = ["cell", "status"]
             .into_iter()
             .map(String::from)
@@ -516,8 +515,7 @@ pub fn merge(dir: &Path) -> Result<Merged, GridError> {
             });
         }
         Ok::<(), std::io::Error>(())
-    })
-    .map_err(|e| GridError::io(&csv, e))?;
+    })?;
     let report = write_grid_report(dir, &status, &rows)?;
     Ok(Merged {
         csv,

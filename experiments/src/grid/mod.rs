@@ -58,6 +58,9 @@ pub enum GridError {
         #[source]
         source: std::io::Error,
     },
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
     /// The spec file (or `grid.toml`) is not a valid spec: malformed TOML, an unknown key, a
     /// value of the wrong type.
     #[error("{}: {message}", .path.display())]

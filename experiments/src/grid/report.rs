@@ -238,7 +238,7 @@ pub fn write_grid_report(
         }
     }
     let path = dir.join("report.md");
-    crate::report::write_atomic(&path, md.as_bytes())?;
+    crate::atomic::write_bytes(&path, md.as_bytes())?;
     Ok(path)
 }
 

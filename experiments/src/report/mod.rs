@@ -23,7 +23,6 @@ use figures::FigureEntry;
 pub use read::CaseRun;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -112,6 +111,9 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
     /// A `summary.json` could not be read.
     #[error(transparent)]
     Summary(#[from] SummaryError),
@@ -143,14 +145,6 @@ pub enum ReportError {
     /// The directory holds no finished run.
     #[error("{}: not a run directory (no summary.json), a reproduction (no reproduce.json) or a grid (no grid.toml)", .0.display())]
     NotAResultDirectory(PathBuf),
-}
-
-/// Writes `bytes` to `path` atomically ([`crate::atomic::write_with`]).
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    crate::atomic::write_with(path, |w| w.write_all(bytes)).map_err(|source| ReportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
 }
 
 /// Reads the runs of `cases` that did not fail.
@@ -317,7 +311,7 @@ pub fn write_report_with_runs(
         md.push('\n');
     }
     let path = dir.join("report.md");
-    write_atomic(&path, md.as_bytes())?;
+    crate::atomic::write_bytes(&path, md.as_bytes())?;
     Ok(path)
 }
 
