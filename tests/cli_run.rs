@@ -111,7 +111,9 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scored = s["days_scored"].as_f64().unwrap();
     assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
-    assert_eq!(s["schema_version"], 4);
+    assert_eq!(s["schema_version"], 5);
+    // A numerical failure has its own count (version 5).
+    assert_eq!(s["solver"]["numerical_failures"], 0);
     assert!(s["warnings"].is_array());
     // The paper's Δv split: north-south = out-of-plane × 1/(cos δ cos γ̄), the rest beside it.
     let split = &s["delta_v_split"];

@@ -68,6 +68,9 @@ pub enum SolveStatus {
     TimeLimit,
     /// The solver failed and the controller fell back (e.g. to the shifted previous plan).
     Fallback,
+    /// The solver failed numerically (or its back-end reported an error) and there was no
+    /// plan to fall back on; the command is zero input.
+    Failed,
 }
 
 impl SolveStatus {
@@ -79,6 +82,7 @@ impl SolveStatus {
             SolveStatus::Infeasible => "infeasible",
             SolveStatus::TimeLimit => "time_limit",
             SolveStatus::Fallback => "fallback",
+            SolveStatus::Failed => "failed",
         }
     }
 }
@@ -161,8 +165,11 @@ pub trait Controller {
     fn horizon(&self) -> usize;
 
     /// Called once, with the first period's context, before the first [`Controller::step`]:
-    /// build and factor what does not change from step to step.
-    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError>;
+    /// build and factor what does not change from step to step. By default it only checks
+    /// the context against [`Controller::horizon`].
+    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError> {
+        ctx.check(self.horizon())
+    }
 
     /// The command for the period starting at `ctx.t`.
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError>;
@@ -218,5 +225,19 @@ mod tests {
             "\"time_limit\""
         );
         assert_eq!(SolveStatus::TimeLimit.as_str(), "time_limit");
+        // Every status is written under the same name by serde and by `as_str` (the
+        // timeseries' status column), and a numerical failure has its own.
+        for st in [
+            SolveStatus::Optimal,
+            SolveStatus::Inaccurate,
+            SolveStatus::Infeasible,
+            SolveStatus::TimeLimit,
+            SolveStatus::Fallback,
+            SolveStatus::Failed,
+        ] {
+            let json = serde_json::to_string(&st).unwrap();
+            assert_eq!(json, format!("\"{}\"", st.as_str()));
+        }
+        assert_eq!(SolveStatus::Failed.as_str(), "failed");
     }
 }

@@ -4,6 +4,7 @@ pub mod controller;
 pub mod linear_loop;
 pub mod lqr;
 pub mod milp_mpc;
+pub mod mpc;
 pub mod qp_mpc;
 pub mod registry;
 pub mod riccati;

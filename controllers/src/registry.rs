@@ -5,7 +5,7 @@
 //! settings type and a [`Registered`] impl) plus one registration line below.
 
 use crate::controller::{Controller, ControllerError};
-use crate::qp_mpc::StateBounds;
+use crate::mpc::StateBounds;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::LinearModel;

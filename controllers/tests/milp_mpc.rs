@@ -3,12 +3,10 @@
 
 use geokeep_controllers::controller::{ControllerError, SolveStatus};
 use geokeep_controllers::linear_loop::run_on_linear_model;
-use geokeep_controllers::milp_mpc::bnb::{
-    apply_choices, BnbSettings, BnbStatus, BranchAndBound, Choice,
-};
 use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, paper_models, record_closed_loop};
 use geokeep_controllers::milp_mpc::{step_group, MilpMpcConfig};
 use geokeep_model::linear::{idx, StateVector};
+use geokeep_qp::bnb::{apply_choices, BnbSettings, BnbStatus, BranchAndBound, Choice};
 use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolver,
 };
@@ -30,7 +28,10 @@ fn enumerate(p: &QpProblem, nb: usize) -> (f64, f64, Vec<Choice>) {
     let (mut best_as, mut best_ipm, mut arg) = (f64::INFINITY, f64::INFINITY, Vec::new());
     for code in 0..5usize.pow(nb as u32) {
         let choices: Vec<Choice> = (0..nb)
-            .map(|k| ((code / 5usize.pow(k as u32)) % 5) as Choice)
+            .map(|k| match (code / 5usize.pow(k as u32)) % 5 {
+                4 => Choice::Off,
+                i => Choice::Only(i),
+            })
             .collect();
         apply_choices(&mut node, &p.data, &groups, &choices);
         let a = active.solve(&node).unwrap();
@@ -137,7 +138,7 @@ fn closed_loop_fires_one_thruster_at_a_time_and_counts_limits() {
         .unwrap();
         (statuses, worst_lon, mpc.limit_hits(), mpc.fallbacks())
     };
-    let window = geokeep_controllers::qp_mpc::StateBounds::paper(lin.r_bar).along_track_m;
+    let window = geokeep_controllers::mpc::StateBounds::paper(lin.r_bar).along_track_m;
 
     // On the linear model with the sampled windows as bounds, a binary horizon of 6 steps
     // keeps the longitude window (shorter ones plan on the hull's simultaneous firings they

@@ -3,7 +3,8 @@
 
 use geokeep_controllers::controller::{Controller, ControllerError, StepContext};
 use geokeep_controllers::linear_loop::run_on_linear_model;
-use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
+use geokeep_controllers::mpc::StateBounds;
+use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig};
 use geokeep_controllers::riccati::dare_fixed;
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::attitude::AttitudeLoopConfig;

@@ -2,7 +2,8 @@
 
 use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus};
 use geokeep_controllers::linear_loop::run_on_linear_model;
-use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig, StateBounds};
+use geokeep_controllers::mpc::StateBounds;
+use geokeep_controllers::qp_mpc::{QpBackend, QpMpc, QpMpcConfig};
 use geokeep_controllers::weights::{LengthUnit, MpcWeights};
 use geokeep_model::error::Checked;
 // SI position weights make the controller thrust hard, which is what these options bound.

@@ -6,7 +6,7 @@
 
 use crate::faults::FaultConfig;
 use crate::uncertainty::UncertaintyConfig;
-use geokeep_controllers::qp_mpc::StateBounds;
+use geokeep_controllers::mpc::StateBounds;
 pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};

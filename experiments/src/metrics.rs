@@ -183,6 +183,7 @@ pub struct Metrics {
     pred_max: [f64; 6],
     q_clipped: u64,
     time_limit_hits: u64,
+    numerical_failures: u64,
     nodes: Vec<f64>,
     /// Extremes of the current period (all periods, scored or not).
     envelope: PeriodEnvelope,
@@ -244,6 +245,7 @@ impl Metrics {
             pred_max: [0.0; 6],
             q_clipped: 0,
             time_limit_hits: 0,
+            numerical_failures: 0,
             nodes: Vec::new(),
             envelope: PeriodEnvelope::at(0.0, 0.0, [0.0; 3]),
         }
@@ -352,6 +354,10 @@ impl Metrics {
                 self.failures += 1;
                 self.time_limit_hits += 1;
             }
+            SolveStatus::Failed => {
+                self.failures += 1;
+                self.numerical_failures += 1;
+            }
         }
         self.nodes.push(nodes as f64);
         let st = &q.stats;
@@ -451,6 +457,7 @@ impl Metrics {
                 fallbacks: self.fallbacks,
                 inaccurate: self.inaccurate,
                 time_limit_hits: self.time_limit_hits,
+                numerical_failures: self.numerical_failures,
                 nodes_median: percentile(&mut nodes, 50.0),
                 nodes_p99: percentile(&mut nodes, 99.0),
             },
@@ -635,7 +642,7 @@ pub struct Solver {
     pub max_solve_us: f64,
     /// Median iterations.
     pub median_iterations: f64,
-    /// Infeasible or time-limited steps.
+    /// Infeasible, time-limited or failed steps.
     pub failures: u64,
     /// Steps that fell back to the previous plan.
     pub fallbacks: u64,
@@ -643,6 +650,9 @@ pub struct Solver {
     pub inaccurate: u64,
     /// Steps that ended on the solver's time limit (counted in `failures` too).
     pub time_limit_hits: u64,
+    /// Steps whose solver failed numerically (or whose back-end reported an error) with no
+    /// plan to fall back on, so that the command was zero input (counted in `failures` too).
+    pub numerical_failures: u64,
     /// Median branch-and-bound nodes per step (0 for controllers without branching).
     pub nodes_median: f64,
     /// 99th percentile of the nodes per step.

@@ -5,8 +5,9 @@ use crate::config::CheckedConfig;
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
 use geokeep_controllers::linear_loop::run_on_linear_model;
-use geokeep_controllers::milp_mpc::MilpMpc;
-use geokeep_controllers::qp_mpc::{QpMpc, StateBounds};
+use geokeep_controllers::milp_mpc::{MilpMpc, MilpStatus};
+use geokeep_controllers::mpc::StateBounds;
+use geokeep_controllers::qp_mpc::QpMpc;
 use geokeep_model::constants::j2_equilibrium_offset;
 use geokeep_model::linear::{idx, StateVector};
 use geokeep_qp::QpProblem;
@@ -83,7 +84,14 @@ pub fn sample_qps(
     Ok(())
 }
 
-/// One sampled MIQP of the MILP MPC with its back-end's answer.
+/// One sampled MIQP of the MILP MPC with its back-end's answer, with what it takes to check
+/// the answer's claim from the file alone.
+///
+/// The search's gap is measured on the **full** cost of eq. 10: the relaxed QP's objective
+/// `½ xᵀHx + fᵀx` plus `objective_offset`, the constant cost of the free response that the
+/// condensed QP leaves out. So `status = "optimal"` claims
+/// `objective − bound ≤ mip_rel_gap · (objective + objective_offset)`, which anyone can
+/// recompute from `objective`, `bound`, `objective_offset` and `mip_rel_gap`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SampledMiqp {
     /// The relaxed QP in the variables the solver sees (`H, f, lb, ub, A, bl, bu`; ±1e30 for no
@@ -92,13 +100,25 @@ pub struct SampledMiqp {
     pub problem: QpProblem,
     /// One entry per binary step: the variable indices of thruster 1…4 in that step. In a
     /// feasible point at most one of the four lists is nonzero.
-    pub sos1_groups: Vec<[[usize; 2]; 4]>,
+    pub sos1_groups: Vec<Vec<Vec<usize>>>,
     /// The back-end's plan (empty when it found none).
     pub x_opt: Vec<f64>,
     /// `½ xᵀHx + fᵀx` at `x_opt` (null without a plan).
     pub objective: Option<f64>,
-    /// The search's status (`"optimal"`, `"node_limit"`, `"time_limit"`, a HiGHS status).
-    pub status: String,
+    /// The constant of the full cost that the QP's objective leaves out (the cost of the free
+    /// response): full cost = objective + objective_offset.
+    pub objective_offset: f64,
+    /// Lower bound on `½ xᵀHx + fᵀx` over the feasible set of the MIQP at stop (`bnb`; null for
+    /// `highs`, whose own bound is of its L1 cost).
+    pub bound: Option<f64>,
+    /// Relative gap at stop on the full cost: `(objective − bound) / (objective +
+    /// objective_offset)` (`highs`: 0 when optimal, null otherwise).
+    pub gap: Option<f64>,
+    /// The relative gap the search was run to (`controller.milp_mpc.mip_rel_gap`).
+    pub mip_rel_gap: f64,
+    /// The search's status (`"optimal"`, `"node_limit"`, `"time_limit"`, `"other_limit"`,
+    /// `"infeasible"`, `"unbounded"`, `"failed"`).
+    pub status: MilpStatus,
     /// Branch-and-bound nodes.
     pub nodes: usize,
     /// Wall time of the search (µs).
@@ -132,13 +152,17 @@ pub fn sample_miqps(
             k,
             SampledMiqp {
                 problem: mpc.last_problem().clone(),
-                sos1_groups: mpc.sos1_groups().to_vec(),
+                sos1_groups: mpc.sos1_groups().iter().map(|s| s.groups.clone()).collect(),
                 x_opt: out
                     .x
                     .as_ref()
                     .map_or(Vec::new(), |x| x.iter().copied().collect()),
                 objective: out.x.as_ref().map(|_| out.objective),
-                status: out.status.to_string(),
+                objective_offset: mpc.objective_offset(),
+                bound: out.bound,
+                gap: out.gap.is_finite().then_some(out.gap),
+                mip_rel_gap: mpc.config().mip_rel_gap,
+                status: out.status,
                 nodes: out.nodes,
                 solve_us: out.solve_time.as_secs_f64() * 1e6,
             },

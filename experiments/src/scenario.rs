@@ -110,7 +110,7 @@ impl Scenario {
         &self,
         linear: &LinearModel,
         span_s: f64,
-    ) -> geokeep_controllers::qp_mpc::StateBounds {
+    ) -> geokeep_controllers::mpc::StateBounds {
         let mut peak = self.peak_perturbation_hill(linear, span_s);
         if self.config.controller.bounds
             == geokeep_controllers::registry::BoundsMode::IntersampleThrust

@@ -234,5 +234,8 @@ fn planned(schedule: &FiringSchedule, t: f64, dt: f64) -> Result<Quantized, Simu
 
 /// Whether a status counts as a solver failure in the statistics.
 pub fn is_failure(s: SolveStatus) -> bool {
-    matches!(s, SolveStatus::Infeasible | SolveStatus::TimeLimit)
+    matches!(
+        s,
+        SolveStatus::Infeasible | SolveStatus::TimeLimit | SolveStatus::Failed
+    )
 }

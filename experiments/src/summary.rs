@@ -12,8 +12,9 @@ use thiserror::Error;
 
 /// Version of the `summary.json` layout. Version 1 (no `schema_version` key) was written before
 /// warnings were added; version 2 adds `schema_version` and `warnings`; version 3 the
-/// `delta_v_split`; version 4 its ideal out-of-plane Δv and efficiency ratio.
-pub const SCHEMA_VERSION: u32 = 4;
+/// `delta_v_split`; version 4 its ideal out-of-plane Δv and efficiency ratio; version 5 the
+/// solver's `numerical_failures` (a numerical failure used to count as a time limit).
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// The paper's split of the annual Δv (§IV): north-south station keeping is the net
 /// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
@@ -294,6 +295,13 @@ pub fn warnings(m: &MetricsSummary, wheel_limit_rad_s: f64, th: WarningThreshold
         }
     }
     let s = &m.solver;
+    if s.numerical_failures > 0 {
+        out.push(format!(
+            "the controller's solver failed numerically in {} of the {} scored steps with no \
+             plan to fall back on (zero input was applied)",
+            s.numerical_failures, s.solves
+        ));
+    }
     if s.solves > 0 {
         let bad = (s.failures + s.fallbacks) as f64 / s.solves as f64;
         if bad > th.solver_steps {

@@ -5,7 +5,7 @@
 mod common;
 
 use common::run_days;
-use geokeep_controllers::qp_mpc::StateBounds;
+use geokeep_controllers::mpc::StateBounds;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::scenario::Scenario;

@@ -1,4 +1,5 @@
-//! Dense convex QP back-ends for the MPC (DESIGN §6).
+//! geokeep-qp: dense convex QP back-ends and a branch and bound over them, for the MPCs of
+//! geokeep (`docs/architecture.md` §6). The crate depends on no other geokeep crate.
 //!
 //! Every back-end solves
 //!
@@ -26,6 +27,9 @@
 //!   slack-free QP first and the soft one only when the hard answer is not the soft optimum;
 //!   the MPC's default.
 //!
+//! [`bnb::BranchAndBound`] searches a QP with exclusive sets (at most one group of variables
+//! of each set nonzero) over the active set, for the MILP MPC.
+//!
 //! Infeasibility, iteration and time limits and numerical failures are outcomes ([`QpStatus`]),
 //! not errors; [`QpError`] is for malformed input.
 
@@ -37,6 +41,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub mod active_set;
+pub mod bnb;
 pub mod clarabel;
 pub mod highs_qp;
 mod kernels;

@@ -22,19 +22,20 @@
 //! exact penalty ρ; the quadratic slack term has no L1 counterpart.
 //!
 //! **Limits and statuses.** One thread, `time_limit_s`, `mip_rel_gap`, `node_limit` as
-//! `mip_max_nodes`; each HiGHS model status maps to its own name (`"optimal"`,
-//! `"time_limit"`, `"solution_limit"` …). On a limit the best feasible point HiGHS holds is
-//! used. **MIP start:** the shifted previous plan (each binary step's dominant thruster, the
+//! `mip_max_nodes`; each HiGHS model status maps to a [`MilpStatus`] ([`milp_status`]: its
+//! solution limit is the node limit, its error statuses a failure). On a limit the best
+//! feasible point HiGHS holds is used. **MIP start:** the shifted previous plan (each binary step's dominant thruster, the
 //! others zeroed), completed with the slacks and epigraph values it implies, is passed as a
 //! feasible starting solution.
 
-use super::bnb::{firing, StepGroup, OFF};
-use super::{step_group, MilpMpcConfig, MilpOutcome, ON_TOL};
+use super::{step_group, MilpMpcConfig, MilpOutcome, MilpStatus, ON_TOL};
 use crate::controller::ControllerError;
-use crate::qp_mpc::CondensedQp;
+use crate::mpc::CondensedQp;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_non_negative, ConfigError, Validate};
 use geokeep_model::linear::{idx, LinearModel, NU, NX};
+use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_qp::bnb::Choice;
 use geokeep_qp::{QpError, INFINITY};
 use highs::{HighsModelStatus, HighsSolutionStatus, RowProblem, Sense};
 use nalgebra::DVector;
@@ -85,30 +86,32 @@ impl Validate for L1Weights {
     }
 }
 
-/// The HiGHS model status by its own name.
-pub fn status_name(s: HighsModelStatus) -> &'static str {
+/// The outcome of a HiGHS model status. HiGHS reports its `mip_max_nodes` stop as its
+/// solution limit (`kSolutionLimit`), so that is the node limit here.
+pub fn milp_status(s: HighsModelStatus) -> MilpStatus {
     match s {
-        HighsModelStatus::NotSet => "not_set",
-        HighsModelStatus::LoadError => "load_error",
-        HighsModelStatus::ModelError => "model_error",
-        HighsModelStatus::PresolveError => "presolve_error",
-        HighsModelStatus::SolveError => "solve_error",
-        HighsModelStatus::PostsolveError => "postsolve_error",
-        HighsModelStatus::ModelEmpty => "model_empty",
-        HighsModelStatus::Infeasible => "infeasible",
-        HighsModelStatus::UnboundedOrInfeasible => "unbounded_or_infeasible",
-        HighsModelStatus::Unbounded => "unbounded",
-        HighsModelStatus::Optimal => "optimal",
-        HighsModelStatus::ObjectiveBound => "objective_bound",
-        HighsModelStatus::ObjectiveTarget => "objective_target",
-        HighsModelStatus::ReachedTimeLimit => "time_limit",
-        HighsModelStatus::ReachedIterationLimit => "iteration_limit",
-        HighsModelStatus::Unknown => "unknown",
-        HighsModelStatus::ReachedSolutionLimit => "solution_limit",
-        HighsModelStatus::ReachedInterrupt => "interrupt",
-        HighsModelStatus::ReachedMemoryLimit => "memory_limit",
-        // The enum is non-exhaustive: a status added by a later HiGHS.
-        _ => "other",
+        HighsModelStatus::Optimal => MilpStatus::Optimal,
+        HighsModelStatus::ReachedSolutionLimit => MilpStatus::NodeLimit,
+        HighsModelStatus::ReachedTimeLimit => MilpStatus::TimeLimit,
+        HighsModelStatus::ReachedIterationLimit
+        | HighsModelStatus::ReachedMemoryLimit
+        | HighsModelStatus::ObjectiveBound
+        | HighsModelStatus::ObjectiveTarget => MilpStatus::OtherLimit,
+        HighsModelStatus::Infeasible => MilpStatus::Infeasible,
+        HighsModelStatus::Unbounded | HighsModelStatus::UnboundedOrInfeasible => {
+            MilpStatus::Unbounded
+        }
+        HighsModelStatus::NotSet
+        | HighsModelStatus::LoadError
+        | HighsModelStatus::ModelError
+        | HighsModelStatus::PresolveError
+        | HighsModelStatus::SolveError
+        | HighsModelStatus::PostsolveError
+        | HighsModelStatus::ModelEmpty
+        | HighsModelStatus::Unknown
+        | HighsModelStatus::ReachedInterrupt => MilpStatus::Failed,
+        // The enum is non-exhaustive: a status added by a later HiGHS is not a success.
+        _ => MilpStatus::Failed,
     }
 }
 
@@ -218,15 +221,14 @@ impl HighsMilp {
         if fixed.is_none() {
             for k in 0..self.nb {
                 let g = step_group(k);
-                let b: Vec<_> = (0..4)
+                let b: Vec<_> = g
+                    .groups
+                    .iter()
                     .map(|_| pb.add_integer_column(0.0, 0.0..=1.0))
                     .collect();
-                for i in 0..4 {
-                    for &j in &g[i] {
-                        pb.add_row(
-                            f64::NEG_INFINITY..=0.0,
-                            [(cols[j], 1.0), (b[i], -self.f_max)],
-                        );
+                for (group, &bi) in g.groups.iter().zip(&b) {
+                    for &j in group {
+                        pb.add_row(f64::NEG_INFINITY..=0.0, [(cols[j], 1.0), (bi, -self.f_max)]);
                     }
                 }
                 pb.add_row(f64::NEG_INFINITY..=1.0, b.iter().map(|&c| (c, 1.0)));
@@ -278,13 +280,9 @@ impl HighsMilp {
         }
         let mut out: Vec<f64> = x.iter().copied().collect();
         for k in 0..self.nb {
-            let (c, _) = firing(&step_group(k), u, ON_TOL * self.f_max);
-            for i in 0..4 {
-                out.push(if c != OFF && c as usize == i {
-                    1.0
-                } else {
-                    0.0
-                });
+            let (c, _) = step_group(k).firing(u, ON_TOL * self.f_max);
+            for i in 0..N_THRUSTERS {
+                out.push(if c == Choice::Only(i) { 1.0 } else { 0.0 });
             }
         }
         let xs = &qp.free + &qp.gamma * u.rows(0, nu_all);
@@ -358,9 +356,10 @@ impl HighsMilp {
         Ok(MilpOutcome {
             x,
             objective,
-            status: status_name(status),
+            status: milp_status(status),
             nodes,
             qps: nodes.max(1),
+            bound: None,
             gap,
             solve_time: t0.elapsed(),
         })
@@ -384,10 +383,10 @@ impl HighsMilp {
     pub(crate) fn solve_objective(
         &self,
         qp: &CondensedQp,
-    ) -> Result<(Option<f64>, &'static str), QpError> {
+    ) -> Result<(Option<f64>, MilpStatus), QpError> {
         let built = self.build(qp, None);
         let (status, x, obj, _) = self.run(built, None, false)?;
-        Ok((x.map(|_| obj), status_name(status)))
+        Ok((x.map(|_| obj), milp_status(status)))
     }
 }
 
@@ -399,15 +398,9 @@ fn shifted(p: &DVector<f64>, shift: usize, n: usize, nb: usize, f_max: f64) -> D
         let src = k + shift;
         u.rows_mut(NU * k, NU).copy_from(&p.rows(NU * src, NU));
         if k < nb {
-            let g: StepGroup = step_group(k);
-            let (c, _) = firing(&g, &u, ON_TOL * f_max);
-            for (i, cols) in g.iter().enumerate() {
-                if c == OFF || c as usize != i {
-                    for &j in cols {
-                        u[j] = 0.0;
-                    }
-                }
-            }
+            let g = step_group(k);
+            let (c, _) = g.firing(&u, ON_TOL * f_max);
+            g.zero_forbidden(c, &mut u);
         }
     }
     u
@@ -448,7 +441,7 @@ mod tests {
                     unreachable!()
                 };
                 let (milp, status) = h.solve_objective(&m.qp).unwrap();
-                let milp = milp.unwrap_or_else(|| panic!("{status}"));
+                let milp = milp.unwrap_or_else(|| panic!("{status:?}"));
                 let mut best = f64::INFINITY;
                 for code in 0..5usize.pow(nb as u32) {
                     let choices: Vec<u8> = (0..nb)

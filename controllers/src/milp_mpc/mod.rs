@@ -54,28 +54,30 @@
 //! driven at once does not arise). The command carries that thruster's input only; a PWM
 //! quantizer downstream then fires exactly one thruster per period.
 //!
-//! **Back-ends.** `bnb` ([`bnb`]): branch and bound over the project's warm-started dual
-//! active-set QP, the paper's quadratic cost. `highs` ([`highs`]): a MILP with L1 costs on
-//! HiGHS.
+//! **Back-ends.** `bnb` ([`geokeep_qp::bnb`]): branch and bound over the project's
+//! warm-started dual active-set QP, the paper's quadratic cost, with one exclusive set per
+//! binary step ([`step_group`]). `highs` ([`highs`]): a MILP with L1 costs on HiGHS.
 //!
 //! **Stops and fallback.** A search ends optimal (to `mip_rel_gap`), or on the node limit
-//! (deterministic, the primary stop) or the time limit (a safety net). On a limit the command
-//! is the best incumbent's first move with [`SolveStatus::TimeLimit`] (counted in the run's
-//! `time_limit_hits`); with no incumbent, the next move of the previous plan
-//! ([`SolveStatus::Fallback`], counted in [`MilpMpc::fallbacks`]).
+//! (deterministic, the primary stop) or the time limit (a safety net); each outcome is a
+//! [`MilpStatus`]. On a limit the command is the best incumbent's first move with
+//! [`SolveStatus::TimeLimit`] (counted in the run's `time_limit_hits`); with no incumbent, the
+//! next move of the previous plan ([`SolveStatus::Fallback`], counted in
+//! [`MilpMpc::fallbacks`]). A back-end failure without a plan is [`SolveStatus::Failed`].
 
-pub mod bnb;
 pub mod highs;
 
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::qp_mpc::{CondensedQp, ExtraRows, LastPlan, QpMpcConfig, StateBounds};
+use crate::mpc::{CondensedQp, ExtraRows, LastPlan, StateBounds};
+use crate::qp_mpc::QpMpcConfig;
+use crate::registry::Registered;
 use crate::weights::MpcWeights;
-use bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, StepGroup, OFF};
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU};
 use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_qp::bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, ExclusiveSet};
 use geokeep_qp::{QpProblem, INFINITY};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -274,9 +276,68 @@ pub fn tighten_hessian(h: &mut DMatrix<f64>, a: &[nalgebra::Vector2<f64>; N_THRU
     }
 }
 
-/// The input variables of thruster 1…4 in step `k`.
-pub fn step_group(k: usize) -> StepGroup {
-    std::array::from_fn(|i| [NU * k + 2 * i, NU * k + 2 * i + 1])
+/// The one-at-a-time set of step `k`: one group per thruster 1…4, its two input variables.
+pub fn step_group(k: usize) -> ExclusiveSet {
+    ExclusiveSet::new(
+        (0..N_THRUSTERS)
+            .map(|i| vec![NU * k + 2 * i, NU * k + 2 * i + 1])
+            .collect(),
+    )
+}
+
+/// How one step's search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MilpStatus {
+    /// The search closed the gap to `mip_rel_gap`.
+    Optimal,
+    /// The node limit ended the search (`bnb`; HiGHS's `mip_max_nodes`, which it reports as
+    /// its solution limit).
+    NodeLimit,
+    /// The time limit ended the search.
+    TimeLimit,
+    /// HiGHS ended on another limit (iterations, memory, an objective bound or target).
+    OtherLimit,
+    /// The problem has no feasible point (HiGHS `Infeasible`): with soft state bounds a sign
+    /// of malformed data.
+    Infeasible,
+    /// HiGHS found the MILP unbounded (or unbounded or infeasible): a numerical breakdown.
+    Unbounded,
+    /// The back-end failed (HiGHS's error statuses, an interrupt, an unknown status).
+    Failed,
+}
+
+impl MilpStatus {
+    /// The name in outputs (`"optimal"`, `"node_limit"`, …), the same as serde's.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MilpStatus::Optimal => "optimal",
+            MilpStatus::NodeLimit => "node_limit",
+            MilpStatus::TimeLimit => "time_limit",
+            MilpStatus::OtherLimit => "other_limit",
+            MilpStatus::Infeasible => "infeasible",
+            MilpStatus::Unbounded => "unbounded",
+            MilpStatus::Failed => "failed",
+        }
+    }
+
+    /// The search stopped on a limit with its best plan (if it found one).
+    pub fn is_limit(self) -> bool {
+        matches!(
+            self,
+            MilpStatus::NodeLimit | MilpStatus::TimeLimit | MilpStatus::OtherLimit
+        )
+    }
+}
+
+impl From<BnbStatus> for MilpStatus {
+    fn from(s: BnbStatus) -> Self {
+        match s {
+            BnbStatus::Optimal => MilpStatus::Optimal,
+            BnbStatus::NodeLimit => MilpStatus::NodeLimit,
+            BnbStatus::TimeLimit => MilpStatus::TimeLimit,
+        }
+    }
 }
 
 /// How one step's search ended, with its statistics.
@@ -287,13 +348,18 @@ pub struct MilpOutcome {
     /// `½ xᵀHx + fᵀx` of the relaxed QP at `x` (the `bnb` objective; for `highs` evaluated at
     /// its plan, so the two compare on the quadratic cost).
     pub objective: f64,
-    /// `"optimal"`, `"node_limit"`, `"time_limit"`, or a HiGHS status.
-    pub status: &'static str,
+    /// How the search ended.
+    pub status: MilpStatus,
     /// Branch-and-bound nodes.
     pub nodes: usize,
     /// QPs (or LPs) solved.
     pub qps: usize,
-    /// Relative gap at stop.
+    /// Lower bound on the relaxed QP's objective `½ xᵀHx + fᵀx` over the one-at-a-time set at
+    /// stop (`bnb`; `None` for `highs`, whose bound is of its L1 cost).
+    pub bound: Option<f64>,
+    /// Relative gap at stop, on the full cost (the objective plus the free response's cost,
+    /// [`MilpMpc::objective_offset`]): `(objective − bound) / (objective + offset)`. For
+    /// `highs`, 0 when optimal and ∞ otherwise.
     pub gap: f64,
     /// Wall time of the search.
     pub solve_time: Duration,
@@ -310,7 +376,7 @@ pub struct MilpMpc {
     config: MilpMpcConfig,
     qp: CondensedQp,
     engine: Engine,
-    groups: Vec<StepGroup>,
+    groups: Vec<ExclusiveSet>,
     plan: LastPlan,
     limit_hits: u64,
     last: Option<MilpOutcome>,
@@ -338,7 +404,13 @@ impl MilpMpc {
         let qp_config = config.qp_config();
         let f_max = model.geometry.f_max;
         let hull = move |n: usize, nv: usize| hull_rows(n, nv, f_max);
-        let mut qp = CondensedQp::build(&model, &weights, bounds, &qp_config, Some(&hull))?;
+        let mut qp = CondensedQp::build(
+            &model,
+            &weights,
+            bounds,
+            &qp_config.condense_options(),
+            Some(&hull),
+        )?;
         if config.tightened_relaxation && config.backend == MilpBackend::Bnb {
             let a = tightening_vectors(
                 &weights.r_matrix(&model.geometry),
@@ -346,7 +418,7 @@ impl MilpMpc {
             );
             tighten_hessian(&mut qp.problem.h, &a, config.binary_horizon);
         }
-        let groups: Vec<StepGroup> = (0..config.binary_horizon).map(step_group).collect();
+        let groups: Vec<ExclusiveSet> = (0..config.binary_horizon).map(step_group).collect();
         let engine = match config.backend {
             MilpBackend::Bnb => Engine::Bnb(Box::new(BranchAndBound::new(
                 &qp.problem,
@@ -391,8 +463,8 @@ impl MilpMpc {
         self.qp.free_cost()
     }
 
-    /// The input variables of thruster 1…4 of every binary step.
-    pub fn sos1_groups(&self) -> &[StepGroup] {
+    /// The one-at-a-time set of every binary step ([`step_group`]).
+    pub fn sos1_groups(&self) -> &[ExclusiveSet] {
         &self.groups
     }
 
@@ -422,9 +494,9 @@ impl MilpMpc {
                 .map(|k| {
                     let j = k + 1 + age;
                     if j < n {
-                        bnb::firing(&step_group(j), plan, on_tol).0
+                        step_group(j).firing(plan, on_tol).0
                     } else {
-                        OFF
+                        Choice::Off
                     }
                 })
                 .collect(),
@@ -435,10 +507,10 @@ impl MilpMpc {
     fn one_thruster_move(&self, z: &DVector<f64>, k: usize) -> InputVector {
         let f_max = self.model.geometry.f_max;
         let g = step_group(k);
-        let (c, _) = bnb::firing(&g, z, ON_TOL * f_max);
+        let (c, _) = g.firing(z, ON_TOL * f_max);
         let mut u = InputVector::zeros();
-        if c != OFF {
-            for &j in &g[c as usize] {
+        if let Choice::Only(i) = c {
+            for &j in &g.groups[i] {
                 u[j - NU * k] = z[j].clamp(0.0, f_max);
             }
         }
@@ -449,7 +521,20 @@ impl MilpMpc {
 /// A thruster fires when an input component exceeds this fraction of f_max.
 const ON_TOL: f64 = 1e-7;
 
-impl crate::registry::Registered for MilpMpc {
+/// The command status of a search's outcome: optimal, a limit (the best plan, or zero input
+/// without one), or a failure.
+fn command_status(status: MilpStatus) -> SolveStatus {
+    match status {
+        MilpStatus::Optimal => SolveStatus::Optimal,
+        MilpStatus::NodeLimit | MilpStatus::TimeLimit | MilpStatus::OtherLimit => {
+            SolveStatus::TimeLimit
+        }
+        MilpStatus::Infeasible => SolveStatus::Infeasible,
+        MilpStatus::Unbounded | MilpStatus::Failed => SolveStatus::Failed,
+    }
+}
+
+impl Registered for MilpMpc {
     const NAME: &'static str = "milp-mpc";
     const HELP: &'static str =
         "the MPC with one thruster at a time planned by binaries (branch and bound or HiGHS)";
@@ -469,15 +554,11 @@ impl crate::registry::Registered for MilpMpc {
 
 impl Controller for MilpMpc {
     fn name(&self) -> &str {
-        "milp-mpc"
+        Self::NAME
     }
 
     fn horizon(&self) -> usize {
         self.qp.n
-    }
-
-    fn init(&mut self, ctx: &StepContext<'_>) -> Result<(), ControllerError> {
-        ctx.check(self.qp.n)
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
@@ -496,13 +577,10 @@ impl Controller for MilpMpc {
                 MilpOutcome {
                     x: r.x,
                     objective: r.objective,
-                    status: match r.status {
-                        BnbStatus::Optimal => "optimal",
-                        BnbStatus::NodeLimit => "node_limit",
-                        BnbStatus::TimeLimit => "time_limit",
-                    },
+                    status: r.status.into(),
                     nodes: r.nodes,
                     qps: r.qps,
+                    bound: Some(r.bound),
                     gap: r.gap,
                     solve_time: start.elapsed(),
                 }
@@ -519,26 +597,20 @@ impl Controller for MilpMpc {
                 h.solve(&self.qp, plan)?
             }
         };
-        let limited = outcome.status != "optimal";
-        if limited {
+        if outcome.status.is_limit() {
             self.limit_hits += 1;
         }
         let (u, status) = match &outcome.x {
             Some(x) => {
                 let u = self.one_thruster_move(x, 0);
                 self.plan.accept(x.clone());
-                let s = if limited {
-                    SolveStatus::TimeLimit
-                } else {
-                    SolveStatus::Optimal
-                };
-                (u, s)
+                (u, command_status(outcome.status))
             }
             None => match (self.plan.fall_back(self.qp.n), self.plan.get()) {
                 (Some(next), Some((plan, _))) => {
                     (self.one_thruster_move(plan, next), SolveStatus::Fallback)
                 }
-                _ => (InputVector::zeros(), SolveStatus::TimeLimit),
+                _ => (InputVector::zeros(), command_status(outcome.status)),
             },
         };
         let stats = SolveStats {
@@ -561,7 +633,7 @@ impl Controller for MilpMpc {
 pub mod testing {
     use super::{MilpMpc, MilpMpcConfig};
     use crate::controller::ControllerError;
-    use crate::qp_mpc::StateBounds;
+    use crate::mpc::StateBounds;
     use crate::weights::MpcWeights;
     use geokeep_model::attitude::AttitudeLoopConfig;
     use geokeep_model::error::Checked;

@@ -1,18 +1,23 @@
-//! Branch and bound over the warm-started dual active-set QP ([`ActiveSetSolver`]).
+//! Branch and bound over the warm-started dual active-set QP ([`ActiveSetSolver`]) for a
+//! convex QP with exclusive sets: in each set, at most one group of variables may be nonzero
+//! (a special ordered set of type 1 whose members are groups of nonnegative variables). The
+//! MILP MPC's one-thruster-at-a-time plan is the case it was written for: one set per binary
+//! step, one group per thruster (its two input components).
 //!
-//! The relaxation of the one-at-a-time constraint of a step is the convex hull of its
-//! one-at-a-time set (see the [parent module](super)), already in the QP's rows, so the
-//! binaries never appear as variables: a node fixes, for some of the binary steps, which
-//! thruster may fire (the other three thrusters' inputs get the bounds `0 ≤ u ≤ 0`), and the
-//! node's QP is the relaxed QP with those bounds. A node whose solution fires at most one
-//! thruster in every binary step is feasible for the MIQP (an incumbent candidate); otherwise
-//! the earliest step that fires two or more is branched.
+//! **Relaxation.** The caller's QP is the relaxation: the exclusive sets are left out of it or
+//! replaced by valid rows (the MILP MPC keeps each step's convex hull in its rows), so the
+//! binaries never appear as variables. A node fixes, for some of the sets, which group may be
+//! nonzero (the other groups' variables get the bounds `0 ≤ x ≤ 0`), and the node's QP is the
+//! relaxed QP with those bounds. A node whose solution has at most one active group in every
+//! set is feasible (an incumbent candidate); otherwise the first set with two or more active
+//! groups is branched. A group is active when its largest variable exceeds
+//! [`BnbSettings::on_tol`].
 //!
-//! **Four children, not five.** A step has five choices (off or one of four thrusters), but
-//! "off" is contained in every "thruster i only" child (u_i = 0 is allowed there), so four
-//! children cover the choices and the tree has at most `4^Nb` leaves.
+//! **G children, not G + 1.** A set of G groups has G + 1 choices (all off, or one of the
+//! groups), but "off" is contained in every "group i only" child (its variables may be zero
+//! there), so G children cover the choices and the tree has at most `G^S` leaves over S sets.
 //!
-//! **Search.** Depth first, the child whose thruster fires most in the parent's relaxed
+//! **Search.** Depth first, the child whose group is most active in the parent's relaxed
 //! solution first (a dive to a good incumbent), each child warm-started from its parent's final
 //! working set and multipliers ([`ActiveSetSolver::solve_from`]; the parent's dual point stays
 //! dual feasible after the bound change, as in DAQP's `bnb`). The objective cutoff of the
@@ -20,31 +25,89 @@
 //! beat the incumbent by the relative gap. A node is pruned when its bound (the parent's
 //! optimal value) cannot.
 //!
-//! **Incumbent.** Before the root, the assignment guessed by the caller (the previous plan
-//! shifted by one step, each binary step's dominant thruster, or off) is solved as one QP; its
-//! solution is an incumbent from the start.
+//! **Incumbent.** Before the root, the assignment guessed by the caller (for the MPC, the
+//! previous plan shifted by one step, each binary step's dominant thruster, or off) is solved
+//! as one QP; its solution is an incumbent from the start.
 //!
 //! **Limits.** A node limit (deterministic) and a wall-clock time limit end the search with
 //! the best incumbent, the best bound and the gap at stop. Objectives and gaps are measured on
-//! the full cost: the QP objective plus the constant `offset` the condensed QP leaves out
-//! (the cost of the free response), which makes the cost non-negative and the relative gap
-//! meaningful.
+//! the full cost: the QP objective plus a constant `offset` the caller's QP leaves out (for the
+//! condensed MPC, the cost of the free response), which makes the cost non-negative and the
+//! relative gap meaningful.
 
-use geokeep_qp::{
-    ActiveSetSettings, ActiveSetSolver, QpData, QpError, QpProblem, QpStatus, WorkingSet,
-};
+use crate::{ActiveSetSettings, ActiveSetSolver, QpData, QpError, QpProblem, QpStatus, WorkingSet};
 use nalgebra::DVector;
 use std::time::{Duration, Instant};
 
-/// A step's assignment: thruster `0..4` only, [`OFF`], or [`FREE`] (relaxed).
-pub type Choice = u8;
-/// Every thruster of the step off.
-pub const OFF: Choice = 4;
-/// The step is not fixed: its one-at-a-time set is relaxed to the convex hull.
-pub const FREE: Choice = u8::MAX;
+/// A set's assignment in a node, or what a solution does in a set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Choice {
+    /// Not fixed: the set is relaxed (every group may be nonzero).
+    Free,
+    /// Every group of the set is zero.
+    Off,
+    /// Only group `i` of the set may be nonzero.
+    Only(usize),
+}
 
-/// The input variables of one step: `[thruster][component]` (sin, cos).
-pub type StepGroup = [[usize; 2]; 4];
+/// Groups of variables of which at most one may be nonzero in a feasible point. The variables
+/// are nonnegative (bounded below by 0 in the QP), so a group is zero when its largest
+/// variable is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ExclusiveSet {
+    /// The variable indices of each group.
+    pub groups: Vec<Vec<usize>>,
+}
+
+impl ExclusiveSet {
+    /// A set of the given groups of variable indices.
+    pub fn new(groups: Vec<Vec<usize>>) -> Self {
+        ExclusiveSet { groups }
+    }
+
+    /// The largest variable of group `i` in `x`.
+    pub fn activity(&self, i: usize, x: &DVector<f64>) -> f64 {
+        let g = &self.groups[i];
+        g[1..].iter().fold(x[g[0]], |a, &j| a.max(x[j]))
+    }
+
+    /// What `x` does in the set: `(Only(i), count)` with the most active group `i` and the
+    /// number of groups whose activity exceeds `on_tol`, or `(Off, 0)` when none does.
+    pub fn firing(&self, x: &DVector<f64>, on_tol: f64) -> (Choice, usize) {
+        let mut count = 0;
+        let mut top = (Choice::Off, on_tol);
+        for i in 0..self.groups.len() {
+            let a = self.activity(i, x);
+            if a > on_tol {
+                count += 1;
+            }
+            if a > top.1 {
+                top = (Choice::Only(i), a);
+            }
+        }
+        (top.0, count)
+    }
+
+    /// Sets every variable of the groups that `choice` forbids to 0 in `x`.
+    pub fn zero_forbidden(&self, choice: Choice, x: &mut DVector<f64>) {
+        for (i, cols) in self.groups.iter().enumerate() {
+            if forbids(choice, i) {
+                for &j in cols {
+                    x[j] = 0.0;
+                }
+            }
+        }
+    }
+}
+
+/// Whether `choice` forbids group `i` (a free set forbids none, an off set every group).
+fn forbids(choice: Choice, i: usize) -> bool {
+    match choice {
+        Choice::Free => false,
+        Choice::Off => true,
+        Choice::Only(k) => k != i,
+    }
+}
 
 /// Settings of [`BranchAndBound`].
 #[derive(Debug, Clone, PartialEq)]
@@ -57,7 +120,7 @@ pub struct BnbSettings {
     pub time_limit: Option<Duration>,
     /// Start the root and the incumbent's QP from the root's working set of the previous search.
     pub warm_start: bool,
-    /// A thruster fires when one of its two input components exceeds this (N).
+    /// A group is active when one of its variables exceeds this.
     pub on_tol: f64,
 }
 
@@ -79,7 +142,7 @@ pub struct BnbResult {
     pub x: Option<DVector<f64>>,
     /// Its QP objective `½ xᵀHx + fᵀx` (+∞ without one).
     pub objective: f64,
-    /// Its choice per binary step (the dominant thruster, or [`OFF`]).
+    /// Its choice per set (the most active group, or [`Choice::Off`]).
     pub choices: Vec<Choice>,
     /// How the search ended.
     pub status: BnbStatus,
@@ -118,18 +181,17 @@ enum NodeOutcome {
 #[derive(Debug, Clone)]
 pub struct BranchAndBound {
     solver: ActiveSetSolver,
-    groups: Vec<StepGroup>,
+    sets: Vec<ExclusiveSet>,
     settings: BnbSettings,
     root_ws: WorkingSet,
     node: QpData,
 }
 
 impl BranchAndBound {
-    /// Sets up the active-set solver for `problem` (the relaxed QP) with the input groups of
-    /// the binary steps.
+    /// Sets up the active-set solver for `problem` (the relaxed QP) with its exclusive sets.
     pub fn new(
         problem: &QpProblem,
-        groups: Vec<StepGroup>,
+        sets: Vec<ExclusiveSet>,
         settings: BnbSettings,
     ) -> Result<Self, QpError> {
         let solver = ActiveSetSolver::new(
@@ -141,7 +203,7 @@ impl BranchAndBound {
         )?;
         Ok(Self {
             solver,
-            groups,
+            sets,
             settings,
             root_ws: WorkingSet::new(),
             node: problem.data.clone(),
@@ -158,19 +220,19 @@ impl BranchAndBound {
         self.root_ws = WorkingSet::new();
     }
 
-    /// Number of binary steps.
-    pub fn binary_steps(&self) -> usize {
-        self.groups.len()
+    /// The exclusive sets.
+    pub fn sets(&self) -> &[ExclusiveSet] {
+        &self.sets
     }
 
-    /// Which thruster fires in step `k` of `x`: `Some(thruster)` (the dominant one when several
-    /// do), `None` when none does; and how many fire.
+    /// What `x` does in set `k`: the most active group (or [`Choice::Off`]) and how many
+    /// groups are active.
     pub fn firing(&self, x: &DVector<f64>, k: usize) -> (Choice, usize) {
-        firing(&self.groups[k], x, self.settings.on_tol)
+        self.sets[k].firing(x, self.settings.on_tol)
     }
 
-    /// Searches the MIQP with the per-step data `base`; `offset` is the constant of the full
-    /// cost, `guess` a complete assignment of the binary steps to try first as an incumbent.
+    /// Searches the problem with the data `base`; `offset` is the constant of the full cost,
+    /// `guess` a complete assignment of the sets to try first as an incumbent.
     pub fn solve(
         &mut self,
         base: &QpData,
@@ -178,7 +240,7 @@ impl BranchAndBound {
         guess: Option<&[Choice]>,
     ) -> Result<BnbResult, QpError> {
         let t0 = Instant::now();
-        let nb = self.groups.len();
+        let nb = self.sets.len();
         let mut best: Option<(f64, DVector<f64>)> = None;
         let mut qps = 0;
         let mut nodes = 0;
@@ -209,7 +271,7 @@ impl BranchAndBound {
         }
 
         let mut stack = vec![Node {
-            choices: vec![FREE; nb],
+            choices: vec![Choice::Free; nb],
             start: root_start,
             bound: f64::NEG_INFINITY,
         }];
@@ -258,17 +320,18 @@ impl BranchAndBound {
                     }
                     if threshold.is_some_and(|t| cost >= t) {
                         // The cutoff did not trigger inside the solve, but the node cannot win.
-                    } else if let Some(k) =
-                        (0..nb).find(|&k| node.choices[k] == FREE && self.firing(&x, k).1 > 1)
+                    } else if let Some(k) = (0..nb)
+                        .find(|&k| node.choices[k] == Choice::Free && self.firing(&x, k).1 > 1)
                     {
-                        let g = &self.groups[k];
-                        let mut order: [(f64, usize); 4] =
-                            std::array::from_fn(|i| (activity(g, i, &x), i));
+                        let set = &self.sets[k];
+                        let mut order: Vec<(f64, usize)> = (0..set.groups.len())
+                            .map(|i| (set.activity(i, &x), i))
+                            .collect();
                         // Most active first after the pop: push in increasing activity.
                         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
                         for &(_, i) in &order {
                             let mut choices = node.choices.clone();
-                            choices[k] = i as Choice;
+                            choices[k] = Choice::Only(i);
                             stack.push(Node {
                                 choices,
                                 start: ws.clone(),
@@ -305,9 +368,7 @@ impl BranchAndBound {
                 } else {
                     0.0
                 };
-                let choices = (0..self.groups.len())
-                    .map(|k| self.firing(&x, k).0)
-                    .collect();
+                let choices = (0..self.sets.len()).map(|k| self.firing(&x, k).0).collect();
                 (cost - offset, Some(x), choices, gap)
             }
             None => (f64::INFINITY, None, Vec::new(), f64::INFINITY),
@@ -344,7 +405,7 @@ impl BranchAndBound {
         self.solver.set_time_limit(remaining)?;
         self.solver
             .set_objective_cutoff(threshold.map(|t| t - offset))?;
-        apply_choices(&mut self.node, base, &self.groups, choices);
+        apply_choices(&mut self.node, base, &self.sets, choices);
         let sol = self.solver.solve_from(&self.node, start)?;
         Ok(match sol.status {
             s if s.is_solved() => NodeOutcome::Solved {
@@ -366,40 +427,19 @@ fn open_bound(stack: &[Node], current: f64) -> f64 {
     stack.iter().map(|n| n.bound).fold(current, f64::min)
 }
 
-/// The largest input component of thruster `i` in step group `g`.
-fn activity(g: &StepGroup, i: usize, x: &DVector<f64>) -> f64 {
-    x[g[i][0]].max(x[g[i][1]])
-}
-
-/// `(dominant thruster or OFF, number firing)` of one step.
-pub(crate) fn firing(g: &StepGroup, x: &DVector<f64>, on_tol: f64) -> (Choice, usize) {
-    let mut count = 0;
-    let mut top = (OFF, on_tol);
-    for i in 0..4 {
-        let a = activity(g, i, x);
-        if a > on_tol {
-            count += 1;
-        }
-        if a > top.1 {
-            top = (i as Choice, a);
-        }
-    }
-    (top.0, count)
-}
-
-/// `node` = `base` with the inputs that `choices` forbids bounded to zero.
-pub fn apply_choices(node: &mut QpData, base: &QpData, groups: &[StepGroup], choices: &[Choice]) {
+/// `node` = `base` with the variables that `choices` forbids bounded to zero.
+pub fn apply_choices(node: &mut QpData, base: &QpData, sets: &[ExclusiveSet], choices: &[Choice]) {
     node.f.copy_from(&base.f);
     node.lb.copy_from(&base.lb);
     node.ub.copy_from(&base.ub);
     node.bl.copy_from(&base.bl);
     node.bu.copy_from(&base.bu);
-    for (g, &c) in groups.iter().zip(choices) {
-        if c == FREE {
+    for (set, &c) in sets.iter().zip(choices) {
+        if c == Choice::Free {
             continue;
         }
-        for (i, cols) in g.iter().enumerate() {
-            if i as Choice != c {
+        for (i, cols) in set.groups.iter().enumerate() {
+            if forbids(c, i) {
                 for &j in cols {
                     node.lb[j] = 0.0;
                     node.ub[j] = 0.0;

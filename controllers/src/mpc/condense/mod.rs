@@ -1,0 +1,254 @@
+//! The condensed QP of eq. 10 that both MPCs solve.
+//!
+//! With the free response `c_k` (`c_1 = A x_0 + f_0`, `c_{k+1} = A c_k + f_k`) the predictions
+//! are `X = c + Γ U` ([`prediction`]), so the Hessian `H = 2(Γᵀ Q̄ Γ + R̄)` ([`hessian`]), the
+//! constraint rows ([`rows`]) and the cones ([`cones`]) are built once; each step only
+//! recomputes `c`, the linear term (by the adjoint recursion, [`CondensedQp::update`]) and the
+//! row bounds.
+
+mod cones;
+mod hessian;
+mod prediction;
+mod rows;
+
+pub(crate) use prediction::stage_weights;
+pub use prediction::INCLINATION_STATES;
+pub(crate) use rows::ExtraRows;
+
+use crate::controller::ControllerError;
+use crate::mpc::StateBounds;
+use crate::riccati::{dare_fixed_with, DareOptions};
+use crate::weights::MpcWeights;
+use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
+use geokeep_model::spacecraft::N_THRUSTERS;
+use geokeep_qp::{QpData, QpProblem, INFINITY};
+use nalgebra::{DMatrix, DVector, SMatrix};
+
+/// What the condensed QP is built from besides the model, the weights and the bounds (the QP
+/// MPC's settings, [`crate::qp_mpc::QpMpcConfig::condense_options`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct CondenseOptions {
+    /// Prediction horizon N.
+    pub horizon: usize,
+    /// The split horizon N_i of the inclination states (None: N).
+    pub inclination_horizon: Option<usize>,
+    /// Exact L1 penalty ρ per unit of slack.
+    pub slack_penalty: f64,
+    /// Quadratic slack weight q_s.
+    pub slack_quadratic: f64,
+    /// Absolute gimbal range `[γ_min, γ_max]` (deg), or none.
+    pub gimbal_limits_deg: Option<[f64; 2]>,
+    /// Keep the input box `0 ≤ u ≤ f_max`.
+    pub input_bounds: bool,
+    /// ‖u_i‖₂ ≤ f_max as second-order cones.
+    pub magnitude_cone: bool,
+}
+
+/// The condensed QP of eq. 10 shared by the MPCs: prediction matrices, fixed H and A, the
+/// per-step update of f and the row bounds.
+#[derive(Debug, Clone)]
+pub(crate) struct CondensedQp {
+    /// `(state index, half-width)` of the bounded outputs ([`StateBounds::outputs`]).
+    pub outputs: Vec<(usize, f64)>,
+    pub n: usize,
+    /// Variables: 8N inputs then one slack per bounded output and step.
+    pub nv: usize,
+    /// `Γ` (21N × 8N): stacked x_1 … x_N in terms of U.
+    pub gamma: DMatrix<f64>,
+    /// `A_dᵀ` and `B_dᵀ`, for the adjoint recursion of the linear term ([`Self::update`]).
+    pub a_t: SMatrix<f64, NX, NX>,
+    pub b_t: SMatrix<f64, NU, NX>,
+    /// The QP: H, A and lb, ub are fixed; f and the row bounds are updated each step.
+    pub problem: QpProblem,
+    /// Number of soft-constraint rows (2 per output and step) at the top of A.
+    pub n_soft_rows: usize,
+    /// Number of gimbal-range rows (2 per thruster and step) below them.
+    pub n_gimbal_rows: usize,
+    /// Terminal weight P (the DARE solution).
+    pub p: SMatrix<f64, NX, NX>,
+    /// The weight of each predicted state x_1 … x_N (Q, …, Q, P; see
+    /// [`crate::qp_mpc::QpMpcConfig::inclination_horizon`] for the split horizon's).
+    pub stage_weights: Vec<SMatrix<f64, NX, NX>>,
+    /// Free response c_1 … c_N of the last update.
+    pub free: DVector<f64>,
+    /// The linear fuel term `r₁` added to every input entry of f ([`MpcWeights::fuel_linear`]).
+    pub fuel_linear: f64,
+}
+
+impl CondensedQp {
+    /// Builds the condensed QP for `model` with the given weights, bounds and options, with
+    /// `extra(n, nv)` rows appended (the MILP MPC's convex-hull rows).
+    pub(crate) fn build(
+        model: &LinearModel,
+        weights: &MpcWeights,
+        bounds: StateBounds,
+        options: &CondenseOptions,
+        extra: Option<&dyn Fn(usize, usize) -> ExtraRows>,
+    ) -> Result<Self, ControllerError> {
+        bounds.validate()?;
+        let n = options.horizon;
+        let q = weights.q_matrix();
+        let r = weights.r_matrix(&model.geometry);
+        // The terminal cost only needs the minimal solution: with zero weight on the wheels
+        // (station keeping alone) their integrator stays on the unit circle.
+        let dare_opts = DareOptions {
+            marginal_tol: 1e-8,
+            ..DareOptions::default()
+        };
+        let (p, _k) = dare_fixed_with(&model.a_d, &model.b_d, &q, &r, &dare_opts)?;
+        let (a, b) = (&model.a_d, &model.b_d);
+
+        let gamma = prediction::prediction_matrix(a, b, n);
+        // Q̄ = blkdiag(W_1, …, W_N) on x_1 … x_N: Q, …, Q, P for the paper.
+        let stage_weights = stage_weights(&q, &p, n, options.inclination_horizon);
+        let outs = bounds.outputs();
+        let nu_all = NU * n;
+        let ns = outs.len() * n;
+        let nv = nu_all + ns;
+        let h = hessian::condensed_hessian(&gamma, &stage_weights, &r, ns, options.slack_quadratic);
+        let rows = rows::condensed_rows(
+            &gamma,
+            &outs,
+            n,
+            nv,
+            options.gimbal_limits_deg,
+            extra.map(|e| e(n, nv)),
+        );
+        let f_max = model.geometry.f_max;
+        let mut lb = DVector::<f64>::zeros(nv);
+        let mut ub = DVector::<f64>::from_element(nv, INFINITY);
+        for i in 0..nu_all {
+            if options.input_bounds {
+                ub[i] = f_max;
+            } else {
+                lb[i] = -INFINITY;
+            }
+        }
+        let mut f = DVector::<f64>::zeros(nv);
+        for i in nu_all..nv {
+            f[i] = options.slack_penalty;
+        }
+        let socs = if options.magnitude_cone {
+            cones::magnitude_cones(n, nv, f_max)
+        } else {
+            Vec::new()
+        };
+        let problem = QpProblem {
+            h,
+            a: rows.a,
+            socs,
+            data: QpData {
+                f,
+                lb,
+                ub,
+                bl: rows.bl,
+                bu: rows.bu,
+            },
+        };
+        Ok(Self {
+            outputs: outs,
+            n,
+            nv,
+            gamma,
+            a_t: a.transpose(),
+            b_t: b.transpose(),
+            problem,
+            n_soft_rows: rows.n_soft,
+            n_gimbal_rows: rows.n_gimbal,
+            p,
+            stage_weights,
+            free: DVector::zeros(NX * n),
+            fuel_linear: weights.fuel_linear,
+        })
+    }
+
+    /// Updates the per-step data of the QP from the measured state and the forecast.
+    ///
+    /// The linear term of the inputs is `2 Γᵀ Q̄ c`; its block j is
+    /// `2 B_dᵀ Σ_{k ≥ j} (A_dᵀ)^{k−j} W_k c_k`, computed by the adjoint (costate) recursion
+    /// `λ_{N−1} = W_{N−1} c_{N−1}`, `λ_j = W_j c_j + A_dᵀ λ_{j+1}`, `f_j = 2 B_dᵀ λ_j`: O(N n_x²)
+    /// instead of the dense product's O(N² n_x n_u), and Γ's zero blocks are never touched.
+    pub(crate) fn update(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        x0: &StateVector,
+        forcing: &[StateVector],
+    ) {
+        let mut c = *x0;
+        for (k, f) in forcing.iter().take(self.n).enumerate() {
+            c = a * c + f;
+            self.free.rows_mut(NX * k, NX).copy_from(&c);
+        }
+        let data = &mut self.problem.data;
+        let mut lam = StateVector::zeros();
+        for k in (0..self.n).rev() {
+            let ck = StateVector::from_column_slice(self.free.rows(NX * k, NX).as_slice());
+            lam = self.stage_weights[k] * ck + self.a_t * lam;
+            let fk: InputVector = (self.b_t * lam) * 2.0;
+            // u ≥ 0, so r₁ Σ u is a linear price on the thrust (zero for the paper's cost).
+            for (i, v) in fk.iter().enumerate() {
+                data.f[NU * k + i] = v + self.fuel_linear;
+            }
+        }
+        let ny = self.outputs.len();
+        for k in 0..self.n {
+            for (j, &(si, w)) in self.outputs.iter().enumerate() {
+                let y = self.free[NX * k + si] / w;
+                let up = 2 * (ny * k + j);
+                data.bu[up] = 1.0 - y;
+                data.bl[up + 1] = -1.0 - y;
+            }
+        }
+        debug_assert!(self.n_soft_rows == 2 * ny * self.n);
+    }
+
+    /// How the QP's constraints (bounds then rows, [`geokeep_qp::SoftBoundSolver::set_shift`])
+    /// move from one period to the next: every bound and row of step k ≥ 1 becomes the same one
+    /// of step k − 1; step 0's and the extra rows have no successor.
+    pub(crate) fn shift_map(&self) -> Vec<Option<usize>> {
+        let (n, nv, m) = (self.n, self.nv, self.problem.m());
+        let ny = self.outputs.len();
+        let nu_all = NU * n;
+        let mut map = vec![None; nv + m];
+        // Per-step blocks: (first index, block size) of inputs, slacks, soft rows, gimbal rows.
+        let n_gimbal = if self.n_gimbal_rows > 0 {
+            2 * N_THRUSTERS
+        } else {
+            0
+        };
+        let blocks = [
+            (0, NU),
+            (nu_all, ny),
+            (nv, 2 * ny),
+            (nv + self.n_soft_rows, n_gimbal),
+        ];
+        for (start, size) in blocks {
+            for k in 1..n {
+                for i in 0..size {
+                    map[start + size * k + i] = Some(start + size * (k - 1) + i);
+                }
+            }
+        }
+        map
+    }
+
+    /// The cost of the free response, `Σ_{k<N} c_kᵀ Q c_k + c_Nᵀ P c_N`: the constant that
+    /// the QP objective `½ zᵀHz + fᵀz` leaves out of eq. 10's cost (the full cost is the sum).
+    pub(crate) fn free_cost(&self) -> f64 {
+        let mut total = 0.0;
+        for (k, w) in self.stage_weights.iter().enumerate() {
+            let c = StateVector::from_column_slice(self.free.rows(NX * k, NX).as_slice());
+            total += c.dot(&(w * c));
+        }
+        total
+    }
+
+    /// The predicted states x_1 … x_N for the plan `z` (inputs first).
+    pub(crate) fn predicted_states(&self, z: &DVector<f64>) -> Vec<StateVector> {
+        let u = z.rows(0, NU * self.n);
+        let x = &self.free + &self.gamma * u;
+        (0..self.n)
+            .map(|k| StateVector::from_column_slice(x.rows(NX * k, NX).as_slice()))
+            .collect()
+    }
+}
