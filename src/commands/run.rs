@@ -1,0 +1,97 @@
+//! `geokeep run`: one closed-loop run (truth + controller + quantizer) and its outputs.
+
+use super::shared::{
+    print_warnings, progress_bar, ConfigSource, Finished, ProtocolArgs, EXIT_WARNINGS,
+};
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    source: ConfigSource,
+    #[arg(long, help = controller_help())]
+    controller: Option<String>,
+    #[arg(long, help = quantizer_help())]
+    quantizer: Option<String>,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
+    /// Exit with status 3 when the run has health warnings (for scripts and grids).
+    #[arg(long)]
+    fail_on_warning: bool,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The help of `--controller`, from the registry.
+fn controller_help() -> String {
+    use geokeep_experiments::config::ControllerKind;
+    let kinds: Vec<String> = ControllerKind::ALL
+        .iter()
+        .map(|k| format!("{} ({})", k.as_str(), k.help()))
+        .collect();
+    format!(
+        "Controller, overriding controller.kind: {}",
+        kinds.join("; ")
+    )
+}
+
+/// The help of `--quantizer`, from the registry.
+fn quantizer_help() -> String {
+    use geokeep_quantizers::QuantizerKind;
+    let kinds: Vec<String> = QuantizerKind::ALL
+        .iter()
+        .map(|k| format!("{} ({})", k.as_str(), k.help()))
+        .collect();
+    format!("Quantizer, overriding quantizer.kind: {}", kinds.join("; "))
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut cfg = args.source.load_unchecked()?;
+    if let Some(c) = &args.controller {
+        cfg.controller.kind = geokeep_experiments::config::ControllerKind::parse(c)?;
+    }
+    if let Some(q) = &args.quantizer {
+        cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
+    }
+    let cfg = cfg.check()?;
+    let protocol = args.protocol.protocol()?;
+    if args.protocol.scored_days.is_none() && protocol.scored_days < 365.0 {
+        eprintln!(
+            "scoring the last {:.3} days of {} (the paper's 365 of 425)",
+            protocol.scored_days, protocol.days
+        );
+    }
+    let pb = progress_bar(1000, "run");
+    let (summary, out) =
+        geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;
+    pb.finish_and_clear();
+    geokeep_experiments::run::write_outputs(&args.out, &cfg, &summary, &out)?;
+    geokeep_experiments::report::write_run_report(&args.out)?;
+    let m = &summary.metrics;
+    eprintln!(
+        "{} + {}: Δv {:.2} m/s over {} days ({:.2} m/s/yr); outside the station window {:.2} %, \
+         attitude window {:.2} %; max wheel speed {:.2} rad/s; {:.1} s",
+        summary.controller,
+        summary.quantizer,
+        m.delta_v_m_s.total,
+        // Two decimals: a default short run scores a fraction such as 25.764705… days.
+        (summary.days_scored * 100.0).round() / 100.0,
+        m.delta_v_m_s.total_per_year,
+        100.0 * m.station_keeping.time_outside_fraction,
+        100.0 * m.attitude.time_outside_fraction,
+        m.wheels.max_abs_speed_rad_s,
+        summary.wall_time_s
+    );
+    print_warnings(
+        &format!("{} + {}", summary.controller, summary.quantizer),
+        &summary.warnings,
+    );
+    eprintln!("wrote {}", args.out.display());
+    if args.fail_on_warning && !summary.warnings.is_empty() {
+        return Err(Finished(EXIT_WARNINGS).into());
+    }
+    Ok(())
+}

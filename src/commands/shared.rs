@@ -1,0 +1,108 @@
+//! What several commands share: where the configuration comes from (`--scenario`, `--config`),
+//! the simulated and scored span (`--days`, `--scored-days`), progress bars, warnings, and the
+//! exit status of a run whose warnings were asked to fail it.
+
+use anyhow::{bail, Result};
+use clap::Args;
+use geokeep_experiments::config::{CheckedConfig, Config};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(Args, Debug, Clone)]
+pub struct ConfigSource {
+    /// Built-in scenario: paper, realistic or efficient.
+    #[arg(long, conflicts_with = "config")]
+    scenario: Option<String>,
+    /// A TOML file on top of the scenario it names (`[scenario] name = ...`, default paper).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ConfigSource {
+    /// The configuration as named, validated and checked.
+    pub fn load(&self) -> Result<CheckedConfig> {
+        Ok(self.load_unchecked()?.check()?)
+    }
+
+    /// The configuration as named, to be changed and then checked.
+    pub fn load_unchecked(&self) -> Result<Config> {
+        Ok(match (&self.scenario, &self.config) {
+            (_, Some(path)) => Config::from_file(path)?,
+            (Some(name), None) => Config::builtin(name)?,
+            (None, None) => Config::builtin("paper")?,
+        })
+    }
+}
+
+#[derive(Args, Debug, Clone, Copy)]
+pub struct ProtocolArgs {
+    /// Simulated days (the paper: 425).
+    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
+    pub days: f64,
+    /// Days scored at the end of the run. Default: the paper's 365 when the run has at least
+    /// 425 days, otherwise the paper's fraction of it, 365/425 of --days.
+    #[arg(long, allow_negative_numbers = true)]
+    pub scored_days: Option<f64>,
+}
+
+impl ProtocolArgs {
+    /// The protocol, with the scored span defaulted as the help text says.
+    pub fn protocol(self) -> Result<geokeep_experiments::simulate::Protocol> {
+        use geokeep_experiments::simulate::Protocol;
+        require_positive_arg("--days", self.days)?;
+        let Some(scored_days) = self.scored_days else {
+            return Ok(Protocol::scored_by_default(self.days));
+        };
+        require_positive_arg("--scored-days", scored_days)?;
+        if scored_days > self.days {
+            bail!(
+                "--scored-days = {scored_days}: must not exceed --days = {}",
+                self.days
+            );
+        }
+        Ok(Protocol {
+            days: self.days,
+            scored_days,
+        })
+    }
+}
+
+pub fn require_positive_arg(name: &str, v: f64) -> Result<()> {
+    if !v.is_finite() || v <= 0.0 {
+        bail!("{name} = {v}: must be a finite number > 0");
+    }
+    Ok(())
+}
+
+/// Exit status of a finished run whose warnings were asked to fail it (`--fail-on-warning`).
+pub const EXIT_WARNINGS: u8 = 3;
+
+/// A command that finished but must exit non-zero with this status (already reported).
+#[derive(Debug)]
+pub struct Finished(pub u8);
+
+impl std::fmt::Display for Finished {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "exit status {}", self.0)
+    }
+}
+
+impl std::error::Error for Finished {}
+
+/// Prints a run's warnings on stderr.
+pub fn print_warnings(who: &str, warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {who}: {w}");
+    }
+}
+
+pub fn progress_bar(len: u64, msg: &'static str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {percent:>3}% eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(msg);
+    pb
+}
