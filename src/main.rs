@@ -4,6 +4,7 @@
 //! Each command lives in its own module under [`commands`].
 
 mod commands;
+mod values;
 
 use clap::{Parser, Subcommand};
 use commands::shared::Finished;

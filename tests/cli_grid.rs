@@ -253,13 +253,25 @@ fn bad_specs_exit_non_zero_name_the_problem_and_write_nothing() {
             "shard 0/2",
             "[axes]\n\"quantizer.kind\" = [\"pwm\"]\n",
             &["--shard", "0/2"],
-            &["--shard 0/2", "between 1 and N"],
+            &["--shard", "'0/2'", "between 1 and N"],
         ),
         (
             "shard 3/2",
             "[axes]\n\"quantizer.kind\" = [\"pwm\"]\n",
             &["--shard", "3/2"],
-            &["--shard 3/2", "between 1 and N"],
+            &["--shard", "'3/2'", "between 1 and N"],
+        ),
+        (
+            "no shard 2/0",
+            "[axes]\n\"quantizer.kind\" = [\"pwm\"]\n",
+            &["--shard", "2/0"],
+            &["--shard", "'2/0'", "N must be at least 1"],
+        ),
+        (
+            "zero jobs",
+            "[axes]\n\"quantizer.kind\" = [\"pwm\"]\n",
+            &["--jobs", "0"],
+            &["--jobs", "'0'", "at least 1"],
         ),
         (
             "slurm outside slurm",

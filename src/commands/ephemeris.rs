@@ -1,5 +1,6 @@
 //! `geokeep ephemeris`: the analytic Sun and Moon positions at one epoch, as JSON.
 
+use crate::values;
 use anyhow::Result;
 use clap::Args;
 use geokeep_model::ephemeris::sun_moon_j2000;
@@ -8,7 +9,7 @@ use geokeep_model::time::{format_utc, parse_utc};
 #[derive(Args, Debug)]
 pub struct EphemerisArgs {
     /// Epoch in UTC, ISO 8601 (e.g. 2017-01-01T00:00:00Z).
-    #[arg(long)]
+    #[arg(long, value_parser = values::epoch)]
     epoch: String,
 }
 

@@ -1,10 +1,12 @@
 //! `geokeep grid run | merge | status`: experiment grids run in parallel, resumable and
 //! splittable into shards, merged into one table and a report.
 
+use crate::values;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use geokeep_experiments::grid::{CellState, GridStatus};
+use geokeep_experiments::grid::{CellState, GridStatus, Shard};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 #[derive(Subcommand, Debug)]
@@ -34,13 +36,13 @@ pub struct GridRunArgs {
     #[arg(long)]
     out: PathBuf,
     /// Worker threads (default: SLURM_CPUS_PER_TASK under Slurm, otherwise one per core).
-    #[arg(long)]
-    jobs: Option<usize>,
+    #[arg(long, value_parser = values::count)]
+    jobs: Option<NonZeroUsize>,
     /// Run only shard K of N (1-based, round-robin over the cells: `K/N`), or `slurm` for
     /// task SLURM_ARRAY_TASK_ID of SLURM_ARRAY_TASK_COUNT (an array submitted with
     /// --array=1-N).
-    #[arg(long)]
-    shard: Option<String>,
+    #[arg(long, value_parser = values::shard)]
+    shard: Option<Shard>,
 }
 
 pub fn run(action: GridAction) -> Result<()> {
@@ -52,18 +54,14 @@ pub fn run(action: GridAction) -> Result<()> {
 }
 
 fn grid_run(args: GridRunArgs) -> Result<()> {
-    use geokeep_experiments::grid::{run::default_jobs, run_grid, Grid, GridEvent, Shard};
+    use geokeep_experiments::grid::{run::default_jobs, run_grid, Grid, GridEvent};
     use std::sync::atomic::{AtomicUsize, Ordering};
     let env = |name: &str| std::env::var(name).ok();
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s, env)?,
-        None => Shard::All,
-    };
-    if args.jobs == Some(0) {
-        bail!("--jobs = 0: must be at least 1");
-    }
+    let shard = args.shard.unwrap_or(Shard::All);
     let grid = Grid::load(&args.spec)?;
-    let jobs = args.jobs.unwrap_or_else(|| default_jobs(env));
+    let jobs = args
+        .jobs
+        .map_or_else(|| default_jobs(env), NonZeroUsize::get);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()

@@ -1,6 +1,7 @@
 //! `geokeep propagate`: the truth with thrusters off and the attitude loop on, as a CSV.
 
-use super::shared::{progress_bar, require_positive_arg, ConfigSource};
+use super::shared::{progress_bar, ConfigSource};
+use crate::values;
 use anyhow::{Context, Result};
 use clap::Args;
 use geokeep_experiments::propagate::propagate_csv;
@@ -13,13 +14,23 @@ pub struct PropagateArgs {
     #[command(flatten)]
     source: ConfigSource,
     /// Override the scenario epoch (UTC, ISO 8601).
-    #[arg(long)]
+    #[arg(long, value_parser = values::epoch)]
     epoch: Option<String>,
     /// Days to propagate.
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        allow_negative_numbers = true,
+        value_parser = values::positive
+    )]
     days: f64,
     /// Output sample spacing (s).
-    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 3600.0,
+        allow_negative_numbers = true,
+        value_parser = values::positive
+    )]
     out_step: f64,
     /// Output CSV file.
     #[arg(long)]
@@ -32,8 +43,6 @@ pub fn run(args: PropagateArgs) -> Result<()> {
         cfg.scenario.epoch_utc = epoch.clone();
     }
     let cfg = cfg.check().context("--epoch")?;
-    require_positive_arg("--days", args.days)?;
-    require_positive_arg("--out-step", args.out_step)?;
     let sc = Scenario::new(&cfg, args.days * DAY_S);
     let pb = progress_bar(1000, "propagate");
     geokeep_experiments::atomic::write(&args.out, |w| {

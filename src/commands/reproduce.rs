@@ -4,9 +4,11 @@
 use super::shared::{
     print_warnings, progress_bar, ConfigSource, Finished, ProtocolArgs, EXIT_WARNINGS,
 };
+use crate::values;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::ProgressBar;
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -18,13 +20,12 @@ pub struct ReproduceArgs {
     /// Exit with status 3 when any case has health warnings.
     #[arg(long)]
     fail_on_warning: bool,
-    /// Comma-separated subset of the cases (default: all of continuous, continuous-si,
-    /// no-torque-penalty, pwm, sk-only, sigma-delta, milp-exact, milp-mpc).
-    #[arg(long, value_delimiter = ',')]
+    /// Comma-separated subset of the cases (default: all of them).
+    #[arg(long, value_delimiter = ',', value_parser = values::case())]
     cases: Vec<String>,
     /// Worker threads (default: one per core).
-    #[arg(long)]
-    jobs: Option<usize>,
+    #[arg(long, value_parser = values::count)]
+    jobs: Option<NonZeroUsize>,
     /// Output directory.
     #[arg(long, default_value = "out/reproduce")]
     out: PathBuf,
@@ -35,11 +36,9 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     let base = args.source.load()?.into_inner();
     let protocol = args.protocol.protocol()?;
     let cases = select_cases(paper_cases(&base), &args.cases)?;
-    if args.jobs == Some(0) {
-        bail!("--jobs = 0: must be at least 1");
-    }
+    // rayon's 0 is its default: one thread per core.
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
+        .num_threads(args.jobs.map_or(0, NonZeroUsize::get))
         .build()
         .context("starting the worker threads")?;
     let multi = indicatif::MultiProgress::new();

@@ -3,18 +3,23 @@
 use super::shared::{
     print_warnings, progress_bar, ConfigSource, Finished, ProtocolArgs, EXIT_WARNINGS,
 };
+use crate::values;
 use anyhow::Result;
 use clap::Args;
+use geokeep_experiments::config::ControllerKind;
+use geokeep_quantizers::QuantizerKind;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
     #[command(flatten)]
     source: ConfigSource,
-    #[arg(long, help = controller_help())]
-    controller: Option<String>,
-    #[arg(long, help = quantizer_help())]
-    quantizer: Option<String>,
+    /// Controller, overriding controller.kind.
+    #[arg(long, value_parser = values::kind::<ControllerKind>())]
+    controller: Option<ControllerKind>,
+    /// Quantizer, overriding quantizer.kind.
+    #[arg(long, value_parser = values::kind::<QuantizerKind>())]
+    quantizer: Option<QuantizerKind>,
     #[command(flatten)]
     protocol: ProtocolArgs,
     /// Exit with status 3 when the run has health warnings (for scripts and grids).
@@ -25,36 +30,13 @@ pub struct RunArgs {
     out: PathBuf,
 }
 
-/// The help of `--controller`, from the registry.
-fn controller_help() -> String {
-    use geokeep_experiments::config::ControllerKind;
-    let kinds: Vec<String> = ControllerKind::ALL
-        .iter()
-        .map(|k| format!("{} ({})", k.as_str(), k.help()))
-        .collect();
-    format!(
-        "Controller, overriding controller.kind: {}",
-        kinds.join("; ")
-    )
-}
-
-/// The help of `--quantizer`, from the registry.
-fn quantizer_help() -> String {
-    use geokeep_quantizers::QuantizerKind;
-    let kinds: Vec<String> = QuantizerKind::ALL
-        .iter()
-        .map(|k| format!("{} ({})", k.as_str(), k.help()))
-        .collect();
-    format!("Quantizer, overriding quantizer.kind: {}", kinds.join("; "))
-}
-
 pub fn run(args: RunArgs) -> Result<()> {
     let mut cfg = args.source.load_unchecked()?;
-    if let Some(c) = &args.controller {
-        cfg.controller.kind = geokeep_experiments::config::ControllerKind::parse(c)?;
+    if let Some(kind) = args.controller {
+        cfg.controller.kind = kind;
     }
-    if let Some(q) = &args.quantizer {
-        cfg.quantizer.kind = geokeep_quantizers::QuantizerKind::parse(q)?;
+    if let Some(kind) = args.quantizer {
+        cfg.quantizer.kind = kind;
     }
     let cfg = cfg.check()?;
     let protocol = args.protocol.protocol()?;

@@ -2,6 +2,7 @@
 //! the simulated and scored span (`--days`, `--scored-days`), progress bars, warnings, and the
 //! exit status of a run whose warnings were asked to fail it.
 
+use crate::values;
 use anyhow::{bail, Result};
 use clap::Args;
 use geokeep_experiments::config::{CheckedConfig, Config};
@@ -10,8 +11,8 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug, Clone)]
 pub struct ConfigSource {
-    /// Built-in scenario: paper, realistic or efficient.
-    #[arg(long, conflicts_with = "config")]
+    /// Built-in scenario.
+    #[arg(long, conflicts_with = "config", value_parser = values::scenario())]
     scenario: Option<String>,
     /// A TOML file on top of the scenario it names (`[scenario] name = ...`, default paper).
     #[arg(long)]
@@ -37,11 +38,16 @@ impl ConfigSource {
 #[derive(Args, Debug, Clone, Copy)]
 pub struct ProtocolArgs {
     /// Simulated days (the paper: 425).
-    #[arg(long, default_value_t = 425.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 425.0,
+        allow_negative_numbers = true,
+        value_parser = values::positive
+    )]
     pub days: f64,
     /// Days scored at the end of the run. Default: the paper's 365 when the run has at least
     /// 425 days, otherwise the paper's fraction of it, 365/425 of --days.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = values::positive)]
     pub scored_days: Option<f64>,
 }
 
@@ -49,11 +55,9 @@ impl ProtocolArgs {
     /// The protocol, with the scored span defaulted as the help text says.
     pub fn protocol(self) -> Result<geokeep_experiments::simulate::Protocol> {
         use geokeep_experiments::simulate::Protocol;
-        require_positive_arg("--days", self.days)?;
         let Some(scored_days) = self.scored_days else {
             return Ok(Protocol::scored_by_default(self.days));
         };
-        require_positive_arg("--scored-days", scored_days)?;
         if scored_days > self.days {
             bail!(
                 "--scored-days = {scored_days}: must not exceed --days = {}",
@@ -65,13 +69,6 @@ impl ProtocolArgs {
             scored_days,
         })
     }
-}
-
-pub fn require_positive_arg(name: &str, v: f64) -> Result<()> {
-    if !v.is_finite() || v <= 0.0 {
-        bail!("{name} = {v}: must be a finite number > 0");
-    }
-    Ok(())
 }
 
 /// Exit status of a finished run whose warnings were asked to fail it (`--fail-on-warning`).
