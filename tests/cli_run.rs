@@ -226,3 +226,53 @@ fn bad_run_options_are_rejected_and_write_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// The part of a summary line between "Δv " and the time: the same function prints it for
+/// `run`, every case of `reproduce` and every cell of `grid run`.
+fn summary_of(stderr: &str) -> String {
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("m/s/yr, outside station"))
+        .unwrap_or_else(|| panic!("no summary line in {stderr}"));
+    let from = line.find("Δv ").unwrap();
+    let to = line.rfind("; ").unwrap();
+    line[from..to].to_string()
+}
+
+#[test]
+fn run_and_a_grid_cell_of_the_same_configuration_print_the_same_summary_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("one");
+    let o = run(&[
+        "run",
+        "--days",
+        "1",
+        "--scored-days",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let from_run = summary_of(&String::from_utf8_lossy(&o.stderr));
+    assert!(
+        from_run.starts_with("Δv ") && from_run.contains(" %, attitude "),
+        "{from_run}"
+    );
+    let spec = dir.path().join("g.toml");
+    std::fs::write(
+        &spec,
+        "name = \"one\"\ndays = 1\nscored_days = 0.5\n[axes]\n\"quantizer.kind\" = [\"pwm\"]\n",
+    )
+    .unwrap();
+    let g = run(&[
+        "grid",
+        "run",
+        spec.to_str().unwrap(),
+        "--out",
+        dir.path().join("grid").to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    assert_eq!(summary_of(&String::from_utf8_lossy(&g.stderr)), from_run);
+}

@@ -1,6 +1,7 @@
 //! `geokeep grid run | merge | status`: experiment grids run in parallel, resumable and
 //! splittable into shards, merged into one table and a report.
 
+use super::shared::{run_summary_line, Took};
 use crate::values;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
@@ -99,20 +100,14 @@ fn grid_run(args: GridRunArgs) -> Result<()> {
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             pb.set_message(format!("{n}/{total} cells"));
             let what = match &outcome.result {
-                Ok(s) => {
-                    let m = &s.metrics;
-                    format!(
-                        "Δv {:.2} m/s/yr, outside station {:.3} %, attitude {:.3} %; {}",
-                        m.delta_v_m_s.total_per_year,
-                        100.0 * m.station_keeping.time_outside_fraction,
-                        100.0 * m.attitude.time_outside_fraction,
-                        if outcome.skipped {
-                            "finished earlier".to_string()
-                        } else {
-                            format!("{:.1} s", outcome.wall_time_s)
-                        }
-                    )
-                }
+                Ok(s) => run_summary_line(
+                    &s.metrics,
+                    if outcome.skipped {
+                        Took::Earlier
+                    } else {
+                        Took::Seconds(outcome.wall_time_s)
+                    },
+                ),
                 Err(e) => format!("FAILED: {}", e.lines().next().unwrap_or("")),
             };
             pb.suspend(|| eprintln!("[{n:>width$}/{total}] {}: {what}", cell.id));

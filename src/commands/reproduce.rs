@@ -2,7 +2,8 @@
 //! report comparing them with the paper.
 
 use super::shared::{
-    print_warnings, progress_bar, ConfigSource, Finished, ProtocolArgs, EXIT_WARNINGS,
+    print_warnings, progress_bar, run_summary_line, ConfigSource, Finished, ProtocolArgs, Took,
+    EXIT_WARNINGS,
 };
 use crate::values;
 use anyhow::{bail, Context, Result};
@@ -58,12 +59,9 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     for o in &rep.cases {
         match (&o.summary, &o.error) {
             (Some(s), _) => eprintln!(
-                "{:>18}: {:7.2} m/s/yr; outside station {:.3} %, attitude {:.3} %; {:.1} s",
+                "{:>18}: {}",
                 o.name,
-                s.metrics.delta_v_m_s.total_per_year,
-                100.0 * s.metrics.station_keeping.time_outside_fraction,
-                100.0 * s.metrics.attitude.time_outside_fraction,
-                o.wall_time_s
+                run_summary_line(&s.metrics, Took::Seconds(o.wall_time_s))
             ),
             (None, e) => eprintln!("{:>18}: failed: {}", o.name, e.as_deref().unwrap_or("")),
         }

@@ -1,7 +1,8 @@
 //! `geokeep run`: one closed-loop run (truth + controller + quantizer) and its outputs.
 
 use super::shared::{
-    print_warnings, progress_bar, ConfigSource, Finished, ProtocolArgs, EXIT_WARNINGS,
+    print_warnings, progress_bar, run_summary_line, ConfigSource, Finished, ProtocolArgs, Took,
+    EXIT_WARNINGS,
 };
 use crate::values;
 use anyhow::Result;
@@ -53,24 +54,19 @@ pub fn run(args: RunArgs) -> Result<()> {
     geokeep_experiments::run::write_outputs(&args.out, &cfg, &summary, &out)?;
     geokeep_experiments::report::write_run_report(&args.out)?;
     let m = &summary.metrics;
+    let who = format!("{} + {}", summary.controller, summary.quantizer);
     eprintln!(
-        "{} + {}: Δv {:.2} m/s over {} days ({:.2} m/s/yr); outside the station window {:.2} %, \
-         attitude window {:.2} %; max wheel speed {:.2} rad/s; {:.1} s",
-        summary.controller,
-        summary.quantizer,
+        "{who}: {}",
+        run_summary_line(m, Took::Seconds(summary.wall_time_s))
+    );
+    eprintln!(
+        "{who}: Δv {:.2} m/s over {} scored days; max wheel speed {:.2} rad/s",
         m.delta_v_m_s.total,
         // Two decimals: a default short run scores a fraction such as 25.764705… days.
         (summary.days_scored * 100.0).round() / 100.0,
-        m.delta_v_m_s.total_per_year,
-        100.0 * m.station_keeping.time_outside_fraction,
-        100.0 * m.attitude.time_outside_fraction,
         m.wheels.max_abs_speed_rad_s,
-        summary.wall_time_s
     );
-    print_warnings(
-        &format!("{} + {}", summary.controller, summary.quantizer),
-        &summary.warnings,
-    );
+    print_warnings(&who, &summary.warnings);
     eprintln!("wrote {}", args.out.display());
     if args.fail_on_warning && !summary.warnings.is_empty() {
         return Err(Finished(EXIT_WARNINGS).into());

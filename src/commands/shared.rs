@@ -1,11 +1,13 @@
 //! What several commands share: where the configuration comes from (`--scenario`, `--config`),
 //! the simulated and scored span (`--days`, `--scored-days`), progress bars, warnings, and the
-//! exit status of a run whose warnings were asked to fail it.
+//! one-line summary of a finished run, and the exit status of a run whose warnings were asked
+//! to fail it.
 
 use crate::values;
 use anyhow::{bail, Result};
 use clap::Args;
 use geokeep_experiments::config::{CheckedConfig, Config};
+use geokeep_experiments::metrics::MetricsSummary;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
@@ -69,6 +71,36 @@ impl ProtocolArgs {
             scored_days,
         })
     }
+}
+
+/// How long a run took, as its summary line says it.
+#[derive(Debug, Clone, Copy)]
+pub enum Took {
+    /// Ran for this wall time (s).
+    Seconds(f64),
+    /// Found finished by an earlier invocation and not run again (a grid cell).
+    Earlier,
+}
+
+impl std::fmt::Display for Took {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Took::Seconds(s) => write!(f, "{s:.1} s"),
+            Took::Earlier => f.write_str("finished earlier"),
+        }
+    }
+}
+
+/// The one-line summary of a finished run, the same for `run`, each case of `reproduce` and
+/// each cell of `grid run` so that their lines compare at a glance:
+/// `Δv 84.31 m/s/yr, outside station 0.000 %, attitude 0.012 %; 12.3 s`.
+pub fn run_summary_line(m: &MetricsSummary, took: Took) -> String {
+    format!(
+        "Δv {:.2} m/s/yr, outside station {:.3} %, attitude {:.3} %; {took}",
+        m.delta_v_m_s.total_per_year,
+        100.0 * m.station_keeping.time_outside_fraction,
+        100.0 * m.attitude.time_outside_fraction,
+    )
 }
 
 /// Exit status of a finished run whose warnings were asked to fail it (`--fail-on-warning`).
