@@ -31,9 +31,60 @@ use hifitime::{Epoch, Unit};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::constants::OMEGA_EARTH;
-use crate::nutation::{gast_rad, precession_nutation};
+use crate::nutation::{
+    equation_of_equinoxes, gast_rad, nutation_iau1980, nutation_matrix, precession_nutation,
+};
+use crate::precession::{mean_obliquity, precession_j2000_to_mean_of_date};
 use crate::rotation::c3;
-use crate::time::tt_centuries_j2000;
+use crate::time::{gmst_rad, tt_centuries_j2000};
+
+/// The Earth's orientation of date at one instant, each part from the very function the truth
+/// takes it from (GMST for the Earth-fixed frame at the epoch, the precession for the scenario
+/// frame, and the series [`earth_of_date_exact`] evaluates), so that printing it
+/// (`geokeep ephemeris`) shows what the truth uses and lets it be checked against other
+/// implementations. Angles in rad; the matrices are passive (`r_of_date = M r`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EarthOrientation {
+    /// Greenwich mean sidereal time, IAU 1982, UT1 taken equal to UTC ([`gmst_rad`]).
+    pub gmst_rad: f64,
+    /// Greenwich apparent sidereal time, GMST + the equation of the equinoxes ([`gast_rad`]).
+    pub gast_rad: f64,
+    /// The equation of the equinoxes, IAU 1994 ([`equation_of_equinoxes`]).
+    pub equation_of_equinoxes_rad: f64,
+    /// The nutation in longitude Δψ, IAU 1980 ([`nutation_iau1980`]).
+    pub nutation_dpsi_rad: f64,
+    /// The nutation in obliquity Δε, IAU 1980 ([`nutation_iau1980`]).
+    pub nutation_deps_rad: f64,
+    /// The mean obliquity of the ecliptic ε_A, IAU 1976 ([`mean_obliquity`]).
+    pub mean_obliquity_rad: f64,
+    /// `P`: the mean equator and equinox of J2000 to those of date, IAU 1976
+    /// ([`precession_j2000_to_mean_of_date`]).
+    pub precession: Matrix3<f64>,
+    /// `N`: the mean equator and equinox of date to the true ones ([`nutation_matrix`]).
+    pub nutation: Matrix3<f64>,
+    /// `N P`: J2000 to the true equator and equinox of date ([`precession_nutation`]).
+    pub precession_nutation: Matrix3<f64>,
+}
+
+impl EarthOrientation {
+    /// The orientation at `epoch`: TT (leap seconds included) for the series, UT1 = UTC for
+    /// the sidereal times, as everywhere in the model.
+    pub fn at(epoch: &Epoch) -> Self {
+        let t = tt_centuries_j2000(epoch);
+        let (dpsi, deps) = nutation_iau1980(t);
+        Self {
+            gmst_rad: gmst_rad(epoch),
+            gast_rad: gast_rad(epoch),
+            equation_of_equinoxes_rad: equation_of_equinoxes(t),
+            nutation_dpsi_rad: dpsi,
+            nutation_deps_rad: deps,
+            mean_obliquity_rad: mean_obliquity(t),
+            precession: precession_j2000_to_mean_of_date(t),
+            nutation: nutation_matrix(t),
+            precession_nutation: precession_nutation(t),
+        }
+    }
+}
 
 /// `E(t)` evaluated from the series (no table): the rotation from the scenario frame (`frame` =
 /// J2000 → mean of epoch, `gmst0` = GMST of the epoch) to the true equator of date, turned about
@@ -191,6 +242,29 @@ mod tests {
         let want = equation_of_equinoxes(t) - dpsi * eps.cos();
         assert!((about_pole - want).abs() < 5e-9, "{about_pole} vs {want}");
         assert!(want.abs() < 0.01 * ARCSEC);
+    }
+
+    #[test]
+    fn the_printed_orientation_is_the_one_the_truth_tabulates() {
+        // E(0) from the scenario's frame and Greenwich angle, rebuilt from the printed parts:
+        // C3(GAST − GMST) N P P0ᵀ with P0 = P, the frame of a scenario starting at that epoch.
+        let (e0, p0, g0) = setup();
+        let o = EarthOrientation::at(&e0);
+        assert_eq!(o.precession, p0);
+        assert_eq!(o.gmst_rad, g0);
+        assert_eq!(o.precession_nutation, o.nutation * o.precession);
+        let rebuilt =
+            c3(o.gast_rad - o.gmst_rad) * o.precession_nutation * o.precession.transpose();
+        let truth = earth_of_date_exact(e0, 0.0, &p0, g0);
+        assert!((rebuilt - truth).amax() < 1e-15, "{rebuilt} vs {truth}");
+        let eq = (o.gast_rad - o.gmst_rad + PI).rem_euclid(TAU) - PI;
+        assert!((eq - o.equation_of_equinoxes_rad).abs() < 1e-15);
+        let n = crate::nutation::nutation_matrix_from(
+            o.mean_obliquity_rad,
+            o.nutation_dpsi_rad,
+            o.nutation_deps_rad,
+        );
+        assert_eq!(n, o.nutation);
     }
 
     #[test]
