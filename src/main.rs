@@ -57,7 +57,9 @@ enum Command {
     },
     /// Run the QP MPC on the discrete linear model and write every QP it solved as JSON.
     QpSample(qp_sample::QpSampleArgs),
-    /// Print the analytic Sun and Moon positions (geocentric, J2000) as JSON.
+    /// Print the analytic Sun and Moon positions (geocentric, J2000) and the Earth's
+    /// orientation of date as JSON.
+    #[command(long_about = ephemeris::LONG_ABOUT)]
     Ephemeris(ephemeris::EphemerisArgs),
 }
 
