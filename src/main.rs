@@ -1,7 +1,12 @@
 //! `geokeep` — thrust scheduling of GEO satellites with on-off electric thrusters.
 //!
 //! This file is the command line itself: the commands, their dispatch and the exit statuses.
-//! Each command lives in its own module under [`commands`].
+//! Each command lives in its own module under [`commands`]; the values its flags accept are
+//! declared in [`values`], most of them from the registries.
+//!
+//! Exit statuses: 0 done; 1 an error (reported on stderr); 2 a command line clap refuses (an
+//! unknown flag, or a value outside what the flag accepts); 3 a finished run with health
+//! warnings under `--fail-on-warning`.
 
 mod commands;
 mod values;

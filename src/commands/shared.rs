@@ -1,5 +1,5 @@
 //! What several commands share: where the configuration comes from (`--scenario`, `--config`),
-//! the simulated and scored span (`--days`, `--scored-days`), progress bars, warnings, and the
+//! the simulated and scored span (`--days`, `--scored-days`), progress bars, warnings, the
 //! one-line summary of a finished run, and the exit status of a run whose warnings were asked
 //! to fail it.
 
@@ -125,6 +125,8 @@ pub fn print_warnings(who: &str, warnings: &[String]) {
     }
 }
 
+/// A progress bar of `len` steps labelled `msg`, drawn on stderr (which a script may discard)
+/// so that stdout keeps only what a command prints as its result.
 pub fn progress_bar(len: u64, msg: &'static str) -> ProgressBar {
     let pb = ProgressBar::new(len);
     pb.set_style(
