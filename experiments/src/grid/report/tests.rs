@@ -1,0 +1,91 @@
+//! Tests of the figures along an axis on small made-up grids.
+
+use super::super::merge::{Measure, Row, MEASURED};
+use super::super::spec::Factor;
+use super::{axes, figures};
+
+/// A finished row with every measured column 1 except the wall time.
+fn row(index: usize, values: Vec<toml::Value>, wall_s: f64) -> Row {
+    let measured = MEASURED
+        .iter()
+        .map(|(n, _)| Measure::Real(if *n == "wall_time_s" { wall_s } else { 1.0 }))
+        .collect();
+    Row {
+        index,
+        id: format!("{index:03}"),
+        values,
+        label: String::new(),
+        measured: Ok(measured),
+        warnings: Vec::new(),
+    }
+}
+
+fn zip(levels: &[(f64, i64)]) -> Factor {
+    Factor {
+        paths: vec!["controller.dt_s".into(), "controller.qp_mpc.horizon".into()],
+        levels: levels
+            .iter()
+            .map(|&(d, n)| vec![toml::Value::Float(d), toml::Value::Integer(n)])
+            .collect(),
+        zipped: true,
+    }
+}
+
+/// The cells of `kind` × `periods`, the wall time `w0 (3600 / Δt)^p` for kind `a` and
+/// twice that for `b`.
+fn cells(periods: &Factor, p: f64) -> (Vec<Factor>, Vec<Row>) {
+    let kind = Factor {
+        paths: vec!["quantizer.kind".into()],
+        levels: vec![vec!["a".into()], vec!["b".into()]],
+        zipped: false,
+    };
+    let mut rows = Vec::new();
+    for (k, kl) in kind.levels.iter().enumerate() {
+        for pl in &periods.levels {
+            let dt = pl[0].as_float().unwrap();
+            let wall = (1.0 + k as f64) * 20.0 * (3600.0 / dt).powf(p);
+            let values = kl.iter().chain(pl).cloned().collect();
+            rows.push(row(rows.len(), values, wall));
+        }
+    }
+    (vec![kind, periods.clone()], rows)
+}
+
+#[test]
+fn a_zipped_axis_carries_its_partners_along_its_lines() {
+    let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
+    let ok: Vec<&Row> = rows.iter().collect();
+    // Along Δt: one line per kind through all three periods (the horizon moves with it).
+    let lines = axes::lines_without(&factors, 1, 0, &ok);
+    assert_eq!(lines.len(), 2);
+    assert!(lines.iter().all(|l| l.members.len() == 3));
+    assert_eq!(lines[0].name, "kind=a");
+    assert_eq!(
+        axes::alongside(&factors, 1, 0).as_deref(),
+        Some("`controller.qp_mpc.horizon`")
+    );
+    // A zip whose Δt repeats cannot be followed along Δt: the horizon stays in the key.
+    let (factors, rows) = cells(&zip(&[(3600.0, 15), (3600.0, 20), (1800.0, 30)]), 1.0);
+    let ok: Vec<&Row> = rows.iter().collect();
+    let lines = axes::lines_without(&factors, 1, 0, &ok);
+    assert_eq!(lines.len(), 6);
+    assert_eq!(lines[0].name, "kind=a, horizon=15");
+    assert_eq!(axes::alongside(&factors, 1, 0), None);
+}
+
+#[test]
+fn the_cost_figure_states_the_power_law_of_each_line() {
+    let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
+    let ok: Vec<&Row> = rows.iter().collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cost.svg");
+    let fits = figures::cost_figure(&path, &factors, 1, 0, &ok).unwrap();
+    assert_eq!(fits.len(), 2);
+    for (name, p) in &fits {
+        // Wall time ∝ (1/Δt)^1.4 is Δt^-1.4 for either kind.
+        assert!((p + 1.4).abs() < 1e-9, "{name}: {p}");
+    }
+    let svg = std::fs::read_to_string(&path).unwrap();
+    assert!(svg.contains("dt_s^-1.40"), "the legend states the exponent");
+    assert!(axes::is_quantity(&factors[1], 0) && !axes::is_quantity(&factors[0], 0));
+}
