@@ -4,6 +4,11 @@
 //!
 //! An axis column is `(fi, j)`: column `j` of factor `fi` (a single axis has one column, a
 //! `[[zip]]` group one per path). Rows hold their values in the order of the columns.
+//!
+//! **Names.** An axis is named in figures by the shortest dotted suffix of its path that ends
+//! no other axis path of the grid: `horizon` for `controller.qp_mpc.horizon`, but
+//! `controller.kind` and `quantizer.kind` when both are axes (their last segment alone would
+//! read `kind=…, kind=…`). The Markdown text names axes by their full path.
 
 use super::super::cell::display_value;
 use super::super::merge::Row;
@@ -22,9 +27,24 @@ pub(super) fn all_paths(factors: &[Factor]) -> Vec<&str> {
         .collect()
 }
 
-/// A short name for an axis path: its last segment.
-pub(super) fn short_name<'a>(path: &'a str, _paths: &[&str]) -> &'a str {
-    last_segment(path)
+/// The shortest dotted suffix of `path` that is not also a dotted suffix of another path of
+/// `paths` (see the module docs); `path` whole when every suffix is shared.
+pub(super) fn short_name<'a>(path: &'a str, paths: &[&str]) -> &'a str {
+    let ends = |other: &str, suffix: &str| {
+        other == suffix
+            || other
+                .strip_suffix(suffix)
+                .is_some_and(|head| head.ends_with('.'))
+    };
+    let mut start = path.len();
+    while let Some(dot) = path[..start].rfind('.') {
+        let suffix = &path[dot + 1..];
+        if !paths.iter().any(|&p| p != path && ends(p, suffix)) {
+            return suffix;
+        }
+        start = dot;
+    }
+    path
 }
 
 /// The last segment of a dotted path (`seed` of `uncertainty.seed`).
@@ -164,7 +184,7 @@ pub(super) fn lines_without<'a>(
 }
 
 /// The legend name of a line holding `key` fixed: `name=value` of each column, each axis by
-/// its [`short_name`]; "all cells" when it holds none.
+/// its [`short_name`] among `paths`; "all cells" when it holds none.
 pub(super) fn line_name(key: &[(String, toml::Value)], paths: &[&str]) -> String {
     if key.is_empty() {
         return "all cells".into();
@@ -189,6 +209,48 @@ pub(super) fn alongside(factors: &[Factor], fi: usize, j: usize) -> Option<Strin
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axes_are_named_by_their_shortest_unique_suffix() {
+        let paths = [
+            "controller.kind",
+            "quantizer.kind",
+            "controller.qp_mpc.horizon",
+            "uncertainty.seed",
+        ];
+        let names: Vec<&str> = paths.iter().map(|p| short_name(p, &paths)).collect();
+        assert_eq!(
+            names,
+            ["controller.kind", "quantizer.kind", "horizon", "seed"]
+        );
+        // Alone, `quantizer.kind` is just `kind`.
+        assert_eq!(short_name("quantizer.kind", &["quantizer.kind"]), "kind");
+        // Two segments shared: three are needed.
+        let deep = ["a.x.kind", "b.x.kind"];
+        assert_eq!(short_name("a.x.kind", &deep), "a.x.kind");
+        // A segment that merely ends the same way (`fine_kind`) is not a shared suffix.
+        assert_eq!(short_name("a.kind", &["a.kind", "b.fine_kind"]), "kind");
+        // A path that is itself a suffix of another keeps all of it.
+        assert_eq!(short_name("x.kind", &["x.kind", "a.x.kind"]), "x.kind");
+        assert_eq!(short_name("a.x.kind", &["x.kind", "a.x.kind"]), "a.x.kind");
+    }
+
+    #[test]
+    fn two_kind_axes_give_distinguishable_line_names() {
+        let paths = ["controller.kind", "quantizer.kind", "controller.dt_s"];
+        let key = |c: &str, q: &str| {
+            vec![
+                ("controller.kind".to_string(), toml::Value::from(c)),
+                ("quantizer.kind".to_string(), toml::Value::from(q)),
+            ]
+        };
+        let a = line_name(&key("qp-mpc", "pwm"), &paths);
+        let b = line_name(&key("pwm", "qp-mpc"), &paths);
+        assert_eq!(a, "controller.kind=qp-mpc, quantizer.kind=pwm");
+        assert_eq!(b, "controller.kind=pwm, quantizer.kind=qp-mpc");
+        assert_ne!(a, b);
+        assert_eq!(line_name(&[], &paths), "all cells");
+    }
 
     #[test]
     fn epochs_and_numbers_are_numeric_axes() {

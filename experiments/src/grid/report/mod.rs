@@ -20,6 +20,9 @@
 //!   over the seeds of Δv and of the time outside each window, per combination of the other
 //!   axes: median, 5 % and 95 % quantiles, worst; and `seeds.svg`, their empirical
 //!   distribution functions. A seed axis is a label, not a quantity: it gets no axis figure.
+//! - a line of a figure is named by the values it holds fixed, each axis by the shortest
+//!   suffix of its dotted path that no other axis shares (`controller.kind=qp-mpc,
+//!   quantizer.kind=pwm`, `horizon=15`).
 //!
 //! Fractions of time are shown in per cent; the figures draw only finished cells.
 //!

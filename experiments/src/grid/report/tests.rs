@@ -89,3 +89,40 @@ fn the_cost_figure_states_the_power_law_of_each_line() {
     assert!(svg.contains("dt_s^-1.40"), "the legend states the exponent");
     assert!(axes::is_quantity(&factors[1], 0) && !axes::is_quantity(&factors[0], 0));
 }
+
+#[test]
+fn lines_of_two_kind_axes_name_each_kind_by_its_table() {
+    let kind = |path: &str, values: [&str; 2]| Factor {
+        paths: vec![path.into()],
+        levels: values.iter().map(|v| vec![toml::Value::from(*v)]).collect(),
+        zipped: false,
+    };
+    let factors = vec![
+        kind("controller.kind", ["qp-mpc", "lqr"]),
+        kind("quantizer.kind", ["continuous", "pwm"]),
+        zip(&[(3600.0, 15), (1800.0, 30)]),
+    ];
+    let mut rows = Vec::new();
+    for c in &factors[0].levels {
+        for q in &factors[1].levels {
+            for z in &factors[2].levels {
+                let values = c.iter().chain(q).chain(z).cloned().collect();
+                rows.push(row(rows.len(), values, 1.0));
+            }
+        }
+    }
+    let ok: Vec<&Row> = rows.iter().collect();
+    let names: Vec<String> = axes::lines_without(&factors, 2, 0, &ok)
+        .into_iter()
+        .map(|l| l.name)
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "controller.kind=qp-mpc, quantizer.kind=continuous",
+            "controller.kind=qp-mpc, quantizer.kind=pwm",
+            "controller.kind=lqr, quantizer.kind=continuous",
+            "controller.kind=lqr, quantizer.kind=pwm",
+        ]
+    );
+}
