@@ -10,6 +10,10 @@
 //! per column ([`envelope`]): every extreme survives, and a year of hourly data stays a small
 //! file.
 
+mod legend;
+
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -34,8 +38,6 @@ pub enum PlotError {
 
 /// Width of one panel, its legend column included (px).
 pub const PANEL_WIDTH_PX: u32 = 1200;
-/// Width of the legend column on the right of each panel (px).
-const LEGEND_WIDTH_PX: u32 = 220;
 /// Usual height of one panel (px).
 pub const PANEL_HEIGHT_PX: u32 = 300;
 /// Height of the figure title band (px).
@@ -358,52 +360,88 @@ pub fn render(
     Ok(svg.len())
 }
 
-/// How a legend entry is marked.
-#[derive(Debug, Clone, Copy)]
-enum Mark {
-    Line(RGBColor),
-    Dashed(RGBColor),
-    Shade,
-    Band(RGBColor),
-    Point(RGBColor),
-    LinePoint(RGBColor),
-    DashedRing(RGBColor),
-}
-
 /// Radius of a sample marker (px).
 const POINT_RADIUS: i32 = 4;
 /// Radius of a ring around a sample (px).
 const RING_RADIUS: i32 = 8;
 
-/// Draws one panel into `area`: the plot on the left, its legend in a column on the right
-/// (so it never hides data).
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let width = area.dim_in_pixel().0;
-    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH_PX));
-    let (x0, x1) = if panel.x_range.1 > panel.x_range.0 {
+/// The chart of one panel: `f64` data coordinates on both axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A drawing result on backend `DB`.
+type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// What is drawn of a panel: its data ranges and the pixel columns of its plot.
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    x: (f64, f64),
+    y: (f64, f64),
+    bins: usize,
+}
+
+impl Frame {
+    fn in_x(&self, p: &(f64, f64)) -> bool {
+        p.0 >= self.x.0 && p.0 <= self.x.1
+    }
+}
+
+/// The horizontal range drawn: the panel's, or one unit from its start when it is empty.
+fn x_bounds(panel: &Panel) -> (f64, f64) {
+    if panel.x_range.1 > panel.x_range.0 {
         panel.x_range
     } else {
         (panel.x_range.0, panel.x_range.0 + 1.0)
-    };
-    let in_x = |p: &&(f64, f64)| p.0 >= x0 && p.0 <= x1;
-    let in_band = |b: &&(f64, f64, f64)| b.0 >= x0 && b.0 <= x1;
-    let (y0, y1) = y_range(
+    }
+}
+
+/// The vertical range drawn: every sample, band and window line inside `(x0, x1)`.
+fn y_bounds(panel: &Panel, (x0, x1): (f64, f64)) -> (f64, f64) {
+    let inside = |x: f64| x >= x0 && x <= x1;
+    y_range(
         panel
             .curves
             .iter()
-            .flat_map(|c| c.points.iter().filter(in_x).map(|p| p.1))
-            .chain(
-                panel
-                    .curves
+            .flat_map(|c| c.points.iter().filter(|p| inside(p.0)).map(|p| p.1))
+            .chain(panel.curves.iter().flat_map(|c| {
+                c.band
                     .iter()
-                    .flat_map(|c| c.band.iter().filter(in_band).flat_map(|b| [b.1, b.2])),
-            )
+                    .filter(|b| inside(b.0))
+                    .flat_map(|b| [b.1, b.2])
+            }))
             .chain(panel.limits.iter().copied()),
-    );
-    let mut chart = ChartBuilder::on(&plot_area)
+    )
+}
+
+/// Draws one panel into `area`: the plot on the left, its legend in a column on the right
+/// (so it never hides data). Behind the curves, from the back: the shaded span, the vertical
+/// marks, the window lines and the bands.
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Drawn<DB> {
+    let width = area.dim_in_pixel().0;
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(legend::WIDTH_PX));
+    let x = x_bounds(panel);
+    let y = y_bounds(panel, x);
+    let mut chart = chart_with_mesh(&plot_area, panel, x, y)?;
+    let frame = Frame {
+        x,
+        y,
+        bins: chart.plotting_area().dim_in_pixel().0 as usize,
+    };
+    draw_shade_and_lines(&mut chart, panel, frame)?;
+    draw_bands(&mut chart, panel, frame)?;
+    for curve in &panel.curves {
+        draw_curve(&mut chart, curve, frame)?;
+    }
+    legend::draw(&legend_area, &legend::entries(panel, x))
+}
+
+/// The panel's chart over `x` × `y`, its title, axes, grid and tick labels drawn.
+fn chart_with_mesh<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    panel: &Panel,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FONT, 19))
         .margin(8)
         .margin_right(16)
@@ -428,20 +466,25 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .draw()?;
-    let bins = chart.plotting_area().dim_in_pixel().0 as usize;
-    let mut legend: Vec<(&str, Mark)> = Vec::new();
+    Ok(chart)
+}
 
-    if let Some(((s0, s1), label)) = &panel.shade {
+/// The shaded span, the vertical marks inside the range and the horizontal window lines.
+fn draw_shade_and_lines<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    frame: Frame,
+) -> Drawn<DB> {
+    let ((x0, x1), (y0, y1)) = (frame.x, frame.y);
+    if let Some(((s0, s1), _)) = &panel.shade {
         let (s0, s1) = (s0.max(x0), s1.min(x1));
         if s1 > s0 {
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(s0, y0), (s1, y1)],
                 SHADE_COLOUR.mix(SHADE_ALPHA).filled(),
             )))?;
-            legend.push((label, Mark::Shade));
         }
     }
-    let mut marked = false;
     for &m in panel.marks.iter().filter(|m| **m >= x0 && **m <= x1) {
         chart.draw_series(DashedLineSeries::new(
             vec![(m, y0), (m, y1)],
@@ -449,10 +492,6 @@ fn draw_panel<DB: DrawingBackend>(
             5,
             MARK_COLOUR.stroke_width(1),
         ))?;
-        marked = true;
-    }
-    if marked && !panel.mark_label.is_empty() {
-        legend.push((&panel.mark_label, Mark::Dashed(MARK_COLOUR)));
     }
     for &level in &panel.limits {
         chart.draw_series(DashedLineSeries::new(
@@ -462,119 +501,82 @@ fn draw_panel<DB: DrawingBackend>(
             LIMIT_COLOUR.stroke_width(1),
         ))?;
     }
-    if !panel.limits.is_empty() && !panel.limit_label.is_empty() {
-        legend.push((&panel.limit_label, Mark::Dashed(LIMIT_COLOUR)));
-    }
+    Ok(())
+}
+
+/// The bands of the curves that have one, each shaded in its curve's colour.
+fn draw_bands<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    frame: Frame,
+) -> Drawn<DB> {
     for curve in panel.curves.iter().filter(|c| !c.band.is_empty()) {
         let colour = PALETTE[curve.colour % PALETTE.len()];
-        let polygon = band_polygon(&curve.band, (x0, x1), bins);
+        let polygon = band_polygon(&curve.band, frame.x, frame.bins);
         if polygon.len() >= 3 {
             chart.draw_series(std::iter::once(Polygon::new(
                 polygon,
                 colour.mix(BAND_ALPHA).filled(),
             )))?;
         }
-        if !curve.band_label.is_empty() {
-            legend.push((&curve.band_label, Mark::Band(colour)));
-        }
     }
-    let label_style =
-        TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Bottom));
-    for curve in &panel.curves {
-        let colour = PALETTE[curve.colour % PALETTE.len()];
-        let mark = match curve.style {
-            Style::Line => {
-                let points = envelope(&curve.points, (x0, x1), bins);
-                chart.draw_series(LineSeries::new(points, colour.stroke_width(1)))?;
-                Mark::Line(colour)
-            }
-            Style::LineAndPoints => {
-                let points = envelope(&curve.points, (x0, x1), bins);
-                chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
-                Mark::LinePoint(colour)
-            }
-            Style::DashedRings => {
-                let points: Vec<(f64, f64)> =
-                    curve.points.iter().copied().filter(|p| in_x(&p)).collect();
-                chart.draw_series(
-                    points
-                        .iter()
-                        .map(|&p| Circle::new(p, RING_RADIUS, colour.stroke_width(2))),
-                )?;
-                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
-                Mark::DashedRing(colour)
-            }
-            Style::Dashed => {
-                let points: Vec<(f64, f64)> =
-                    curve.points.iter().copied().filter(|p| in_x(&p)).collect();
-                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
-                Mark::Dashed(colour)
-            }
-            Style::Points => Mark::Point(colour),
-        };
-        if matches!(curve.style, Style::Points | Style::LineAndPoints) {
-            chart.draw_series(
-                curve
-                    .points
-                    .iter()
-                    .filter(|p| in_x(p) && p.1.is_finite())
-                    .map(|&p| Circle::new(p, POINT_RADIUS, colour.filled())),
-            )?;
-        }
-        for (p, text) in curve.points.iter().zip(&curve.point_labels) {
-            if text.is_empty() || !in_x(&p) || !p.1.is_finite() || p.1 < y0 || p.1 > y1 {
-                continue;
-            }
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(*p)
-                    + Text::new(text.clone(), (POINT_RADIUS + 2, -2), label_style.clone()),
-            ))?;
-        }
-        if !curve.label.is_empty() {
-            legend.push((&curve.label, mark));
-        }
-    }
+    Ok(())
+}
 
-    // The legend column, its first entry level with the top of the plot.
-    let text = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-    for (i, (label, mark)) in legend.iter().enumerate() {
-        let y = 44 + 22 * i as i32;
-        match *mark {
-            Mark::Line(c) => {
-                legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?
-            }
-            Mark::Dashed(c) => {
-                for x in [4, 17] {
-                    legend_area.draw(&PathElement::new(
-                        vec![(x, y), (x + 8, y)],
-                        c.stroke_width(1),
-                    ))?;
-                }
-            }
-            Mark::Shade => legend_area.draw(&Rectangle::new(
-                [(4, y - 7), (28, y + 7)],
-                SHADE_COLOUR.mix(2.0 * SHADE_ALPHA).filled(),
-            ))?,
-            Mark::Band(c) => legend_area.draw(&Rectangle::new(
-                [(4, y - 7), (28, y + 7)],
-                c.mix(2.0 * BAND_ALPHA).filled(),
-            ))?,
-            Mark::Point(c) => legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?,
-            Mark::DashedRing(c) => {
-                for x in [4, 22] {
-                    legend_area.draw(&PathElement::new(
-                        vec![(x, y), (x + 6, y)],
-                        c.stroke_width(2),
-                    ))?;
-                }
-                legend_area.draw(&Circle::new((16, y), RING_RADIUS - 2, c.stroke_width(2)))?
-            }
-            Mark::LinePoint(c) => {
-                legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], c.stroke_width(2)))?;
-                legend_area.draw(&Circle::new((16, y), POINT_RADIUS, c.filled()))?
-            }
+/// One curve in its style, then its sample markers and the texts beside its samples.
+fn draw_curve<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    curve: &Curve,
+    frame: Frame,
+) -> Drawn<DB> {
+    let colour = PALETTE[curve.colour % PALETTE.len()];
+    let inside = || curve.points.iter().copied().filter(|p| frame.in_x(p));
+    match curve.style {
+        Style::Line | Style::LineAndPoints => {
+            let points = envelope(&curve.points, frame.x, frame.bins);
+            let width = if curve.style == Style::Line { 1 } else { 2 };
+            chart.draw_series(LineSeries::new(points, colour.stroke_width(width)))?;
         }
-        legend_area.draw(&Text::new(label.to_string(), (36, y), text.clone()))?;
+        Style::DashedRings => {
+            let points: Vec<(f64, f64)> = inside().collect();
+            chart.draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, RING_RADIUS, colour.stroke_width(2))),
+            )?;
+            chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
+        }
+        Style::Dashed => {
+            let points: Vec<(f64, f64)> = inside().collect();
+            chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))?;
+        }
+        Style::Points => {}
+    }
+    if matches!(curve.style, Style::Points | Style::LineAndPoints) {
+        chart.draw_series(
+            inside()
+                .filter(|p| p.1.is_finite())
+                .map(|p| Circle::new(p, POINT_RADIUS, colour.filled())),
+        )?;
+    }
+    draw_point_labels(chart, curve, frame)
+}
+
+/// The texts beside the samples of a curve that are drawn (inside both ranges).
+fn draw_point_labels<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    curve: &Curve,
+    frame: Frame,
+) -> Drawn<DB> {
+    let style = TextStyle::from((FONT, 13).into_font()).pos(Pos::new(HPos::Left, VPos::Bottom));
+    let (y0, y1) = frame.y;
+    for (p, text) in curve.points.iter().zip(&curve.point_labels) {
+        if text.is_empty() || !frame.in_x(p) || !p.1.is_finite() || p.1 < y0 || p.1 > y1 {
+            continue;
+        }
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(*p) + Text::new(text.clone(), (POINT_RADIUS + 2, -2), style.clone()),
+        ))?;
     }
     Ok(())
 }
