@@ -8,7 +8,7 @@
 //!
 //! Series with more samples than the plot has pixel columns are reduced to a min/max envelope
 //! per column ([`envelope`]): every extreme survives, and a year of hourly data stays a small
-//! file.
+//! file. Legends wrap long names rather than cut them ([`legend`]).
 
 mod legend;
 
@@ -38,7 +38,7 @@ pub enum PlotError {
 
 /// Width of one panel, its legend column included (px).
 pub const PANEL_WIDTH_PX: u32 = 1200;
-/// Usual height of one panel (px).
+/// Usual height of one panel (px); a panel whose legend needs more is drawn taller.
 pub const PANEL_HEIGHT_PX: u32 = 300;
 /// Height of the figure title band (px).
 const TITLE_HEIGHT_PX: u32 = 44;
@@ -324,9 +324,9 @@ fn tick_label(value: f64, span: f64) -> String {
     s
 }
 
-/// Draws `panels` (filled row by row into `columns` columns, each `panel_height_px` high)
-/// under `title` into the SVG file `path`, written atomically. Returns the file's size in
-/// bytes.
+/// Draws `panels` (filled row by row into `columns` columns, each `panel_height_px` high, or
+/// as high as the longest legend needs when that is more) under `title` into the SVG file
+/// `path`, written atomically. Returns the file's size in bytes.
 pub fn render(
     path: &Path,
     title: &str,
@@ -336,6 +336,12 @@ pub fn render(
 ) -> Result<usize, PlotError> {
     let columns = columns.clamp(1, panels.len().max(1));
     let rows = panels.len().div_ceil(columns).max(1);
+    let legend_px = panels
+        .iter()
+        .map(|p| legend::height_px(&legend::entries(p, x_bounds(p))))
+        .max()
+        .unwrap_or(0);
+    let panel_height_px = panel_height_px.max(legend_px);
     let size = (
         PANEL_WIDTH_PX * columns as u32,
         TITLE_HEIGHT_PX + panel_height_px * rows as u32,
