@@ -15,18 +15,84 @@
 
 use super::GridError;
 use crate::atomic::write;
-use crate::config::{CheckedConfig, Config};
+use crate::config::{CheckedConfig, Config, LoadError};
 use crate::run::{config_hash, run_with, write_outputs, Parts, RunError};
 use crate::simulate::Protocol;
 use crate::summary::Summary;
 use geokeep_model::ephemeris::SunMoonTable;
+use geokeep_model::error::ConfigError;
 use sha2::{Digest, Sha256};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use thiserror::Error;
 
 /// The name of the error file of a failed cell.
 pub const ERROR_FILE: &str = "error.txt";
+
+/// Why a cell's configuration could not be built, or why the cell failed. The message names
+/// the dotted configuration path and the value at fault: it is what `error.txt`, the `error`
+/// column of `grid.csv` and the command line show.
+#[derive(Debug, Error)]
+pub enum CellError {
+    /// The table could not be put on its built-in scenario (an unknown `scenario.name`).
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// A value has the wrong type for its field, or a key is not a field.
+    #[error("{}{source}", if .path.is_empty() { String::new() } else { format!("{}: ", .path) })]
+    Field {
+        /// The dotted path of the field (empty: the top level).
+        path: String,
+        /// What the TOML reader says.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A value is out of its range (a negative mass, a horizon shorter than a sub-horizon).
+    #[error(transparent)]
+    Invalid(#[from] ConfigError),
+    /// An axis goes through a value that is not a table (`spacecraft.mass_kg.x`).
+    #[error("{table} is a {kind}, not a table: \"{path}\" is not a configuration field")]
+    NotATable {
+        /// The prefix of the path that is a value.
+        table: String,
+        /// Its TOML type (`float`, `string`, …).
+        kind: &'static str,
+        /// The whole path.
+        path: String,
+    },
+    /// A value is NaN or infinite.
+    #[error("{path} = {value}: must be a finite number")]
+    NotFinite {
+        /// The dotted path of the value (inside an array or table: of its field).
+        path: String,
+        /// The value.
+        value: f64,
+    },
+    /// The cell's directory could not be cleared for a new run.
+    #[error("{}: {source}", .dir.display())]
+    Clean {
+        /// The directory.
+        dir: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The run failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The run panicked (the panic's message).
+    #[error("panicked: {0}")]
+    Panicked(String),
+    /// The cell failed, and writing its `error.txt` failed too.
+    #[error("{error} (and recording it failed: {source})")]
+    Unrecorded {
+        /// Why the cell failed.
+        error: Box<CellError>,
+        /// Why it could not be recorded.
+        #[source]
+        source: RunError,
+    },
+}
 
 /// Builds cell configurations from a base given as a user file's table: the cell's values are
 /// written into that table, which is then read as `geokeep run --config` reads a file (on top of
@@ -40,7 +106,7 @@ pub struct ConfigBuilder {
 
 impl ConfigBuilder {
     /// A builder on the user table `user`; the error says why the base itself is invalid.
-    pub fn new(user: toml::Table) -> Result<Self, String> {
+    pub fn new(user: toml::Table) -> Result<Self, CellError> {
         let base = resolve(user.clone())?;
         let full = toml::Table::try_from(&*base).expect("config serialises");
         Ok(Self { user, full, base })
@@ -53,7 +119,7 @@ impl ConfigBuilder {
 
     /// The configuration with `overrides` (dotted path, value) written into the base; the error
     /// names the field and says what is wrong with it.
-    pub fn build(&self, overrides: &[(String, toml::Value)]) -> Result<CheckedConfig, String> {
+    pub fn build(&self, overrides: &[(String, toml::Value)]) -> Result<CheckedConfig, CellError> {
         let mut user = self.user.clone();
         for (path, value) in overrides {
             self.check_path(path)?;
@@ -65,18 +131,18 @@ impl ConfigBuilder {
 
     /// Every prefix of `path` that the configuration has must be a table. (A last key the
     /// resolved table lacks may still be an optional field: deserialisation decides.)
-    fn check_path(&self, path: &str) -> Result<(), String> {
+    fn check_path(&self, path: &str) -> Result<(), CellError> {
         let segments: Vec<&str> = path.split('.').collect();
         let mut table = &self.full;
         for (i, seg) in segments[..segments.len() - 1].iter().enumerate() {
             match table.get(*seg) {
                 Some(toml::Value::Table(t)) => table = t,
                 Some(other) => {
-                    return Err(format!(
-                        "{} is a {}, not a table: \"{path}\" is not a configuration field",
-                        segments[..=i].join("."),
-                        other.type_str()
-                    ))
+                    return Err(CellError::NotATable {
+                        table: segments[..=i].join("."),
+                        kind: other.type_str(),
+                        path: path.into(),
+                    })
                 }
                 None => return Ok(()),
             }
@@ -86,19 +152,17 @@ impl ConfigBuilder {
 }
 
 /// A user table read as `geokeep run --config` reads a file.
-fn resolve(user: toml::Table) -> Result<CheckedConfig, String> {
-    let merged = Config::on_builtin(user).map_err(|e| e.to_string())?;
+fn resolve(user: toml::Table) -> Result<CheckedConfig, CellError> {
+    let merged = Config::on_builtin(user)?;
     let cfg: Config =
         serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
             let at = e.path().to_string();
-            let inner = e.into_inner().to_string();
-            if at == "." || at.is_empty() {
-                inner
-            } else {
-                format!("{at}: {inner}")
+            CellError::Field {
+                path: if at == "." { String::new() } else { at },
+                source: e.into_inner(),
             }
         })?;
-    cfg.check().map_err(|e| e.to_string())
+    Ok(cfg.check()?)
 }
 
 /// Writes `value` at the dotted `path` of `table`, creating tables on the way.
@@ -119,11 +183,12 @@ fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) {
 }
 
 /// Rejects NaN and ±inf in a value, naming the field.
-fn check_finite(value: &toml::Value, path: &str) -> Result<(), String> {
+fn check_finite(value: &toml::Value, path: &str) -> Result<(), CellError> {
     match value {
-        toml::Value::Float(f) if !f.is_finite() => {
-            Err(format!("{path} = {f}: must be a finite number"))
-        }
+        toml::Value::Float(f) if !f.is_finite() => Err(CellError::NotFinite {
+            path: path.into(),
+            value: *f,
+        }),
         toml::Value::Array(a) => a.iter().try_for_each(|v| check_finite(v, path)),
         toml::Value::Table(t) => t
             .iter()
@@ -156,13 +221,11 @@ impl Cell {
         builder: &ConfigBuilder,
     ) -> Result<Self, GridError> {
         let text = overrides_text(&overrides);
-        let config = builder
-            .build(&overrides)
-            .map_err(|message| GridError::Cell {
-                index,
-                overrides: text.clone(),
-                message,
-            })?;
+        let config = builder.build(&overrides).map_err(|e| GridError::Cell {
+            index,
+            overrides: text.clone(),
+            message: e.to_string(),
+        })?;
         Ok(Self {
             index,
             id: cell_id(index, count, &overrides),
@@ -205,9 +268,12 @@ impl Cell {
         protocol: Protocol,
         ephemeris: Option<Arc<SunMoonTable>>,
         progress: &mut dyn FnMut(f64),
-    ) -> Result<Summary, String> {
+    ) -> Result<Summary, CellError> {
         let dir = self.dir(grid_dir);
-        clean(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        clean(&dir).map_err(|source| CellError::Clean {
+            dir: dir.clone(),
+            source,
+        })?;
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let (summary, out) = run_with(
                 &self.config,
@@ -221,14 +287,18 @@ impl Cell {
             write_outputs(&dir, &self.config, &summary, &out)?;
             Ok::<_, RunError>(summary)
         }));
-        let message = match attempt {
+        let error = match attempt {
             Ok(Ok(summary)) => return Ok(summary),
-            Ok(Err(e)) => e.to_string(),
-            Err(payload) => format!("panicked: {}", panic_message(payload.as_ref())),
+            Ok(Err(e)) => CellError::Run(e),
+            Err(payload) => CellError::Panicked(panic_message(payload.as_ref())),
         };
-        self.record_failure(&dir, &message)
-            .map_err(|e| format!("{message} (and recording it failed: {e})"))?;
-        Err(message)
+        if let Err(source) = self.record_failure(&dir, &error.to_string()) {
+            return Err(CellError::Unrecorded {
+                error: Box::new(error),
+                source,
+            });
+        }
+        Err(error)
     }
 
     /// Writes `config.toml` and `error.txt` (first line: the configuration hash) of a failed
@@ -424,19 +494,68 @@ mod tests {
         let e = b
             .build(&[("spacecraft.mass_kg".into(), v("heavy"))])
             .unwrap_err();
+        assert!(matches!(&e, CellError::Field { path, .. } if path == "spacecraft.mass_kg"));
+        let e = e.to_string();
         assert!(e.starts_with("spacecraft.mass_kg: invalid type"), "{e}");
         let e = b
             .build(&[("spacecraft.mass_kg".into(), toml::Value::Float(-1.0))])
             .unwrap_err();
-        assert!(e.contains("spacecraft.mass_kg = -1"), "{e}");
+        assert!(matches!(e, CellError::Invalid(_)), "{e:?}");
+        assert!(e.to_string().contains("spacecraft.mass_kg = -1"), "{e}");
         let e = b
             .build(&[("spacecraft.mass_kgs".into(), toml::Value::Float(1.0))])
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("spacecraft") && e.contains("mass_kgs"), "{e}");
         // An optional field the resolved table omits is still a field.
         let c = b
             .build(&[("faults.panic_at_hour".into(), toml::Value::Float(3.0))])
             .unwrap();
         assert_eq!(c.faults.panic_at_hour, Some(3.0));
+    }
+
+    #[test]
+    fn cell_errors_carry_the_path_and_the_value_at_fault() {
+        let b = ConfigBuilder::new(toml::Table::new()).unwrap();
+        let e = b
+            .build(&[("spacecraft.mass_kg.x".into(), toml::Value::Float(1.0))])
+            .unwrap_err();
+        match &e {
+            CellError::NotATable { table, kind, path } => {
+                assert_eq!((table.as_str(), *kind), ("spacecraft.mass_kg", "float"));
+                assert_eq!(path, "spacecraft.mass_kg.x");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            e.to_string(),
+            "spacecraft.mass_kg is a float, not a table: \"spacecraft.mass_kg.x\" is not a \
+             configuration field"
+        );
+        let nan = toml::Value::Array(vec![toml::Value::Float(1.0), toml::Value::Float(f64::NAN)]);
+        let e = b
+            .build(&[("uncertainty.position_noise_sigma_m".into(), nan)])
+            .unwrap_err();
+        assert!(
+            matches!(&e, CellError::NotFinite { path, value }
+                if path == "uncertainty.position_noise_sigma_m" && value.is_nan()),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "uncertainty.position_noise_sigma_m = NaN: must be a finite number"
+        );
+        let mut t = toml::Table::new();
+        let mut scenario = toml::Table::new();
+        scenario.insert("name".into(), v("nowhere"));
+        t.insert("scenario".into(), toml::Value::Table(scenario));
+        let e = ConfigBuilder::new(t).unwrap_err();
+        assert!(matches!(e, CellError::Load(_)), "{e:?}");
+        assert!(
+            e.to_string().contains("\"nowhere\": unknown scenario"),
+            "{e}"
+        );
+        let e = CellError::Panicked("boom".into());
+        assert_eq!(e.to_string(), "panicked: boom");
     }
 }

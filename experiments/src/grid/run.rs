@@ -112,7 +112,8 @@ pub struct CellOutcome {
     pub index: usize,
     /// Its id.
     pub id: String,
-    /// Its summary, or why it failed.
+    /// Its summary, or why it failed (the [`super::cell::CellError`]'s message, as its
+    /// `error.txt` records it).
     pub result: Result<Box<Summary>, String>,
     /// Whether it was finished before this run (and not run again).
     pub skipped: bool,
@@ -220,7 +221,7 @@ pub fn run_grid(
             let outcome = CellOutcome {
                 index: cell.index,
                 id: cell.id.clone(),
-                result: result.map(Box::new),
+                result: result.map(Box::new).map_err(|e| e.to_string()),
                 skipped: false,
                 wall_time_s: t0.elapsed().as_secs_f64(),
             };

@@ -127,7 +127,7 @@ impl Grid {
                     pairs.chunks(1).collect()
                 };
                 for group in groups {
-                    builder.build(group).map_err(|message| GridError::Axis {
+                    builder.build(group).map_err(|e| GridError::Axis {
                         axis: group
                             .iter()
                             .map(|(p, _)| p.as_str())
@@ -140,7 +140,7 @@ impl Grid {
                                 .collect::<Vec<_>>()
                                 .join(", "),
                         ),
-                        message,
+                        message: e.to_string(),
                     })?;
                 }
             }
@@ -231,7 +231,7 @@ fn base_builder(spec: &GridSpec, spec_dir: &Path) -> Result<ConfigBuilder, GridE
             Config::from_toml_str(&text, &path.display().to_string())
                 .map_err(|e| spec_err(e.to_string()))?;
             let table: toml::Table = toml::from_str(&text).map_err(|e| spec_err(e.to_string()))?;
-            ConfigBuilder::new(table).map_err(spec_err)
+            ConfigBuilder::new(table).map_err(|e| spec_err(e.to_string()))
         }
         (base, None) => {
             let name = base.as_deref().unwrap_or("paper");
