@@ -1,6 +1,6 @@
-//! The controller interface (DESIGN §6), in the spirit of argmin's `Solver`: a controller is
-//! set up once ([`Controller::init`]) and then asked for one command per control period
-//! ([`Controller::step`]).
+//! The controller interface (docs/architecture.md §6), in the spirit of argmin's `Solver`: a
+//! controller is set up once ([`Controller::init`]) and then asked for one command per control
+//! period ([`Controller::step`]).
 //!
 //! Controllers see the plant only through the shared, read-only linear model
 //! (`Arc<geokeep_model::linear::LinearModel>`, paper eq. 7) they are built with, and through the

@@ -1,5 +1,5 @@
-//! The LQR baseline (DESIGN §6): the infinite-horizon gain of the discrete model (eq. 7) for the
-//! same Q and R as the MPC (eq. 10), saturated to the input box of eq. 8–9:
+//! The LQR baseline (docs/architecture.md §6): the infinite-horizon gain of the discrete model
+//! (eq. 7) for the same Q and R as the MPC (eq. 10), saturated to the input box of eq. 8–9:
 //!
 //! `u = sat_[0, f_max](−K x)`,  `K = (R + B_dᵀ P B_d)⁻¹ B_dᵀ P A_d`, P from the DARE.
 //!
@@ -14,6 +14,7 @@
 use crate::controller::{
     saturate, Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
+use crate::registry::Registered;
 use crate::riccati::dare_fixed;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{Checked, ConfigError, Validate};
@@ -94,7 +95,7 @@ impl LqrController {
     }
 }
 
-impl crate::registry::Registered for LqrController {
+impl Registered for LqrController {
     const NAME: &'static str = "lqr";
     const HELP: &'static str = "saturated infinite-horizon LQR, a baseline that does not see \
                                 the windows";
@@ -114,7 +115,7 @@ impl crate::registry::Registered for LqrController {
 
 impl Controller for LqrController {
     fn name(&self) -> &str {
-        "lqr"
+        <Self as Registered>::NAME
     }
 
     fn horizon(&self) -> usize {

@@ -53,7 +53,7 @@ pub trait Registered: Controller + Send + Sized + 'static {
 #[serde(rename_all = "kebab-case")]
 pub enum BoundsMode {
     /// The windows themselves (eq. 10 as printed). Between samples the orbit-rate motion
-    /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.86 % at
+    /// bulges past a bound it touches at two samples by up to `1/cos(nΔt/2) − 1` (0.87 % at
     /// Δt = 1 h).
     Window,
     /// Position bounds tightened so that the motion between samples stays within the window:

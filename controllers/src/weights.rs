@@ -9,9 +9,9 @@ use serde::{Deserialize, Serialize};
 
 /// The length unit in which the position and velocity weights are expressed.
 ///
-/// The paper does not state the units behind Q. With `km`, `q_r` means "per km²": the SI weight
-/// is `1e-6 q_r` per m² (and likewise `q_rdot` per (km/s)²), so a km-valued `q_r` of 1e-3
-/// penalises a 1 km error as much as an SI `q_r` of 1e-3 penalises a 1 m error (DESIGN §6).
+/// The paper does not state the units behind Q. With `km`, `q_r` means "per km²": the SI weight is
+/// `1e-6 q_r` per m² (and likewise `q_rdot` per (km/s)²), so a km-valued `q_r` of 1e-3 penalises a
+/// 1 km error as much as an SI `q_r` of 1e-3 penalises a 1 m error (docs/architecture.md §6).
 ///
 /// `km` is the default because it is the reading that reproduces the paper's Δv (76 m/s/yr
 /// against its 84.3 over a year on the truth); the literal SI reading (`m`) holds the station

@@ -152,7 +152,11 @@ pub enum LoadError {
         message: String,
     },
     /// Unknown built-in scenario.
-    #[error("scenario.name = \"{0}\": unknown scenario (built-in: paper, realistic, efficient)")]
+    #[error(
+        "scenario.name = \"{}\": unknown scenario (built-in: {})",
+        .0,
+        SCENARIOS.join(", ")
+    )]
     UnknownScenario(String),
     /// A value failed validation.
     #[error(transparent)]
@@ -187,7 +191,7 @@ impl Config {
                 // measurement noise stays off: fed to the MPC without an estimator (none is
                 // built), it makes the MPC answer every hourly error with thrust (+40 % Δv in
                 // grids/monte-carlo.toml, which turns it on) and, against the 0.2 N m wheels,
-                // loses the attitude in 4 of 20 seeds (README, "Monte Carlo under uncertainty").
+                // loses the attitude in 4 of 20 seeds (docs/results/monte-carlo.md).
                 c.uncertainty = UncertaintyConfig {
                     position_noise_sigma_m: [0.0; 3],
                     attitude_noise_sigma_deg: [0.0; 3],
@@ -198,14 +202,14 @@ impl Config {
             "efficient" => {
                 // The paper's spacecraft, perturbations and epoch with the controller options
                 // that bring the out-of-plane Δv near its physical minimum with both windows
-                // kept on the truth (README, "Past the paper"; grids/fuel-pointing.toml).
+                // kept on the truth (docs/results/efficient.md; grids/fuel-pointing.toml).
                 let mut c = Self::default();
                 c.scenario.name = "efficient".into();
                 c.controller.weights.fuel_linear = EFFICIENT_FUEL_LINEAR;
                 c.controller.qp_mpc.horizon = EFFICIENT_HORIZON;
                 // The paper's wheels (no torque limit): with `realistic`'s 0.2 N m the
                 // feed-forward saturates during PWM pulses and the attitude leaves its window
-                // 0.1 % of the time (README).
+                // 0.1 % of the time (docs/results/efficient.md).
                 c.attitude_loop.thrust_torque_feedforward = true;
                 Ok(c)
             }
@@ -323,7 +327,7 @@ impl Validate for Config {
             return Err(ConfigError::invalid(
                 "scenario.name",
                 format!("\"{}\"", self.scenario.name),
-                "unknown scenario (built-in: paper, realistic, efficient)",
+                format!("unknown scenario (built-in: {})", SCENARIOS.join(", ")),
             ));
         }
         parse_utc(&self.scenario.epoch_utc).map_err(|e| {

@@ -1,6 +1,6 @@
 //! `geokeep model export`: every matrix of the linear model (paper eq. 7), the MPC weights
 //! (eq. 10) and the DARE solution as one JSON object, so that others can check them
-//! (DESIGN §5). SI units; matrices as arrays of rows.
+//! (docs/architecture.md §5). SI units; matrices as arrays of rows.
 
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;

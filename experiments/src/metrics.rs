@@ -1,5 +1,5 @@
-//! Metrics of a closed-loop run (DESIGN §8), measured on the truth at every integration step of
-//! the scored window, and the per-period record behind the hourly time series.
+//! Metrics of a closed-loop run (docs/architecture.md §8), measured on the truth at every
+//! integration step of the scored window, and the per-period record behind the hourly time series.
 
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::{Command, SolveStatus};

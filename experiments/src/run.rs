@@ -1,4 +1,4 @@
-//! `geokeep run`: one closed-loop run and its outputs (DESIGN §8).
+//! `geokeep run`: one closed-loop run and its outputs (docs/architecture.md §8).
 //!
 //! A run directory holds `config.toml` (the resolved configuration, its hash in the first line),
 //! `timeseries.csv` (one row per control period), `firings.csv` (every on-interval) and

@@ -1,6 +1,6 @@
-//! The closed-loop simulator (DESIGN §1): once per control period Δt, measure the truth into
-//! the linear state, forecast the disturbance over the horizon, ask the controller for u, ask
-//! the quantizer for a firing schedule, and integrate the nonlinear truth over the period
+//! The closed-loop simulator (docs/architecture.md §1): once per control period Δt, measure the
+//! truth into the linear state, forecast the disturbance over the horizon, ask the controller for
+//! u, ask the quantizer for a firing schedule, and integrate the nonlinear truth over the period
 //! honouring every switch time and each firing's gimbal angle. The inner attitude loop and its
 //! observer run inside the truth.
 //!

@@ -1,5 +1,5 @@
-//! The closed loop on the truth over short spans (DESIGN §8): windows kept with the paper's
-//! weights, integration accuracy under step halving, and the quantizers' invariants on the
+//! The closed loop on the truth over short spans (docs/architecture.md §8): windows kept with the
+//! paper's weights, integration accuracy under step halving, and the quantizers' invariants on the
 //! firings the truth actually received.
 
 mod common;
@@ -14,7 +14,7 @@ use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;
 
-/// The paper's scenario with the weights in the paper's units (Q_r per km², see README).
+/// The paper's scenario with the weights in the paper's units (Q_r per km², see docs/results/reproduction.md).
 fn paper_km(q: QuantizerKind) -> Config {
     let mut c = Config::builtin("paper").unwrap();
     c.controller.weights.position_unit = LengthUnit::Kilometre;

@@ -40,8 +40,8 @@ pub fn geo_radius() -> f64 {
 }
 
 /// How far above r̄ a circular equatorial orbit under J2 turns at ω_E:
-/// `r̄ ((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1)` (m), ≈ 0.52 km at GEO (DESIGN §9). Starting there,
-/// the station has no J2 drift.
+/// `r̄ ((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1)` (m), ≈ 0.52 km at GEO (docs/architecture.md §9).
+/// Starting there, the station has no J2 drift.
 pub fn j2_equilibrium_offset(r_bar: f64) -> f64 {
     r_bar * ((1.0 + 1.5 * J2 * (R_EARTH / r_bar).powi(2)).cbrt() - 1.0)
 }

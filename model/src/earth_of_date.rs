@@ -2,12 +2,12 @@
 //! true-of-date Earth-fixed frame (precession, nutation and Earth rotation), as one slowly
 //! varying rotation `E(t)` beside the uniform rotation the model already has.
 //!
-//! The scenario frame `g` is the mean equator and equinox of the epoch (DESIGN §2; `P0 =
-//! P(T_epoch)` from J2000). The true equator and equinox of date is `N(t) P(t)` from J2000
-//! ([`crate::nutation::precession_nutation`]), so from `g` it is `N(t) P(t) P0ᵀ`; the
-//! true-of-date Earth-fixed frame (polar motion neglected) turns from it by the apparent sidereal
-//! time GAST(t) ([`crate::nutation::gast_rad`]). Writing GAST(t) = θ_G0 + ω_E t + δ(t), with
-//! θ_G0 = GMST(epoch) and ω_E the inertial rotation rate the model uses for the fixed frame,
+//! The scenario frame `g` is the mean equator and equinox of the epoch (docs/architecture.md §2;
+//! `P0 = P(T_epoch)` from J2000). The true equator and equinox of date is `N(t) P(t)` from J2000
+//! ([`crate::nutation::precession_nutation`]), so from `g` it is `N(t) P(t) P0ᵀ`; the true-of-date
+//! Earth-fixed frame (polar motion neglected) turns from it by the apparent sidereal time GAST(t)
+//! ([`crate::nutation::gast_rad`]). Writing GAST(t) = θ_G0 + ω_E t + δ(t), with θ_G0 = GMST(epoch)
+//! and ω_E the inertial rotation rate the model uses for the fixed frame,
 //!
 //! ```text
 //! C_eg(t) = C3(θ_G0 + ω_E t) E(t),      E(t) = C3(δ(t)) N(t) P(t) P0ᵀ

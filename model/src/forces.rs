@@ -1,4 +1,4 @@
-//! Composable perturbation models for the truth (paper eq. 1a–1b; DESIGN §4).
+//! Composable perturbation models for the truth (paper eq. 1a–1b; docs/architecture.md §4).
 //!
 //! All accelerations are in the scenario inertial frame `g` (mean equator and equinox of the
 //! epoch, held fixed). By default J2 and J2,2 act about its z axis and the Earth's body-fixed
@@ -187,7 +187,7 @@ fn conical_fraction(r: &Vector3<f64>, sun: &Vector3<f64>) -> f64 {
 }
 
 /// Parameters of the SRP model: force `C_srp S (1 + c_refl) (1 AU / d)²` directed away from the
-/// Sun (DESIGN §3).
+/// Sun (docs/architecture.md §3).
 #[derive(Debug, Clone, Copy)]
 pub struct SrpModel {
     /// `C_srp · S_facing · (1 + c_refl)` at 1 AU (N).

@@ -1,5 +1,5 @@
-//! The linear model of the MPC (paper §III-B, eq. 7; DESIGN §5), derived analytically from the
-//! closed-loop vector field of [`crate::truth`], and its zero-order-hold discretisation.
+//! The linear model of the MPC (paper §III-B, eq. 7; docs/architecture.md §5), derived analytically
+//! from the closed-loop vector field of [`crate::truth`], and its zero-order-hold discretisation.
 //!
 //! # State, input, disturbance
 //!

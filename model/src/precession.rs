@@ -7,12 +7,13 @@
 //! ζ_A = 2306.2181″ t + 0.30188″ t² + 0.017998″ t³
 //! z_A = 2306.2181″ t + 1.09468″ t² + 0.018203″ t³
 //! θ_A = 2004.3109″ t − 0.42665″ t² − 0.041833″ t³
-//! P   = C3(−z_A) C2(θ_A) C3(−ζ_A)          (passive, DESIGN §2; r_mod = P r_J2000)
+//! P   = C3(−z_A) C2(θ_A) C3(−ζ_A)          (passive; r_mod = P r_J2000)
 //! ```
 //!
-//! The scenario's inertial frame (DESIGN §2) is the mean equator and equinox of the epoch, i.e.
-//! `P(T_epoch)` applied once to ICRF/J2000 vectors and then held fixed: see [`j2000_to_mean_of_epoch`].
-//! (ICRF and the dynamical J2000 frame differ by a frame bias of ≈ 0.02″, ignored here.)
+//! The scenario's inertial frame (docs/architecture.md §2) is the mean equator and equinox of the
+//! epoch, i.e. `P(T_epoch)` applied once to ICRF/J2000 vectors and then held fixed: see
+//! [`j2000_to_mean_of_epoch`]. (ICRF and the dynamical J2000 frame differ by a frame bias of ≈
+//! 0.02″, ignored here.)
 
 use hifitime::Epoch;
 use nalgebra::Matrix3;
@@ -53,7 +54,7 @@ pub fn ecliptic_of_date_to_j2000(t_tt_centuries: f64) -> Matrix3<f64> {
 }
 
 /// The scenario's inertial frame: DCM from J2000 to the mean equator and equinox of `epoch`
-/// (DESIGN §2), `P(T_TT(epoch))`.
+/// (docs/architecture.md §2), `P(T_TT(epoch))`.
 pub fn j2000_to_mean_of_epoch(epoch: &Epoch) -> Matrix3<f64> {
     precession_j2000_to_mean_of_date(tt_centuries_j2000(epoch))
 }

@@ -1,4 +1,5 @@
-//! Principal rotations and small vector helpers (DESIGN §2: passive, frame-to-frame DCMs).
+//! Principal rotations and small vector helpers (docs/architecture.md §2: passive, frame-to-frame
+//! DCMs).
 //!
 //! `C1(a) = [[1,0,0],[0,c,s],[0,-s,c]]` and so on; `v_b = C_ba v_a`.
 

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Solar-radiation-pressure properties (DESIGN §3).
+/// Solar-radiation-pressure properties (docs/architecture.md §3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SrpConfig {

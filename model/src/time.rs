@@ -1,10 +1,10 @@
 //! Time scales: UTC parsing and formatting, TT/TDB centuries since J2000, and Greenwich mean
 //! sidereal time.
 //!
-//! Scenario epochs are given in UTC (DESIGN §2). The ephemerides and the precession need
-//! Terrestrial Time (TT) or Barycentric Dynamical Time (TDB); the conversions, leap seconds
-//! included, are hifitime's. Inside a run, elapsed time is counted in SI seconds from the
-//! epoch, which is TT (and, to within 1.7 ms periodic, TDB).
+//! Scenario epochs are given in UTC (docs/architecture.md §2). The ephemerides and the precession
+//! need Terrestrial Time (TT) or Barycentric Dynamical Time (TDB); the conversions, leap seconds
+//! included, are hifitime's. Inside a run, elapsed time is counted in SI seconds from the epoch,
+//! which is TT (and, to within 1.7 ms periodic, TDB).
 //!
 //! GMST follows the IAU-1982 expression (Aoki et al. 1982; Vallado, *Fundamentals of
 //! Astrodynamics and Applications*, eq. 3-47) with UT1 ≈ UTC: |UT1 − UTC| < 0.9 s, i.e. an

@@ -1,4 +1,4 @@
-//! J2 only: the geostationary radius moves ≈ 0.52 km up (DESIGN §9).
+//! J2 only: the geostationary radius moves ≈ 0.52 km up (docs/architecture.md §9).
 
 mod common;
 use common::*;

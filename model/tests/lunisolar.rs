@@ -1,4 +1,4 @@
-//! Natural inclination growth from luni-solar perturbation over one year (DESIGN §9).
+//! Natural inclination growth from luni-solar perturbation over one year (docs/architecture.md §9).
 
 mod common;
 use common::*;

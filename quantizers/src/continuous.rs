@@ -41,7 +41,7 @@ impl Registered for Continuous {
 
 impl Quantizer for Continuous {
     fn name(&self) -> &str {
-        "continuous"
+        <Self as Registered>::NAME
     }
 
     fn schedule(&mut self, u: &InputVector, t0: f64, dt: f64) -> Result<Quantized, QuantizerError> {

@@ -2,8 +2,9 @@
 //!
 //! Quantizers turn a controller's continuous command `u` (8; `u_i = [sin γ_i f_i, cos γ_i f_i]`,
 //! held over one control period) into a [`FiringSchedule`]: per thruster, on-intervals with the
-//! gimbal angle during each (DESIGN §7). Every quantizer keeps its own state explicitly (an
-//! impulse residual, a warm start) and reports what it had to change ([`QuantizerStats`]).
+//! gimbal angle during each (docs/architecture.md §7). Every quantizer keeps its own state
+//! explicitly (an impulse residual, a warm start) and reports what it had to change
+//! ([`QuantizerStats`]).
 //!
 //! The schedule is what the truth integrates: thrusters switch exactly at the on/off times and
 //! push with `thrust` newtons at their own gimbal angle.

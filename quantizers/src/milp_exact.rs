@@ -580,7 +580,7 @@ impl Registered for MilpExact {
 
 impl Quantizer for MilpExact {
     fn name(&self) -> &str {
-        "milp-exact"
+        <Self as Registered>::NAME
     }
 
     fn schedule(&mut self, u: &InputVector, t0: f64, dt: f64) -> Result<Quantized, QuantizerError> {

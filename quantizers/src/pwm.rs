@@ -195,7 +195,7 @@ impl Registered for SequentialPwm {
 
 impl Quantizer for SequentialPwm {
     fn name(&self) -> &str {
-        "pwm"
+        <Self as Registered>::NAME
     }
 
     fn schedule(&mut self, u: &InputVector, t0: f64, dt: f64) -> Result<Quantized, QuantizerError> {

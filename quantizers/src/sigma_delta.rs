@@ -189,7 +189,7 @@ impl Registered for SigmaDelta {
 
 impl Quantizer for SigmaDelta {
     fn name(&self) -> &str {
-        "sigma-delta"
+        <Self as Registered>::NAME
     }
 
     fn schedule(&mut self, u: &InputVector, t0: f64, dt: f64) -> Result<Quantized, QuantizerError> {

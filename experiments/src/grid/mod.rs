@@ -1,6 +1,6 @@
-//! Experiment grids (DESIGN §8): a TOML spec of axes over any configuration field, run cell by
-//! cell in parallel, resumable, splittable into shards for a Slurm job array, and merged into
-//! one table and a comparative report.
+//! Experiment grids (docs/architecture.md §8): a TOML spec of axes over any configuration field,
+//! run cell by cell in parallel, resumable, splittable into shards for a Slurm job array, and
+//! merged into one table and a comparative report.
 //!
 //! ```toml
 //! name = "quantizers"
