@@ -42,7 +42,7 @@ impl SolveData {
     }
 
     /// The normalised bound of row `j` on the side `upper`.
-    #[inline]
+    #[inline(always)]
     pub(super) fn bound(&self, j: usize, upper: bool) -> f64 {
         if upper {
             self.hi[j]
@@ -52,7 +52,7 @@ impl SolveData {
     }
 
     /// The bound of row `j` on the side `upper`, in original units.
-    #[inline]
+    #[inline(always)]
     pub(super) fn raw_bound(&self, j: usize, upper: bool) -> f64 {
         if upper {
             self.hi_raw[j]

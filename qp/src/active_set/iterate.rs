@@ -11,7 +11,7 @@ use crate::QpStatus;
 
 impl ActiveSetSolver {
     /// The normalised bound of row `j` on its active side.
-    #[inline]
+    #[inline(always)]
     pub(super) fn bound_of(&self, j: usize) -> f64 {
         self.data.bound(j, self.work.upper[j])
     }

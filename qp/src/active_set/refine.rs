@@ -42,7 +42,7 @@ impl Refinement {
 
 impl ActiveSetSolver {
     /// The bound of row `j` on its active side, in original units.
-    #[inline]
+    #[inline(always)]
     fn raw_bound_of(&self, j: usize) -> f64 {
         self.data.raw_bound(j, self.work.upper[j])
     }
