@@ -39,6 +39,7 @@ fn record() -> Recorded {
             t,
             x: &x,
             forcing: &forcing,
+            operations: None,
         };
         if k == 0 {
             mpc.init(&ctx).unwrap();
@@ -80,6 +81,7 @@ fn bench(c: &mut Criterion) {
                 t: *t,
                 x,
                 forcing: f,
+                operations: None,
             }
         };
         mpc.init(&ctx(0)).unwrap();

@@ -12,6 +12,7 @@ use crate::riccati::RiccatiError;
 use geokeep_model::error::ConfigError;
 use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{InputVector, StateVector};
+use geokeep_model::operations::PlanningContext;
 use geokeep_qp::QpError;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -27,6 +28,11 @@ pub struct StepContext<'a> {
     /// Forecast forcing of the next periods, `f_k = ∫₀^Δt e^{A(Δt−s)} B_w ŵ(t + kΔt + s) ds`,
     /// one entry per step, at least [`Controller::horizon`] long.
     pub forcing: &'a [StateVector],
+    /// The thrusters' operating rules over the horizon (usable fraction per step and thruster,
+    /// dwell rules, each thruster's burn in progress; [`geokeep_model::operations`]); `None`
+    /// for the idealised thruster, which may fire at any time. A controller that ignores it
+    /// still cannot cheat: the simulator delivers only what the rules allow.
+    pub operations: Option<&'a PlanningContext>,
 }
 
 impl StepContext<'_> {
@@ -202,6 +208,7 @@ mod tests {
             t: 0.0,
             x: &x,
             forcing: &f,
+            operations: None,
         };
         ctx.check(3).unwrap();
         assert_eq!(

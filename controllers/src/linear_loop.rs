@@ -31,6 +31,7 @@ where
             t,
             x: &x,
             forcing: &forcing,
+            operations: None,
         };
         if k == 0 {
             ctrl.init(&ctx)?;

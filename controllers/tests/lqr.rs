@@ -52,6 +52,7 @@ fn run(
         t: 0.0,
         x: &x,
         forcing: &[],
+        operations: None,
     };
     c.init(&ctx).unwrap();
     let (mut umax, mut umin) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -62,6 +63,7 @@ fn run(
             t: k as f64 * lin.dt,
             x: &x,
             forcing: &[],
+            operations: None,
         };
         let cmd = c.step(&ctx).unwrap();
         assert_eq!(cmd.status, SolveStatus::Optimal);
@@ -191,6 +193,7 @@ fn saturation_is_respected_for_large_offsets() {
         t: 0.0,
         x: &x,
         forcing: &[],
+        operations: None,
     };
     let cmd = c.step(&ctx).unwrap();
     let raw = c.unsaturated(&x);
@@ -214,6 +217,7 @@ fn step_before_init_and_bad_weights_are_errors() {
         t: 0.0,
         x: &x,
         forcing: &[],
+        operations: None,
     };
     assert_eq!(c.step(&ctx).unwrap_err(), ControllerError::NotInitialised);
     assert_eq!(c.name(), "lqr");

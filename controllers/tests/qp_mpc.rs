@@ -69,6 +69,7 @@ fn without_input_bounds_or_forecast_the_first_move_is_the_lqr_move() {
             t: 0.0,
             x: &x,
             forcing: &zero,
+            operations: None,
         };
         mpc.init(&ctx).unwrap();
         let cmd = mpc.step(&ctx).unwrap();
@@ -260,6 +261,7 @@ fn the_linear_term_is_two_gamma_transpose_qbar_times_the_free_response() {
         t: 0.0,
         x: &x,
         forcing: &forcing,
+        operations: None,
     };
     mpc.step(&ctx).unwrap();
     // The free response by its definition, c_1 = A x_0 + f_0, c_{k+1} = A c_k + f_k.

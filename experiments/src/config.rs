@@ -11,6 +11,7 @@ pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, Controller
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::forces::PerturbationConfig;
+use geokeep_model::operations::OperationsConfig;
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
@@ -130,6 +131,9 @@ pub struct Config {
     /// Thruster, measurement and SRP uncertainty for Monte Carlo runs (off by default;
     /// [`crate::uncertainty`]).
     pub uncertainty: UncertaintyConfig,
+    /// The thrusters' operating rules: eclipses, dwell times, ignitions, outages (none by
+    /// default: the idealised thruster; [`geokeep_model::operations`]).
+    pub operations: OperationsConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -351,6 +355,7 @@ impl Validate for Config {
         self.quantizer.validate("quantizer")?;
         self.faults.validate("faults")?;
         self.uncertainty.validate("uncertainty")?;
+        self.operations.validate("operations")?;
         Ok(())
     }
 }

@@ -131,6 +131,7 @@ pub fn simulate(
             t,
             x: seen.as_ref().unwrap_or(&x_lin),
             forcing: forecast.make_contiguous(),
+            operations: None,
         };
         if k == 0 {
             controller.init(&ctx)?;

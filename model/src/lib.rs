@@ -14,6 +14,7 @@ pub mod firing;
 pub mod forces;
 pub mod linear;
 pub mod nutation;
+pub mod operations;
 pub mod precession;
 pub mod rng;
 pub mod rotation;
