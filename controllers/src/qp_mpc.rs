@@ -320,6 +320,10 @@ impl Controller for QpMpc {
         ctx.check(self.qp.n)?;
         let start = Instant::now();
         self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        // The operating rules over the horizon (outages known to the controller, forbidden
+        // eclipses) as time-varying input bounds.
+        let usable = ctx.operations.map(|o| &o.usable[..]);
+        self.qp.set_input_limits(usable, self.model.geometry.f_max);
         let sol = self.backend.solve(&self.qp.problem.data)?;
         let iterations = sol.iterations;
         let (u, status) = match sol.status {

@@ -73,6 +73,8 @@ pub(crate) struct CondensedQp {
     pub free: DVector<f64>,
     /// The linear fuel term `r₁` added to every input entry of f ([`MpcWeights::fuel_linear`]).
     pub fuel_linear: f64,
+    /// Whether the input box `0 ≤ u ≤ f_max` is kept ([`CondenseOptions::input_bounds`]).
+    pub input_bounds: bool,
 }
 
 impl CondensedQp {
@@ -159,6 +161,7 @@ impl CondensedQp {
             stage_weights,
             free: DVector::zeros(NX * n),
             fuel_linear: weights.fuel_linear,
+            input_bounds: options.input_bounds,
         })
     }
 
@@ -200,6 +203,33 @@ impl CondensedQp {
             }
         }
         debug_assert!(self.n_soft_rows == 2 * ny * self.n);
+    }
+
+    /// Sets the input box of every step k and thruster i to `0 ≤ u_{i,k} ≤ usable[k][i] f_max`
+    /// (both components of u_i): the time-varying input bounds of the operating rules
+    /// ([`geokeep_model::operations::PlanningContext::usable`]: 0 in a known outage, the
+    /// sunlit share of a period under a forbidden eclipse). `None` restores the plain box of
+    /// eq. 8–9. Without `input_bounds` (an unbounded QP, a test aid) only the upper bound of a
+    /// restricted input is set. The warm start stays valid: the bounds are data of the QP.
+    pub(crate) fn set_input_limits(&mut self, usable: Option<&[[f64; N_THRUSTERS]]>, f_max: f64) {
+        let data = &mut self.problem.data;
+        for k in 0..self.n {
+            for i in 0..N_THRUSTERS {
+                let frac = usable.map_or(1.0, |u| u[k][i].clamp(0.0, 1.0));
+                for j in 0..2 {
+                    let v = NU * k + 2 * i + j;
+                    if self.input_bounds {
+                        data.ub[v] = frac * f_max;
+                    } else if frac < 1.0 {
+                        data.lb[v] = 0.0;
+                        data.ub[v] = frac * f_max;
+                    } else {
+                        data.lb[v] = -INFINITY;
+                        data.ub[v] = INFINITY;
+                    }
+                }
+            }
+        }
     }
 
     /// How the QP's constraints (bounds then rows, [`geokeep_qp::SoftBoundSolver::set_shift`])
