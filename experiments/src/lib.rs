@@ -10,6 +10,7 @@ pub mod faults;
 pub mod grid;
 pub mod ideal;
 pub mod metrics;
+pub mod operations;
 pub mod plot;
 pub mod propagate;
 pub mod qp_sample;

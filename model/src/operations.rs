@@ -185,9 +185,7 @@ impl OperationsConfig {
     /// Whether any rule restricts when the thrusters may fire (an eclipse rule, a dwell time,
     /// a daily limit or an outage). `false` for the default: the run is the idealised one.
     pub fn restricts(&self) -> bool {
-        self.eclipse == EclipseRule::Forbidden
-            || self.has_dwell_rules()
-            || !self.outage.is_empty()
+        self.eclipse == EclipseRule::Forbidden || self.has_dwell_rules() || !self.outage.is_empty()
     }
 
     /// Whether a minimum on/off time or a daily ignition limit is set.

@@ -11,6 +11,7 @@
 
 pub mod continuous;
 pub mod milp_exact;
+pub mod operations;
 pub mod pwm;
 pub mod registry;
 pub mod sigma_delta;
