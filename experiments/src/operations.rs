@@ -125,6 +125,9 @@ pub fn complement(t0: f64, t1: f64, forbidden: &[Interval]) -> Vec<Interval> {
     let mut out = Vec::new();
     let mut t = t0;
     for iv in forbidden {
+        if iv.end <= t0 || iv.start >= t1 {
+            continue;
+        }
         if iv.start > t {
             out.push(Interval::new(t, iv.start));
         }

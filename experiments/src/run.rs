@@ -157,8 +157,9 @@ pub fn run_with(
         progress,
     )?;
     let metrics = out.metrics.summary();
-    let warnings = crate::summary::warnings(
+    let warnings = crate::summary::warnings_with(
         &metrics,
+        Some(&out.operations),
         cfg.spacecraft.wheel_max_speed_rad_s,
         crate::summary::WarningThresholds::default(),
     );
@@ -190,6 +191,7 @@ pub fn run_with(
         days_scored,
         metrics,
         delta_v_split,
+        operations: out.operations.clone(),
         warnings,
         wall_time_s: start.elapsed().as_secs_f64(),
     };

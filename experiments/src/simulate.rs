@@ -8,14 +8,20 @@
 //! ([`Metrics`]); an hourly time series and the firing log are kept for the outputs.
 
 use crate::metrics::{Metrics, PeriodRecord};
+use crate::operations::{
+    complement, planning_context, BurnTracker, Enforcer, Interval, OperationsCounter,
+    OperationsSummary, ShadowForecast,
+};
 use crate::scenario::Scenario;
 use crate::uncertainty::Uncertainty;
 use geokeep_controllers::controller::{Controller, ControllerError, SolveStatus, StepContext};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::{LinearModel, StateVector};
+use geokeep_model::operations::EclipseRule;
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::{Firing, TruthState};
+use geokeep_quantizers::operations::{schedule_within, DwellGuard, PeriodRules};
 use geokeep_quantizers::{Quantized, Quantizer, QuantizerError, QuantizerStats};
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -87,6 +93,8 @@ pub struct RunOutput {
     pub periods: Vec<PeriodRecord>,
     /// Every firing of the run.
     pub firings: Vec<Firing>,
+    /// What operators count: ignitions, burns, shadow on-time, dropped impulse.
+    pub operations: OperationsSummary,
     /// Final truth state.
     pub final_state: TruthState,
 }
@@ -122,16 +130,38 @@ pub fn simulate(
     let mut dv_cum = 0.0;
     // The linear state measured at the end of a period starts the next one.
     let mut x_lin = linear.linear_state(truth, 0.0, &x);
+    // The operating rules: without any (the default) the controller and the quantizer are
+    // asked exactly as for the idealised thruster and the physics passes every firing.
+    let ops = &scenario.config.operations;
+    let restricted = ops.restricts();
+    let forbidden = ops.eclipse == EclipseRule::Forbidden;
+    let forecast_shadow = ShadowForecast::new(ops.eclipse_max_obscured);
+    let enforcer = Enforcer::new(ops);
+    let mut counter = OperationsCounter::new(ops, t_score, t_end);
+    let mut burns = BurnTracker::default();
+    let mut guard = DwellGuard::default();
+    // The nominal shadow of each period of the horizon, sliding as the forecast does.
+    let shadow_of = |k: usize| forecast_shadow.forbidden(truth, k as f64 * dt, (k + 1) as f64 * dt);
+    let mut shadow: VecDeque<Vec<Interval>> = (0..horizon).map(shadow_of).collect();
+    let no_shadow = vec![Vec::new(); horizon];
     for k in 0..periods {
         let t = k as f64 * dt;
         scenario.config.faults.at_period(t, dt)?;
         // What the controller sees: the exact linear state, or a noisy measurement of it.
         let seen = uncertainty.measure(&x_lin);
+        let planning = restricted.then(|| {
+            let by_step: &[Vec<Interval>] = if forbidden {
+                shadow.make_contiguous()
+            } else {
+                &no_shadow
+            };
+            planning_context(ops, by_step, t, dt, &burns)
+        });
         let ctx = StepContext {
             t,
             x: seen.as_ref().unwrap_or(&x_lin),
             forcing: forecast.make_contiguous(),
-            operations: None,
+            operations: planning.as_ref(),
         };
         if k == 0 {
             controller.init(&ctx)?;
@@ -140,9 +170,27 @@ pub fn simulate(
         let cmd = controller.step(&ctx)?;
         let solve_time = start.elapsed();
         // A controller that plans its own firings bypasses the quantizer.
-        let commanded = match &cmd.schedule {
-            Some(schedule) => planned(schedule, t, dt)?,
-            None => quantizer.schedule(&cmd.u, t, dt)?,
+        let commanded = match (&cmd.schedule, &planning) {
+            (Some(schedule), _) => planned(schedule, t, dt)?,
+            (None, None) => quantizer.schedule(&cmd.u, t, dt)?,
+            (None, Some(p)) => {
+                let windows = if forbidden {
+                    complement(t, t + dt, &shadow[0])
+                        .iter()
+                        .map(|iv| (iv.start, iv.end))
+                        .collect()
+                } else {
+                    vec![(t, t + dt)]
+                };
+                let rules = PeriodRules {
+                    windows,
+                    out: std::array::from_fn(|i| ops.known_out(i, t, t + 0.5 * dt)),
+                    dwell: p.dwell,
+                    burns: p.burns,
+                    day_start_s: p.day_start_s,
+                };
+                schedule_within(quantizer, &mut guard, &cmd.u, t, dt, &rules)?
+            }
         };
         // What the thrusters deliver: the commanded firings, or those with the thrust and
         // angle errors of `[uncertainty]`. The records, the Δv and the firing log are of the
@@ -155,6 +203,37 @@ pub fn simulate(
             });
         let q = delivered.as_ref().unwrap_or(&commanded);
         let scored = t >= t_score;
+        // The physics of the rules: nothing from a thruster in outage, nothing in a forbidden
+        // shadow (found on the truth's own orbit).
+        let near = !shadow[0].is_empty();
+        let enforced = restricted.then(|| {
+            let dark = enforcer.shadow_on_truth(plant, &x, t, t + dt, near);
+            let (firings, dropped) = enforcer.deliver(&q.schedule.firings, &dark);
+            let schedule = FiringSchedule {
+                firings,
+                ..q.schedule.clone()
+            };
+            (
+                Quantized {
+                    schedule,
+                    stats: q.stats,
+                },
+                dropped,
+            )
+        });
+        let dropped = enforced.as_ref().map_or([0.0; N_THRUSTERS], |e| e.1);
+        let planned_firings = &q.schedule.firings;
+        let q = enforced.as_ref().map_or(q, |e| &e.0);
+        counter.begin_period(
+            plant,
+            t,
+            &x,
+            scored,
+            planned_firings,
+            &dropped,
+            &q.schedule.firings,
+            near,
+        );
         let mut rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, q);
         rec.dv_cum_m_s = dv_cum;
         metrics.begin_period(rec.envelope);
@@ -173,6 +252,7 @@ pub fn simulate(
             &commanded.schedule.firings,
             |ts, s| {
                 metrics.observe_step(ts, s);
+                counter.observe_step(plant, ts, s);
             },
         );
         if !x.0.iter().all(|v| v.is_finite()) {
@@ -195,13 +275,18 @@ pub fn simulate(
         x_lin = measured;
         records.push(rec);
         all_firings.extend(q.schedule.firings.iter().copied());
+        burns.advance(&q.schedule.firings, t + dt);
+        shadow.pop_front();
+        shadow.push_back(shadow_of(k + horizon));
         forecast.pop_front();
         forecast.push_back(linear.forcing(truth, (k + horizon) as f64 * dt));
         progress((k + 1) as f64 / periods as f64);
     }
     metrics.finish(&x, t_end);
+    let operations = counter.summary(&all_firings);
     Ok(RunOutput {
         metrics,
+        operations,
         periods: records,
         firings: all_firings,
         final_state: x,

@@ -6,6 +6,7 @@
 //! compile error here and a clear error message there, never a silent default.
 
 use crate::metrics::MetricsSummary;
+use crate::operations::OperationsSummary;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -13,8 +14,9 @@ use thiserror::Error;
 /// Version of the `summary.json` layout. Version 1 (no `schema_version` key) was written before
 /// warnings were added; version 2 adds `schema_version` and `warnings`; version 3 the
 /// `delta_v_split`; version 4 its ideal out-of-plane Δv and efficiency ratio; version 5 the
-/// solver's `numerical_failures` (a numerical failure used to count as a time limit).
-pub const SCHEMA_VERSION: u32 = 5;
+/// solver's `numerical_failures` (a numerical failure used to count as a time limit); version 6
+/// the `operations` object (ignitions, burns, shadow on-time, dropped impulse).
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// The paper's split of the annual Δv (§IV): north-south station keeping is the net
 /// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
@@ -93,6 +95,8 @@ pub struct Summary {
     pub metrics: MetricsSummary,
     /// The paper's split of the Δv ([`DeltaVSplit`]).
     pub delta_v_split: DeltaVSplit,
+    /// What operators count, per thruster ([`crate::operations`]).
+    pub operations: OperationsSummary,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).
@@ -200,6 +204,8 @@ pub struct WarningThresholds {
     pub attitude_time: f64,
     /// Fraction of steps with solver failures or fallbacks.
     pub solver_steps: f64,
+    /// Share of the planned impulse that the physics of the operating rules dropped.
+    pub dropped_impulse: f64,
 }
 
 impl Default for WarningThresholds {
@@ -209,6 +215,7 @@ impl Default for WarningThresholds {
             station_time: 0.01,
             attitude_time: 0.01,
             solver_steps: 0.01,
+            dropped_impulse: 0.01,
         }
     }
 }
@@ -217,7 +224,40 @@ impl Default for WarningThresholds {
 /// when healthy. `wheel_limit_rad_s` is the wheels' speed limit
 /// (`spacecraft.wheel_max_speed_rad_s`).
 pub fn warnings(m: &MetricsSummary, wheel_limit_rad_s: f64, th: WarningThresholds) -> Vec<String> {
+    warnings_with(m, None, wheel_limit_rad_s, th)
+}
+
+/// [`warnings`] with the operations figures: a thruster whose yearly ignitions exceed its
+/// rated life's share (`life_use_per_year > 1`), and impulse dropped by the operating rules
+/// above `th.dropped_impulse` of the plan.
+pub fn warnings_with(
+    m: &MetricsSummary,
+    ops: Option<&OperationsSummary>,
+    wheel_limit_rad_s: f64,
+    th: WarningThresholds,
+) -> Vec<String> {
     let mut out = Vec::new();
+    if let Some(o) = ops {
+        for (i, life) in o.life_use_per_year.iter().enumerate() {
+            if let Some(l) = life.filter(|&l| l > 1.0) {
+                out.push(format!(
+                    "thruster {} starts {:.0} burns a year, {l:.2}× its rated ignitions per \
+                     year (operations.rated_ignitions / operations.mission_years)",
+                    i + 1,
+                    o.ignitions_per_day_mean[i] * 365.25,
+                ));
+            }
+        }
+        if o.dropped_share > th.dropped_impulse {
+            out.push(format!(
+                "the operating rules dropped {:.3} % of the planned impulse ({:.1} N s, in \
+                 outages and forbidden shadow), above the {:.3} % threshold",
+                100.0 * o.dropped_share,
+                o.dropped_impulse_n_s.iter().sum::<f64>(),
+                100.0 * th.dropped_impulse
+            ));
+        }
+    }
     let pct = |f: f64| format!("{:.3} %", 100.0 * f);
     let q = &m.quantizer_stats;
     if q.periods > 0 {

@@ -317,6 +317,15 @@ fn dv_thruster(s: &Summary, i: usize) -> Measure {
     ))
 }
 
+fn ops_day_mean(s: &Summary, i: usize) -> Measure {
+    Measure::Real(s.operations.ignitions_per_day_mean[i])
+}
+
+/// The smallest of the present values (NaN, an empty cell, when none is).
+fn min_of(v: &[Option<f64>]) -> f64 {
+    v.iter().flatten().copied().fold(f64::NAN, f64::min)
+}
+
 /// The measured columns of `grid.csv`, after the axes, in order. Fractions are of the scored
 /// time (`time`: on the truth at every integration step) or of the control samples
 /// (`samples`); Δv is per Julian year over the scored window.
@@ -387,7 +396,52 @@ pub const MEASURED: &[MeasuredColumn] = &[
         Measure::Real(s.metrics.solver.max_solve_us)
     }),
     ("failures", |s| Measure::Count(s.metrics.solver.failures)),
+    ("numerical_failures", |s| {
+        Measure::Count(s.metrics.solver.numerical_failures)
+    }),
     ("fallbacks", |s| Measure::Count(s.metrics.solver.fallbacks)),
+    ("ignitions_total", |s| {
+        Measure::Count(s.operations.ignitions_per_thruster.iter().sum())
+    }),
+    ("ignitions_per_day_mean_1", |s| ops_day_mean(s, 0)),
+    ("ignitions_per_day_mean_2", |s| ops_day_mean(s, 1)),
+    ("ignitions_per_day_mean_3", |s| ops_day_mean(s, 2)),
+    ("ignitions_per_day_mean_4", |s| ops_day_mean(s, 3)),
+    ("ignitions_per_day_max", |s| {
+        Measure::Count(
+            s.operations
+                .ignitions_per_day_max
+                .iter()
+                .copied()
+                .max()
+                .unwrap_or(0),
+        )
+    }),
+    ("shortest_burn_s", |s| {
+        Measure::Real(min_of(&s.operations.shortest_burn_s))
+    }),
+    ("shortest_gap_s", |s| {
+        Measure::Real(min_of(&s.operations.shortest_gap_s))
+    }),
+    ("on_time_s", |s| {
+        Measure::Real(s.operations.on_time_s.iter().sum())
+    }),
+    ("shadow_on_time_s", |s| {
+        Measure::Real(s.operations.shadow_on_time_s.iter().sum())
+    }),
+    ("life_use_per_year_max", |s| {
+        Measure::Real(
+            s.operations
+                .life_use_per_year
+                .iter()
+                .flatten()
+                .copied()
+                .fold(f64::NAN, f64::max),
+        )
+    }),
+    ("dropped_impulse_share", |s| {
+        Measure::Real(s.operations.dropped_share)
+    }),
     ("warnings", |s| Measure::Count(s.warnings.len() as u64)),
     ("wall_time_s", |s| Measure::Real(s.wall_time_s)),
 ];

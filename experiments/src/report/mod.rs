@@ -274,6 +274,17 @@ pub fn write_report_with_runs(
          solve: wall time of one controller step.\n\n",
     );
     md.push_str(&tables::resources_table(cases, runs));
+    md.push_str("\n## Thruster operations\n\n");
+    md.push_str(
+        "Per thruster 1 / 2 / 3 / 4, over the scored window, on the delivered firings. A burn \
+         is a run of one thruster's firings with gaps of at most 1 ms (a burn continued across \
+         a period boundary is one ignition); it counts in the window when it starts in it. \
+         Shadow on-time: on-time while the truth's shadow hides more than \
+         `operations.eclipse_max_obscured` of the Sun. Life use: ignitions a year against \
+         `operations.rated_ignitions / operations.mission_years` (— when unrated). Dropped \
+         impulse: what the operating rules did not deliver (outages, forbidden shadow).\n\n",
+    );
+    md.push_str(&tables::operations_table(cases, runs));
     md.push_str("\n## Warnings\n\n");
     md.push_str(
         "Each run checks its own health (the thresholds are in each sentence); a warning \

@@ -227,6 +227,59 @@ pub fn resources_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String
     md
 }
 
+/// The table of thruster operations per case ([`crate::operations::OperationsSummary`]), each
+/// figure per thruster 1 / 2 / 3 / 4 over the scored window.
+pub fn operations_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
+    const HEADER: [&str; 8] = [
+        "Case",
+        "Ignitions",
+        "Ignitions/day mean",
+        "Ignitions/day max",
+        "Shortest burn / gap (s)",
+        "Shadow on-time (s)",
+        "Life use/yr",
+        "Dropped impulse (N s)",
+    ];
+    let mut md = format!("| {} |\n|", HEADER.join(" | "));
+    for i in 0..HEADER.len() {
+        md.push_str(if i == 0 { "---|" } else { "---:|" });
+    }
+    md.push('\n');
+    let four = |v: [String; 4]| v.join(" / ");
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| sig(x, 3));
+    for (case, run) in cases.iter().zip(runs) {
+        let name = format!("`{}`", cell(&case.name));
+        let Some(r) = run else {
+            let _ = write!(md, "| {name} |");
+            for _ in 1..HEADER.len() {
+                md.push_str(" — |");
+            }
+            md.push('\n');
+            continue;
+        };
+        let o = &r.summary.operations;
+        let shortest = |i: usize| {
+            format!(
+                "{} / {}",
+                opt(o.shortest_burn_s[i]),
+                opt(o.shortest_gap_s[i])
+            )
+        };
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} | {} | {} | {} | {} | {} |",
+            four(o.ignitions_per_thruster.map(|n| n.to_string())),
+            four(o.ignitions_per_day_mean.map(|x| sig(x, 3))),
+            four(o.ignitions_per_day_max.map(|n| n.to_string())),
+            four(std::array::from_fn(shortest)),
+            four(o.shadow_on_time_s.map(|x| format!("{x:.0}"))),
+            four(o.life_use_per_year.map(opt)),
+            four(o.dropped_impulse_n_s.map(|x| sig(x, 3))),
+        );
+    }
+    md
+}
+
 /// The health warnings of every finished case, as a Markdown list ("none" when healthy).
 pub fn warnings_list(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
     let mut md = String::new();

@@ -72,16 +72,41 @@ pub(super) fn pareto_figure(
         .collect();
     let groups = colour_groups(factors, ok);
     let mut panels = Vec::new();
-    for (k, what) in [(1, "station"), (2, "attitude")] {
-        let pts: Vec<(f64, f64)> = objs.iter().map(|o| (100.0 * o[k], o[0])).collect();
+    // The busiest thruster's ignitions per year (its mean per day × 365.25).
+    let ignitions: Vec<f64> = ok
+        .iter()
+        .map(|r| {
+            (1..=4)
+                .filter_map(|i| r.get(&format!("ignitions_per_day_mean_{i}")))
+                .fold(f64::NAN, f64::max)
+                * 365.25
+        })
+        .collect();
+    for k in 1..=3 {
+        let pts: Vec<(f64, f64)> = if k < 3 {
+            objs.iter().map(|o| (100.0 * o[k], o[0])).collect()
+        } else {
+            objs.iter()
+                .zip(&ignitions)
+                .map(|(o, &n)| (n, o[0]))
+                .collect()
+        };
         // At least 0–0.1 %, so that a panel of windows kept all the time is not a sliver.
         let x_range = plot::padded_range(pts.iter().map(|p| p.0).chain([0.0, 0.1]));
-        let mut panel = Panel::new(
-            &format!("Δv against the time outside the {what} window"),
-            &format!("time outside the {what} window, on the truth (% of the scored time)"),
-            "Δv (m/s per year)",
-            x_range,
-        );
+        let (title, x_label) = match k {
+            1 | 2 => {
+                let what = if k == 1 { "station" } else { "attitude" };
+                (
+                    format!("Δv against the time outside the {what} window"),
+                    format!("time outside the {what} window, on the truth (% of the scored time)"),
+                )
+            }
+            _ => (
+                "Δv against the ignitions".to_string(),
+                "ignitions per year of the busiest thruster".to_string(),
+            ),
+        };
+        let mut panel = Panel::new(&title, &x_label, "Δv (m/s per year)", x_range);
         for (g, (name, members)) in groups.iter().enumerate() {
             let points: Vec<(f64, f64)> = members.iter().map(|&i| pts[i]).collect();
             let labels = members.iter().map(|&i| ok[i].index.to_string()).collect();
@@ -98,7 +123,8 @@ pub(super) fn pareto_figure(
     }
     plot::render(
         &fig_dir.join(file),
-        "Δv against the violations: every finished cell, the non-dominated ones joined",
+        "Δv against the violations and the ignitions: every finished cell, the non-dominated \
+         ones joined",
         &panels,
         1,
         420,

@@ -84,7 +84,7 @@ pub(super) fn cells_section(
 }
 
 /// The headers of the measured columns of the table of cells.
-const MEASURED_HEADERS: [&str; 13] = [
+const MEASURED_HEADERS: [&str; 16] = [
     "Status",
     "Δv/yr (m/s)",
     "Out-of-plane Δv/yr (m/s)",
@@ -94,6 +94,9 @@ const MEASURED_HEADERS: [&str; 13] = [
     "Att. outside, truth / samples (%)",
     "Max att. error (deg)",
     "Max wheel (rad/s)",
+    "Ignitions/day (busiest)",
+    "Shadow on-time (s)",
+    "Life use/yr (busiest)",
     "Fallbacks",
     "Warnings",
     "Wall (s)",
@@ -126,7 +129,7 @@ fn cells_table(paths: &[String], rows: &[Row], on_front: &dyn Fn(&Row) -> bool) 
 }
 
 /// The measured fields of a finished row, in the order of [`MEASURED_HEADERS`].
-fn measured_fields(r: &Row, on_front: bool) -> [String; 13] {
+fn measured_fields(r: &Row, on_front: bool) -> [String; 16] {
     let g = |n: &str| r.get(n).unwrap_or(f64::NAN);
     let pair = |truth: &str, samples: &str| format!("{} / {}", pct(g(truth)), pct(g(samples)));
     [
@@ -145,6 +148,17 @@ fn measured_fields(r: &Row, on_front: bool) -> [String; 13] {
         ),
         sig(g("max_abs_att_err_deg"), 3),
         sig(g("wheel_max_rad_s"), 3),
+        sig(
+            (1..=4)
+                .map(|i| g(&format!("ignitions_per_day_mean_{i}")))
+                .fold(f64::NAN, f64::max),
+            3,
+        ),
+        format!("{:.0}", g("shadow_on_time_s")),
+        match g("life_use_per_year_max") {
+            l if l.is_finite() => sig(l, 3),
+            _ => "—".into(),
+        },
         format!("{}", g("fallbacks")),
         format!("{}", g("warnings")),
         format!("{:.1}", g("wall_time_s")),
