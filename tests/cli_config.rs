@@ -53,6 +53,36 @@ fn a_user_file_overrides_any_field() {
 /// Each case: a TOML body, and what the error must mention.
 const BAD: &[(&str, &str, &[&str])] = &[
     (
+        "outage-thruster-0",
+        "[[operations.outage]]\nthruster = 0\nfrom_day = 3\n",
+        &["operations.outage[0].thruster = 0", "1 to 4"],
+    ),
+    (
+        "outage-thruster-5",
+        "[[operations.outage]]\nthruster = 5\nfrom_day = 3\n",
+        &["operations.outage[0].thruster = 5"],
+    ),
+    (
+        "outage-backwards",
+        "[[operations.outage]]\nthruster = 2\nfrom_day = 30\nto_day = 10\n",
+        &["operations.outage[0].to_day = 10", "from_day = 30"],
+    ),
+    (
+        "negative-min-off",
+        "[operations]\nmin_off_time_s = -5.0\n",
+        &["operations.min_off_time_s = -5"],
+    ),
+    (
+        "obscured-above-one",
+        "[operations]\neclipse_max_obscured = 1.2\n",
+        &["operations.eclipse_max_obscured = 1.2", "[0, 1]"],
+    ),
+    (
+        "unknown-eclipse-rule",
+        "[operations]\neclipse = \"sometimes\"\n",
+        &["sometimes", "allowed", "forbidden"],
+    ),
+    (
         "nan-mass",
         "[spacecraft]\nmass_kg = nan\n",
         &["spacecraft.mass_kg", "NaN"],
