@@ -11,7 +11,7 @@ pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, Controller
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::forces::PerturbationConfig;
-use geokeep_model::operations::OperationsConfig;
+use geokeep_model::operations::{EclipseRule, OperationsConfig};
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
@@ -22,7 +22,7 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Names of the built-in scenarios.
-pub const SCENARIOS: [&str; 3] = ["paper", "realistic", "efficient"];
+pub const SCENARIOS: [&str; 4] = ["paper", "realistic", "efficient", "operations"];
 
 /// The linear fuel term `r₁` of the `efficient` scenario (per N of input,
 /// `controller.weights.fuel_linear`): the largest value of `grids/fuel-pointing.toml` whose
@@ -215,6 +215,25 @@ impl Config {
                 // feed-forward saturates during PWM pulses and the attitude leaves its window
                 // 0.1 % of the time (docs/results/efficient.md).
                 c.attitude_loop.thrust_torque_feedforward = true;
+                Ok(c)
+            }
+            "operations" => {
+                // `efficient` (its spacecraft, weights and horizon) flown as an all-electric
+                // GEO satellite is: no thrust in eclipse, and thrusters rated for an
+                // ignition budget (docs/results/operations.md).
+                let mut c = Self::builtin("efficient")?;
+                c.scenario.name = "operations".into();
+                // Beyond 20 % penumbra the arrays cannot power the thrusters (nyx's
+                // electric-propulsion guidance stops there in the same way).
+                c.operations.eclipse = EclipseRule::Forbidden;
+                // The XIPS-25 life test: 14 134 cycles in 16 250 h; a 15-year GEO mission.
+                c.operations.rated_ignitions = 14_000.0;
+                c.operations.mission_years = 15.0;
+                // Sigma-delta holds a thruster's impulse until it is worth a pulse (9–11
+                // ignitions a day in the 2017 reproduction, against PWM's 56–69). No daily
+                // limit: enforced by dropping burns, 3 a day loses the station within days
+                // (docs/results/operations.md); the life-use warning says what it costs.
+                c.quantizer.kind = geokeep_quantizers::QuantizerKind::SigmaDelta;
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),

@@ -204,7 +204,7 @@ impl Enforcer {
         let h = SAMPLE_S / 4.0;
         let n = ((t1 - t0) / h).ceil().max(1.0) as usize;
         let h = (t1 - t0) / n as f64;
-        let mut y = x.clone();
+        let mut y = *x;
         let mut path = Vec::with_capacity(n + 1);
         path.push(y.r());
         for k in 0..n {
@@ -472,8 +472,8 @@ impl OperationsCounter {
                 .iter()
                 .map(|f| f.thrust * (f.t_off - f.t_on))
                 .sum::<f64>();
-            for i in 0..N_THRUSTERS {
-                self.dropped[i] += dropped[i];
+            for (total, d) in self.dropped.iter_mut().zip(dropped) {
+                *total += d;
             }
         }
         self.metering.clear();

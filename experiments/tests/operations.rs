@@ -63,7 +63,10 @@ fn a_thruster_in_outage_never_fires_and_an_unknown_one_is_dropped_until_detected
             .count();
         assert_eq!(late, 0, "known = {known}: thruster 1 fired in its outage");
         let dropped = s.operations.dropped_impulse_n_s[0];
-        println!("known = {known}: dropped {dropped:.3} N s, {:?}", s.warnings);
+        println!(
+            "known = {known}: dropped {dropped:.3} N s, {:?}",
+            s.warnings
+        );
         if known {
             assert_eq!(dropped, 0.0);
         } else {
@@ -91,11 +94,19 @@ fn minimum_on_and_off_times_and_the_daily_limit_hold_across_period_boundaries() 
                 // The last burn may be cut by the end of the run.
                 if burn.end < t_end - 1e-3 {
                     let len = burn.end - burn.start;
-                    assert!(len >= 600.0 - 1e-6, "{q:?}: thruster {} burn of {len} s", i + 1);
+                    assert!(
+                        len >= 600.0 - 1e-6,
+                        "{q:?}: thruster {} burn of {len} s",
+                        i + 1
+                    );
                 }
                 if k > 0 {
                     let gap = burn.start - b[k - 1].end;
-                    assert!(gap >= 1800.0 - 1e-6, "{q:?}: thruster {} gap {gap} s", i + 1);
+                    assert!(
+                        gap >= 1800.0 - 1e-6,
+                        "{q:?}: thruster {} gap {gap} s",
+                        i + 1
+                    );
                 }
                 let boundary = (burn.start / 3600.0).ceil() * 3600.0;
                 across += usize::from(boundary < burn.end - 1e-3);
