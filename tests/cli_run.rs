@@ -111,7 +111,25 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scored = s["days_scored"].as_f64().unwrap();
     assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
-    assert_eq!(s["schema_version"], 5);
+    assert_eq!(s["schema_version"], 6);
+    // What operators count (version 6): every figure a list of four, one per thruster.
+    for key in [
+        "ignitions_per_thruster",
+        "ignitions_per_day_mean",
+        "ignitions_per_day_max",
+        "shortest_burn_s",
+        "shortest_gap_s",
+        "on_time_s",
+        "shadow_on_time_s",
+        "life_use_per_year",
+        "dropped_impulse_n_s",
+    ] {
+        let v = s["operations"][key].as_array();
+        assert_eq!(v.map(Vec::len), Some(4), "operations.{key}: {v:?}");
+    }
+    // Unrated thrusters have no life-use figure.
+    assert!(s["operations"]["life_use_per_year"][0].is_null());
+    assert!(s["operations"]["ignitions_per_thruster"][0].as_u64().unwrap() > 0);
     // A numerical failure has its own count (version 5).
     assert_eq!(s["solver"]["numerical_failures"], 0);
     assert!(s["warnings"].is_array());

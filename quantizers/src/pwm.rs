@@ -35,6 +35,14 @@
 //!   ending at the pulse period's end), so that the thrust torque of one pulse period is
 //!   followed by the same torques in the reverse order and the running torque impulse about
 //!   each axis returns towards zero within every pair of pulse periods.
+//! - `"continuing"`: burns continue across boundaries, so that fewer of them are ignitions
+//!   (a thruster's firings that touch are one burn, [`geokeep_model::operations`]). When the
+//!   last pulse of the previous pulse period (of this control period or the one before) ran to
+//!   its end and its thruster fires again, the sequence starts at the pulse period's start with
+//!   that thruster: its burn continues. Otherwise the sequence ends at the pulse period's end,
+//!   in the order of increasing on-time, so that the thruster most likely to fire again is the
+//!   one whose burn the next pulse period continues. With one thruster per period (the MILP MPC,
+//!   `N_p = 1`) a thruster that fires in consecutive periods ignites once per two of them.
 
 use crate::registry::Registered;
 use crate::{
@@ -69,6 +77,10 @@ pub enum Arrangement {
     Centred,
     /// Odd pulse periods mirrored: thrusters 4 to 1, ending at the pulse period's end.
     Alternating,
+    /// Burns continued across pulse-period and period boundaries (module docs): a pulse
+    /// period that follows one whose last pulse ran to its end starts with that thruster;
+    /// otherwise its sequence ends at its end, the longest pulse last.
+    Continuing,
 }
 
 /// The `[quantizer.pwm]` table. `Default` is the paper's `N_p = 5`, no minimum on-time.
@@ -114,11 +126,13 @@ impl Validate for PwmConfig {
     }
 }
 
-/// The sequential PWM quantizer (no state across periods).
+/// The sequential PWM quantizer (no state across periods, except the thruster whose pulse ran
+/// to the end of the last pulse period with `arrangement = "continuing"`).
 #[derive(Debug, Clone)]
 pub struct SequentialPwm {
     cfg: PwmConfig,
     f_max: f64,
+    on_at_end: Option<usize>,
 }
 
 impl SequentialPwm {
@@ -127,6 +141,7 @@ impl SequentialPwm {
         Self {
             cfg: cfg.into_inner(),
             f_max: geometry.f_max,
+            on_at_end: None,
         }
     }
 
@@ -215,14 +230,34 @@ impl Quantizer for SequentialPwm {
                 t0 + (k + 1) as f64 * t_pulse
             };
             let mirrored = self.cfg.arrangement == Arrangement::Alternating && k % 2 == 1;
+            let continued = self.on_at_end.filter(|&c| tc[c] > 0.0);
             let mut t = match self.cfg.arrangement {
                 Arrangement::Sequential => start,
                 Arrangement::Centred => start + 0.5 * (t_pulse - busy).max(0.0),
                 Arrangement::Alternating if mirrored => start + (t_pulse - busy).max(0.0),
                 Arrangement::Alternating => start,
+                Arrangement::Continuing if continued.is_some() => start,
+                Arrangement::Continuing => start + (t_pulse - busy).max(0.0),
             };
-            for n in 0..N_THRUSTERS {
-                let i = if mirrored { N_THRUSTERS - 1 - n } else { n };
+            let order = match (self.cfg.arrangement, continued) {
+                (Arrangement::Continuing, Some(c)) => {
+                    let mut o = [c; N_THRUSTERS];
+                    let mut j = 1;
+                    for i in (0..N_THRUSTERS).filter(|&i| i != c) {
+                        o[j] = i;
+                        j += 1;
+                    }
+                    o
+                }
+                (Arrangement::Continuing, None) => {
+                    let mut o: [usize; N_THRUSTERS] = std::array::from_fn(|i| i);
+                    o.sort_by(|&a, &b| tc[a].total_cmp(&tc[b]));
+                    o
+                }
+                _ => std::array::from_fn(|n| if mirrored { N_THRUSTERS - 1 - n } else { n }),
+            };
+            let mut last_to_end = None;
+            for i in order {
                 if tc[i] <= 0.0 {
                     continue;
                 }
@@ -235,9 +270,11 @@ impl Quantizer for SequentialPwm {
                         gamma: gamma[i],
                         thrust: self.f_max,
                     });
+                    last_to_end = (t_off >= pulse_end - 1e-9).then_some(i);
                 }
                 t = t_off;
             }
+            self.on_at_end = last_to_end;
         }
         Ok(Quantized {
             schedule: FiringSchedule { t0, dt, firings },

@@ -272,3 +272,71 @@ fn on_times_are_floored_to_the_step() {
     let e = bad.validate("quantizer.pwm").unwrap_err().to_string();
     assert!(e.contains("quantizer.pwm.on_time_step_s"), "{e}");
 }
+
+/// Burns of one thruster in a firing log: runs of firings with gaps ≤ 1 ms.
+fn burns(firings: &[geokeep_model::truth::Firing], thruster: usize) -> usize {
+    let mut n = 0;
+    let mut end = f64::NEG_INFINITY;
+    for f in firings.iter().filter(|f| f.thruster == thruster) {
+        if f.t_on - end > 1e-3 {
+            n += 1;
+        }
+        end = f.t_off;
+    }
+    n
+}
+
+#[test]
+fn continuing_burns_cross_the_boundaries_with_the_same_impulse() {
+    let g = geometry();
+    // One thruster firing every period (the MILP MPC's plans, N_p = 1): the burns pair up
+    // across the boundaries, one ignition per two periods.
+    let mut q = pwm(PwmConfig {
+        pulses_per_period: 1,
+        arrangement: Arrangement::Continuing,
+        ..PwmConfig::default()
+    });
+    let mut u = InputVector::zeros();
+    set_thruster(&mut u, 1, 0.3 * g.f_max, 0.6);
+    let mut log = Vec::new();
+    for k in 0..10 {
+        let t0 = DT * k as f64;
+        let out = q.schedule(&u, t0, DT).unwrap();
+        check_schedule(&out.schedule, t0, DT, g.f_max);
+        log.extend(out.schedule.firings);
+    }
+    assert_eq!(burns(&log, 1), 5);
+    // Random commands, consecutive periods: the same pulses as the paper's arrangement, at
+    // most one thruster on at a time, every pulse inside its period.
+    let mut rng = SplitMix64::new(4);
+    for n_p in [1, 3] {
+        let mut seq = pwm(PwmConfig {
+            pulses_per_period: n_p,
+            ..PwmConfig::default()
+        });
+        let mut q = pwm(PwmConfig {
+            pulses_per_period: n_p,
+            arrangement: Arrangement::Continuing,
+            ..PwmConfig::default()
+        });
+        let (mut log_seq, mut log_q) = (Vec::new(), Vec::new());
+        for k in 0..200 {
+            let u = random_command(&mut rng, g.f_max, 0.3, 0.25);
+            let t0 = DT * k as f64;
+            let a = seq.schedule(&u, t0, DT).unwrap();
+            let b = q.schedule(&u, t0, DT).unwrap();
+            check_schedule(&b.schedule, t0, DT, g.f_max);
+            assert!(b.schedule.max_simultaneous() <= 1);
+            assert_eq!(a.stats, b.stats);
+            assert!(max_abs_diff(&a.schedule.impulse(), &b.schedule.impulse()) < 1e-9);
+            log_seq.extend(a.schedule.firings);
+            log_q.extend(b.schedule.firings);
+        }
+        let ignitions = |log: &[geokeep_model::truth::Firing]| -> usize {
+            (0..4).map(|i| burns(log, i)).sum()
+        };
+        let (n_seq, n_q) = (ignitions(&log_seq), ignitions(&log_q));
+        println!("N_p = {n_p}: {n_seq} ignitions sequential, {n_q} continuing");
+        assert!(n_q < n_seq, "N_p = {n_p}: {n_q} ≥ {n_seq}");
+    }
+}
