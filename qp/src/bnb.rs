@@ -29,6 +29,20 @@
 //! previous plan shifted by one step, each binary step's dominant thruster, or off) is solved
 //! as one QP; its solution is an incumbent from the start.
 //!
+//! **Rules on the assignment.** [`BranchAndBound::solve_with`] takes an optional
+//! [`AssignmentRules`]: a cost and feasibility rules on the sequence of the sets' choices,
+//! beside the QP (for the MPC, a price per ignition and dwell limits). With rules a choice
+//! `Only(i)` *commits* group i (it counts as chosen for the rules even where its variables end
+//! at zero) and `Off` commits none, so `Off` is a choice of its own and a branched set has
+//! G + 1 children. A node's bound is its QP objective plus the rules' lower bound over the
+//! completions of its fixed choices ([`AssignmentRules::bound`]; a node whose fixed choices
+//! already break a rule is pruned). A node whose QP solution is one-at-a-time gives the
+//! candidate assignment that takes each set's fixed choice, or in a free set its active group
+//! (or `Off`); its exact rule cost ([`AssignmentRules::cost`]) makes an incumbent. The node
+//! is closed when that cost meets the node's rule bound; otherwise a free set is branched (the
+//! first one with an active group, or the first free one), so every leaf is complete and the
+//! search is exact. Root choices (sets fixed from the start) may be given too.
+//!
 //! **Limits.** A node limit (deterministic) and a wall-clock time limit end the search with
 //! the best incumbent, the best bound and the gap at stop. Objectives and gaps are measured on
 //! the full cost: the QP objective plus a constant `offset` the caller's QP leaves out (for the
@@ -100,12 +114,35 @@ impl ExclusiveSet {
     }
 }
 
+/// The order of choices of equal activity among a set's children: the groups in order, Off
+/// last.
+fn choice_rank(c: Choice) -> usize {
+    match c {
+        Choice::Only(i) => i,
+        Choice::Off | Choice::Free => usize::MAX,
+    }
+}
+
 /// Whether `choice` forbids group `i` (a free set forbids none, an off set every group).
 fn forbids(choice: Choice, i: usize) -> bool {
     match choice {
         Choice::Free => false,
         Choice::Off => true,
         Choice::Only(k) => k != i,
+    }
+}
+
+/// A cost and feasibility rules on the sequence of the sets' choices, beside the QP (see the
+/// [module documentation](self)). With rules, `Only(i)` commits group i and `Off` commits none.
+pub trait AssignmentRules {
+    /// A lower bound on [`Self::cost`] over every complete assignment that agrees with
+    /// `choices` on its fixed sets ([`Choice::Free`]: any choice), or `None` when the fixed
+    /// choices already break a rule. On a complete assignment it must equal `cost`.
+    fn bound(&self, choices: &[Choice]) -> Option<f64>;
+
+    /// The cost of a complete assignment (no [`Choice::Free`]), or `None` when it breaks a rule.
+    fn cost(&self, choices: &[Choice]) -> Option<f64> {
+        self.bound(choices)
     }
 }
 
@@ -133,6 +170,9 @@ pub enum BnbStatus {
     NodeLimit,
     /// The time limit ended the search.
     TimeLimit,
+    /// The tree was searched and no assignment meets the rules (or every node QP was
+    /// infeasible).
+    Infeasible,
 }
 
 /// The result of one search.
@@ -140,10 +180,14 @@ pub enum BnbStatus {
 pub struct BnbResult {
     /// The best one-at-a-time solution found, if any.
     pub x: Option<DVector<f64>>,
-    /// Its QP objective `½ xᵀHx + fᵀx` (+∞ without one).
+    /// Its QP objective `½ xᵀHx + fᵀx`, plus the rules' cost of its assignment (+∞ without
+    /// one).
     pub objective: f64,
-    /// Its choice per set (the most active group, or [`Choice::Off`]).
+    /// Its choice per set: the most active group, or [`Choice::Off`]; with rules, the
+    /// committed assignment (which may commit a group whose variables are zero).
     pub choices: Vec<Choice>,
+    /// The rules' cost of that assignment (0 without rules), included in `objective`.
+    pub rule_cost: f64,
     /// How the search ended.
     pub status: BnbStatus,
     /// Node QPs solved (the root included).
@@ -162,9 +206,15 @@ pub struct BnbResult {
 struct Node {
     choices: Vec<Choice>,
     start: WorkingSet,
-    /// Lower bound on the node's optimal full cost (its parent's).
+    /// Lower bound on the node's optimal full cost (its parent's QP cost plus the node's rule
+    /// bound).
     bound: f64,
+    /// The rules' lower bound of the node's fixed choices (0 without rules).
+    rule_bound: f64,
 }
+
+/// The incumbent: full cost, solution, committed assignment and rule cost.
+type Incumbent = (f64, DVector<f64>, Option<Vec<Choice>>, f64);
 
 enum NodeOutcome {
     Solved {
@@ -239,9 +289,24 @@ impl BranchAndBound {
         offset: f64,
         guess: Option<&[Choice]>,
     ) -> Result<BnbResult, QpError> {
+        self.solve_with(base, offset, guess, None, None)
+    }
+
+    /// [`Self::solve`] with rules on the assignment (their cost is part of the full cost) and
+    /// `root` choices fixed in every node (`None`: all sets free). A guess that breaks the
+    /// rules or disagrees with the root choices is dropped. Without rules and root choices it
+    /// is [`Self::solve`].
+    pub fn solve_with(
+        &mut self,
+        base: &QpData,
+        offset: f64,
+        guess: Option<&[Choice]>,
+        rules: Option<&dyn AssignmentRules>,
+        root: Option<&[Choice]>,
+    ) -> Result<BnbResult, QpError> {
         let t0 = Instant::now();
         let nb = self.sets.len();
-        let mut best: Option<(f64, DVector<f64>)> = None;
+        let mut best: Option<Incumbent> = None;
         let mut qps = 0;
         let mut nodes = 0;
         let mut failed = 0;
@@ -250,36 +315,57 @@ impl BranchAndBound {
         } else {
             WorkingSet::new()
         };
+        let root_choices = match root.filter(|r| r.len() == nb) {
+            Some(r) => r.to_vec(),
+            None => vec![Choice::Free; nb],
+        };
+        // The rules' bound of an assignment: 0 without rules, None when it breaks one.
+        let rule_bound = |c: &[Choice]| rules.map_or(Some(0.0), |r| r.bound(c));
+        let rule_cost = |c: &[Choice]| rules.map_or(Some(0.0), |r| r.cost(c));
 
-        if let Some(g) = guess.filter(|g| g.len() == nb) {
-            qps += 1;
-            match self.solve_node(base, g, &root_start, None, offset, t0)? {
-                NodeOutcome::Solved { x, cost, .. } => best = Some((cost, x)),
-                NodeOutcome::TimedOut => {
-                    return Ok(self.finish(
-                        best,
-                        offset,
-                        f64::NEG_INFINITY,
-                        BnbStatus::TimeLimit,
-                        nodes,
-                        qps,
-                        failed,
-                    ));
+        let guess = guess.filter(|g| {
+            g.len() == nb
+                && g.iter()
+                    .zip(&root_choices)
+                    .all(|(c, r)| *r == Choice::Free || c == r)
+        });
+        if let Some(g) = guess {
+            if let Some(rc) = rule_cost(g) {
+                qps += 1;
+                match self.solve_node(base, g, &root_start, None, offset, t0)? {
+                    NodeOutcome::Solved { x, cost, .. } => {
+                        best = Some((cost + rc, x, rules.map(|_| g.to_vec()), rc))
+                    }
+                    NodeOutcome::TimedOut => {
+                        return Ok(self.finish(
+                            best,
+                            offset,
+                            f64::NEG_INFINITY,
+                            BnbStatus::TimeLimit,
+                            nodes,
+                            qps,
+                            failed,
+                        ));
+                    }
+                    NodeOutcome::Pruned | NodeOutcome::Failed => {}
                 }
-                NodeOutcome::Pruned | NodeOutcome::Failed => {}
             }
         }
 
-        let mut stack = vec![Node {
-            choices: vec![Choice::Free; nb],
-            start: root_start,
-            bound: f64::NEG_INFINITY,
-        }];
+        let mut stack = Vec::new();
+        if let Some(rb) = rule_bound(&root_choices) {
+            stack.push(Node {
+                choices: root_choices,
+                start: root_start,
+                bound: f64::NEG_INFINITY,
+                rule_bound: rb,
+            });
+        }
         let mut first = true;
         while let Some(node) = stack.pop() {
             let threshold = best
                 .as_ref()
-                .map(|(c, _)| c - self.settings.rel_gap * c.abs());
+                .map(|(c, ..)| c - self.settings.rel_gap * c.abs());
             if threshold.is_some_and(|t| node.bound >= t) {
                 continue;
             }
@@ -297,8 +383,15 @@ impl BranchAndBound {
             }
             nodes += 1;
             qps += 1;
-            let outcome =
-                self.solve_node(base, &node.choices, &node.start, threshold, offset, t0)?;
+            let rb = node.rule_bound;
+            let outcome = self.solve_node(
+                base,
+                &node.choices,
+                &node.start,
+                threshold.map(|t| t - rb),
+                offset,
+                t0,
+            )?;
             match outcome {
                 NodeOutcome::TimedOut => {
                     let bound = open_bound(&stack, node.bound);
@@ -318,41 +411,91 @@ impl BranchAndBound {
                     if first {
                         self.root_ws = ws.clone();
                     }
-                    if threshold.is_some_and(|t| cost >= t) {
+                    let lower = cost + rb;
+                    let split = (0..nb)
+                        .find(|&k| node.choices[k] == Choice::Free && self.firing(&x, k).1 > 1);
+                    let branch_on = if threshold.is_some_and(|t| lower >= t) {
                         // The cutoff did not trigger inside the solve, but the node cannot win.
-                    } else if let Some(k) = (0..nb)
-                        .find(|&k| node.choices[k] == Choice::Free && self.firing(&x, k).1 > 1)
-                    {
-                        let set = &self.sets[k];
-                        let mut order: Vec<(f64, usize)> = (0..set.groups.len())
-                            .map(|i| (set.activity(i, &x), i))
+                        None
+                    } else if split.is_some() {
+                        split
+                    } else if let Some(rules) = rules {
+                        // One-at-a-time: the candidate takes the fixed choices and, in the free
+                        // sets, the active group or Off.
+                        let candidate: Vec<Choice> = (0..nb)
+                            .map(|k| match node.choices[k] {
+                                Choice::Free => self.firing(&x, k).0,
+                                c => c,
+                            })
                             .collect();
+                        let rc = rules.cost(&candidate);
+                        if let Some(rc) = rc {
+                            if best.as_ref().is_none_or(|(c, ..)| cost + rc < *c) {
+                                best = Some((cost + rc, x.clone(), Some(candidate), rc));
+                            }
+                        }
+                        let closed = rc.is_some_and(|rc| rc <= rb + 1e-12 * rb.abs());
+                        if closed {
+                            None
+                        } else {
+                            // Branch on the first free set the candidate fires in, or the
+                            // first free set.
+                            let free = |k: &usize| node.choices[*k] == Choice::Free;
+                            (0..nb)
+                                .filter(free)
+                                .find(|&k| self.firing(&x, k).1 > 0)
+                                .or_else(|| (0..nb).find(free))
+                        }
+                    } else {
+                        best = Some((cost, x.clone(), None, 0.0));
+                        None
+                    };
+                    if let Some(k) = branch_on {
+                        let set = &self.sets[k];
+                        let mut order: Vec<(f64, Choice)> = (0..set.groups.len())
+                            .map(|i| (set.activity(i, &x), Choice::Only(i)))
+                            .collect();
+                        if rules.is_some() {
+                            // Off is a choice of its own with rules; tried after the groups
+                            // that are active, before the inactive ones.
+                            order.push((self.settings.on_tol, Choice::Off));
+                        }
                         // Most active first after the pop: push in increasing activity.
-                        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
-                        for &(_, i) in &order {
+                        order.sort_by(|a, b| {
+                            a.0.total_cmp(&b.0)
+                                .then(choice_rank(b.1).cmp(&choice_rank(a.1)))
+                        });
+                        for &(_, c) in &order {
                             let mut choices = node.choices.clone();
-                            choices[k] = Choice::Only(i);
+                            choices[k] = c;
+                            let Some(child_rb) = rule_bound(&choices) else {
+                                continue;
+                            };
                             stack.push(Node {
                                 choices,
                                 start: ws.clone(),
-                                bound: cost,
+                                bound: cost + child_rb,
+                                rule_bound: child_rb,
                             });
                         }
-                    } else {
-                        best = Some((cost, x));
                     }
                 }
             }
             first = false;
         }
-        let bound = best.as_ref().map_or(f64::INFINITY, |(c, _)| *c);
-        Ok(self.finish(best, offset, bound, BnbStatus::Optimal, nodes, qps, failed))
+        let bound = best.as_ref().map_or(f64::INFINITY, |(c, ..)| *c);
+        let status = if best.is_some() {
+            BnbStatus::Optimal
+        } else {
+            BnbStatus::Infeasible
+        };
+        Ok(self.finish(best, offset, bound, status, nodes, qps, failed))
     }
 
     #[allow(clippy::too_many_arguments)]
     fn finish(
         &self,
-        best: Option<(f64, DVector<f64>)>,
+        best: Option<Incumbent>,
         offset: f64,
         bound: f64,
         status: BnbStatus,
@@ -360,23 +503,26 @@ impl BranchAndBound {
         qps: usize,
         failed_qps: usize,
     ) -> BnbResult {
-        let (objective, x, choices, gap) = match best {
-            Some((cost, x)) => {
+        let (objective, x, choices, rule_cost, gap) = match best {
+            Some((cost, x, committed, rc)) => {
                 let bound = bound.min(cost);
                 let gap = if cost > 0.0 {
                     (cost - bound) / cost
                 } else {
                     0.0
                 };
-                let choices = (0..self.sets.len()).map(|k| self.firing(&x, k).0).collect();
-                (cost - offset, Some(x), choices, gap)
+                let choices = committed.unwrap_or_else(|| {
+                    (0..self.sets.len()).map(|k| self.firing(&x, k).0).collect()
+                });
+                (cost - offset, Some(x), choices, rc, gap)
             }
-            None => (f64::INFINITY, None, Vec::new(), f64::INFINITY),
+            None => (f64::INFINITY, None, Vec::new(), 0.0, f64::INFINITY),
         };
         BnbResult {
             x,
             objective,
             choices,
+            rule_cost,
             status,
             nodes,
             qps,

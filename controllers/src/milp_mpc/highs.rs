@@ -9,8 +9,12 @@
 //! min  w_u Σ_{k,i,c} u_{i,k,c}  +  Σ_{k=1..N} Σ_j w_j e_{k,j}  +  ρ Σ s
 //! s.t. −e_{k,j} ≤ w-weighted… x_{k,j} = (c + Γ U)_{k,j} ≤ e_{k,j}      (j with Q_jj > 0)
 //!      the relaxed QP's rows and bounds
-//!      u_{i,k,c} ≤ f_max b_{i,k},  Σ_i b_{i,k} ≤ 1,  b ∈ {0, 1}         (k < N_b)
+//!      u_{i,k,c} ≤ ū_{i,k} f_max b_{i,k},  Σ_i b_{i,k} ≤ 1,  b ∈ {0, 1}  (k < N_b)
 //! ```
+//!
+//! (ū the usable fraction of the operating rules, 1 without them). With dwell rules or a price
+//! of ignitions, the start-up columns and rows of [`super::operations`] are added as they
+//! stand, the price `ignition_cost` per start-up in the L1 objective.
 //!
 //! **L1 weights, beside the quadratic ones.** The quadratic cost prices a deviation x_j by
 //! `Q_jj x_j²` and an input by `R u²`; the L1 cost prices them by `w_j |x_j|` and `w_u u`.
@@ -28,6 +32,7 @@
 //! others zeroed), completed with the slacks and epigraph values it implies, is passed as a
 //! feasible starting solution.
 
+use super::operations::PlanRules;
 use super::{step_group, MilpMpcConfig, MilpOutcome, MilpStatus, ON_TOL};
 use crate::controller::ControllerError;
 use crate::mpc::CondensedQp;
@@ -129,7 +134,7 @@ pub struct HighsMilp {
     node_limit: usize,
 }
 
-/// Status, the QP variables of the best point (if any), the MILP objective and the nodes.
+/// Status, the columns of the best point (if any), the MILP objective and the nodes.
 type RunResult = (HighsModelStatus, Option<Vec<f64>>, f64, usize);
 
 /// One step's MILP in the variables `[U, s, b, e]`.
@@ -175,9 +180,10 @@ impl HighsMilp {
         })
     }
 
-    /// Builds the MILP from the condensed QP's current data; binaries only on the steps
-    /// `free_steps` (the others fixed by `fixed`, used by the enumeration check).
-    fn build(&self, qp: &CondensedQp, fixed: Option<&[u8]>) -> Built {
+    /// Builds the MILP from the condensed QP's current data, with the operating rules when
+    /// given; without binaries when `fixed` gives each binary step's thruster (4: off; the
+    /// enumeration check).
+    fn build(&self, qp: &CondensedQp, fixed: Option<&[u8]>, rules: Option<&PlanRules>) -> Built {
         let p = &qp.problem;
         let d = &p.data;
         let nv = qp.nv;
@@ -217,21 +223,29 @@ impl HighsMilp {
                 .collect();
             pb.add_row(inf(d.bl[r])..=inf(d.bu[r]), row);
         }
-        // Binaries.
+        // Binaries: u ≤ ū f_max b with ū f_max the input's upper bound (f_max without rules).
+        let mut binaries = Vec::with_capacity(self.nb);
         if fixed.is_none() {
             for k in 0..self.nb {
                 let g = step_group(k);
-                let b: Vec<_> = g
-                    .groups
-                    .iter()
-                    .map(|_| pb.add_integer_column(0.0, 0.0..=1.0))
+                let b: Vec<_> = (0..g.groups.len())
+                    .map(|i| {
+                        let (lo, hi) = match rules {
+                            Some(r) if r.forced[k] == Some(i) => (1.0, 1.0),
+                            Some(r) if r.forbidden[k][i] || r.forced[k].is_some() => (0.0, 0.0),
+                            _ => (0.0, 1.0),
+                        };
+                        pb.add_integer_column(0.0, lo..=hi)
+                    })
                     .collect();
                 for (group, &bi) in g.groups.iter().zip(&b) {
                     for &j in group {
-                        pb.add_row(f64::NEG_INFINITY..=0.0, [(cols[j], 1.0), (bi, -self.f_max)]);
+                        let cap = inf(d.ub[j]).clamp(0.0, self.f_max);
+                        pb.add_row(f64::NEG_INFINITY..=0.0, [(cols[j], 1.0), (bi, -cap)]);
                     }
                 }
                 pb.add_row(f64::NEG_INFINITY..=1.0, b.iter().map(|&c| (c, 1.0)));
+                binaries.push(b);
             }
         }
         // Epigraphs of the weighted states: e ≥ ±(c + Γ U)_j.
@@ -253,12 +267,84 @@ impl HighsMilp {
                 pb.add_row(-c..=f64::INFINITY, lo);
             }
         }
+        if let Some(r) = rules.filter(|_| fixed.is_none()) {
+            self.add_startups(&mut pb, &binaries, r);
+        }
         Built { problem: pb, nv }
     }
 
+    /// The start-up columns s_{i,k} and the rows of the operating rules
+    /// ([`super::operations`]) over the binaries `b[k][i]`.
+    fn add_startups(&self, pb: &mut RowProblem, b: &[Vec<highs::Col>], r: &PlanRules) {
+        let nb = b.len();
+        let s: Vec<Vec<_>> = (0..nb)
+            .map(|_| {
+                (0..N_THRUSTERS)
+                    .map(|_| pb.add_column(r.ignition_cost, 0.0..=1.0))
+                    .collect()
+            })
+            .collect();
+        for i in 0..N_THRUSTERS {
+            let on0 = if r.initially_on[i] { 1.0 } else { 0.0 };
+            // b_{i,k−1} as (column, or the constant at k = 0).
+            for k in 0..nb {
+                // s − b_k + b_{k−1} ≥ 0.
+                if k == 0 {
+                    pb.add_row(-on0..=f64::INFINITY, [(s[0][i], 1.0), (b[0][i], -1.0)]);
+                } else {
+                    pb.add_row(
+                        0.0..=f64::INFINITY,
+                        [(s[k][i], 1.0), (b[k][i], -1.0), (b[k - 1][i], 1.0)],
+                    );
+                }
+                // Min on: b_τ ≥ s_k for τ = k + 1 … k + U − 1.
+                for tau in k + 1..(k + r.min_up).min(nb) {
+                    pb.add_row(0.0..=f64::INFINITY, [(b[tau][i], 1.0), (s[k][i], -1.0)]);
+                }
+                // Min off: b_τ + b_{k−1} − b_k ≤ 1 for τ = k + 1 … k + D − 1.
+                for tau in k + 1..(k + r.min_down).min(nb) {
+                    if k == 0 {
+                        pb.add_row(
+                            f64::NEG_INFINITY..=1.0 - on0,
+                            [(b[tau][i], 1.0), (b[0][i], -1.0)],
+                        );
+                    } else {
+                        pb.add_row(
+                            f64::NEG_INFINITY..=1.0,
+                            [(b[tau][i], 1.0), (b[k - 1][i], 1.0), (b[k][i], -1.0)],
+                        );
+                    }
+                }
+            }
+            // The daily limit.
+            if r.max_per_day > 0 {
+                let last = r.day.iter().copied().max().unwrap_or(0);
+                for day in 0..=last {
+                    let used = if day == 0 { r.ignitions_today[i] } else { 0 };
+                    let room = f64::from(r.max_per_day.saturating_sub(used));
+                    let row: Vec<_> = (0..nb)
+                        .filter(|&k| r.day[k] == day)
+                        .map(|k| (s[k][i], 1.0))
+                        .collect();
+                    if !row.is_empty() {
+                        pb.add_row(f64::NEG_INFINITY..=room, row);
+                    }
+                }
+            }
+        }
+    }
+
     /// A feasible point of the MILP from a plan `u` (inputs only, one thruster per binary
-    /// step): slacks, binaries and epigraph values completed.
-    fn complete(&self, qp: &CondensedQp, u: &DVector<f64>) -> Vec<f64> {
+    /// step): slacks, binaries and epigraph values completed; with rules, the binaries are the
+    /// `committed` choices where given (else the firing, a forced step committed) and the
+    /// start-ups follow. A start that breaks a rule is rejected by HiGHS: a lost warm start.
+    fn complete(
+        &self,
+        qp: &CondensedQp,
+        u: &DVector<f64>,
+        rules: Option<&PlanRules>,
+        committed: Option<&[Choice]>,
+    ) -> Vec<f64> {
         let p = &qp.problem;
         let nu_all = NU * qp.n;
         let nv = qp.nv;
@@ -279,16 +365,39 @@ impl HighsMilp {
             x[nu_all + s] = (v_up - p.data.bu[up]).max(p.data.bl[lo] - v_lo).max(0.0);
         }
         let mut out: Vec<f64> = x.iter().copied().collect();
+        let mut choices = Vec::with_capacity(self.nb);
         for k in 0..self.nb {
-            let (c, _) = step_group(k).firing(u, ON_TOL * self.f_max);
+            let (mut c, _) = step_group(k).firing(u, ON_TOL * self.f_max);
+            if let Some(r) = rules {
+                if let Some(&given) = committed.and_then(|cm| cm.get(k)) {
+                    c = given;
+                }
+                if let (Choice::Off, Some(f)) = (c, r.forced[k]) {
+                    c = Choice::Only(f);
+                }
+            }
             for i in 0..N_THRUSTERS {
                 out.push(if c == Choice::Only(i) { 1.0 } else { 0.0 });
             }
+            choices.push(c);
         }
         let xs = &qp.free + &qp.gamma * u.rows(0, nu_all);
         for k in 0..qp.n {
             for &(j, _) in &self.weighted {
                 out.push(xs[NX * k + j].abs());
+            }
+        }
+        if let Some(r) = rules {
+            for k in 0..self.nb {
+                for i in 0..N_THRUSTERS {
+                    let on = choices[k] == Choice::Only(i);
+                    let before = if k == 0 {
+                        r.initially_on[i]
+                    } else {
+                        choices[k - 1] == Choice::Only(i)
+                    };
+                    out.push(if on && !before { 1.0 } else { 0.0 });
+                }
             }
         }
         out
@@ -327,27 +436,55 @@ impl HighsMilp {
             solved.primal_solution_status(),
             HighsSolutionStatus::Feasible
         );
-        let x = feasible.then(|| solved.get_solution().columns()[..nv].to_vec());
+        let x = feasible
+            .then(|| solved.get_solution().columns()[..nv + N_THRUSTERS * self.nb].to_vec());
         Ok((status, x, solved.objective_value(), nodes))
     }
 
-    /// Solves the step's MILP; `plan` is the previous plan and its age + 1 (the shift).
+    /// Solves the step's MILP; `plan` is the previous plan and its age + 1 (the shift),
+    /// `committed` that plan's committed choices (with rules).
     pub(crate) fn solve(
         &mut self,
         qp: &CondensedQp,
         plan: Option<(&DVector<f64>, usize)>,
+        rules: Option<&PlanRules>,
+        committed: Option<&[Choice]>,
     ) -> Result<MilpOutcome, ControllerError> {
         let t0 = Instant::now();
         let start = plan.map(|(p, shift)| {
             let u = shifted(p, shift, qp.n, self.nb, self.f_max);
-            self.complete(qp, &u)
+            let c = committed.map(|c| c.get(shift..).unwrap_or(&[]));
+            // Without a committed choice beyond the previous plan, the guess is off.
+            let c = c.map(|c| {
+                let mut v = c.to_vec();
+                v.resize(self.nb, Choice::Off);
+                v
+            });
+            self.complete(qp, &u, rules, c.as_deref())
         });
-        let built = self.build(qp, None);
-        let (status, x, _obj, nodes) = self.run(built, start, false)?;
-        let x = x.map(DVector::from_vec);
+        let built = self.build(qp, None, rules);
+        let (status, cols, _obj, nodes) = self.run(built, start, false)?;
+        let nv = qp.nv;
+        let choices: Vec<Choice> = cols.as_ref().map_or_else(Vec::new, |c| {
+            (0..self.nb)
+                .map(|k| {
+                    (0..N_THRUSTERS)
+                        .find(|&i| c[nv + N_THRUSTERS * k + i] > 0.5)
+                        .map_or(Choice::Off, Choice::Only)
+                })
+                .collect()
+        });
+        let x = cols.map(|c| DVector::from_column_slice(&c[..nv]));
+        let rule_cost = match (rules, &x) {
+            (Some(r), Some(_)) => {
+                let n: u32 = r.ignitions(&choices).iter().sum();
+                r.ignition_cost * f64::from(n)
+            }
+            _ => 0.0,
+        };
         let objective = x
             .as_ref()
-            .map_or(f64::INFINITY, |x| qp.problem.objective(x));
+            .map_or(f64::INFINITY, |x| qp.problem.objective(x) + rule_cost);
         let gap = if status == HighsModelStatus::Optimal {
             0.0
         } else {
@@ -356,6 +493,8 @@ impl HighsMilp {
         Ok(MilpOutcome {
             x,
             objective,
+            choices,
+            rule_cost,
             status: milp_status(status),
             nodes,
             qps: nodes.max(1),
@@ -373,7 +512,7 @@ impl HighsMilp {
         qp: &CondensedQp,
         choices: &[u8],
     ) -> Result<Option<f64>, QpError> {
-        let built = self.build(qp, Some(choices));
+        let built = self.build(qp, Some(choices), None);
         let (status, x, obj, _) = self.run(built, None, true)?;
         Ok((status == HighsModelStatus::Optimal && x.is_some()).then_some(obj))
     }
@@ -384,7 +523,7 @@ impl HighsMilp {
         &self,
         qp: &CondensedQp,
     ) -> Result<(Option<f64>, MilpStatus), QpError> {
-        let built = self.build(qp, None);
+        let built = self.build(qp, None, None);
         let (status, x, obj, _) = self.run(built, None, false)?;
         Ok((x.map(|_| obj), milp_status(status)))
     }

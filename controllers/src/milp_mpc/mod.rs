@@ -66,6 +66,7 @@
 //! [`MilpMpc::fallbacks`]). A back-end failure without a plan is [`SolveStatus::Failed`].
 
 pub mod highs;
+pub mod operations;
 
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
@@ -77,9 +78,12 @@ use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU};
 use geokeep_model::spacecraft::N_THRUSTERS;
-use geokeep_qp::bnb::{BnbSettings, BnbStatus, BranchAndBound, Choice, ExclusiveSet};
+use geokeep_qp::bnb::{
+    AssignmentRules, BnbSettings, BnbStatus, BranchAndBound, Choice, ExclusiveSet,
+};
 use geokeep_qp::{QpProblem, INFINITY};
 use nalgebra::{DMatrix, DVector};
+use operations::PlanRules;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -336,6 +340,7 @@ impl From<BnbStatus> for MilpStatus {
             BnbStatus::Optimal => MilpStatus::Optimal,
             BnbStatus::NodeLimit => MilpStatus::NodeLimit,
             BnbStatus::TimeLimit => MilpStatus::TimeLimit,
+            BnbStatus::Infeasible => MilpStatus::Infeasible,
         }
     }
 }
@@ -345,17 +350,23 @@ impl From<BnbStatus> for MilpStatus {
 pub struct MilpOutcome {
     /// The plan (the QP's variables), when one was found.
     pub x: Option<DVector<f64>>,
-    /// `½ xᵀHx + fᵀx` of the relaxed QP at `x` (the `bnb` objective; for `highs` evaluated at
-    /// its plan, so the two compare on the quadratic cost).
+    /// `½ xᵀHx + fᵀx` of the relaxed QP at `x` plus the price of the plan's ignitions
+    /// ([`Self::rule_cost`]; the `bnb` objective; for `highs` evaluated at its plan, so the two
+    /// compare on the quadratic cost).
     pub objective: f64,
+    /// The committed thruster of each binary step (`Only(i)`: b_{i,k} = 1, which a burn kept
+    /// on may hold at zero thrust; `Off`), or the plan's firing without operating rules.
+    pub choices: Vec<Choice>,
+    /// `ignition_cost` × the plan's ignitions ([`operations`]; 0 without operating rules).
+    pub rule_cost: f64,
     /// How the search ended.
     pub status: MilpStatus,
     /// Branch-and-bound nodes.
     pub nodes: usize,
     /// QPs (or LPs) solved.
     pub qps: usize,
-    /// Lower bound on the relaxed QP's objective `½ xᵀHx + fᵀx` over the one-at-a-time set at
-    /// stop (`bnb`; `None` for `highs`, whose bound is of its L1 cost).
+    /// Lower bound on the objective (the relaxed QP's `½ xᵀHx + fᵀx` plus the ignitions'
+    /// price) over the one-at-a-time set and the operating rules at stop (`bnb`; `None` for `highs`, whose bound is of its L1 cost).
     pub bound: Option<f64>,
     /// Relative gap at stop, on the full cost (the objective plus the free response's cost,
     /// [`MilpMpc::objective_offset`]): `(objective − bound) / (objective + offset)`. For
@@ -378,6 +389,8 @@ pub struct MilpMpc {
     engine: Engine,
     groups: Vec<ExclusiveSet>,
     plan: LastPlan,
+    /// The committed choices of the plan in `plan` when it was solved with operating rules.
+    plan_choices: Option<Vec<Choice>>,
     limit_hits: u64,
     last: Option<MilpOutcome>,
 }
@@ -442,6 +455,7 @@ impl MilpMpc {
             engine,
             groups,
             plan: LastPlan::default(),
+            plan_choices: None,
             limit_hits: 0,
             last: None,
         })
@@ -484,19 +498,21 @@ impl MilpMpc {
     }
 
     /// The shifted previous plan's choice per binary step: the dominant thruster of step
-    /// `k + 1`, or off.
-    fn guess(&self) -> Option<Vec<Choice>> {
+    /// `k + 1`, or off; with operating rules, the committed choice of step `k + 1` where the
+    /// previous plan had one (a guess that breaks the rules is dropped by the search).
+    fn guess(&self, with_rules: bool) -> Option<Vec<Choice>> {
         let (plan, age) = self.plan.get()?;
         let n = self.qp.n;
         let on_tol = ON_TOL * self.model.geometry.f_max;
+        let committed = self.plan_choices.as_deref().filter(|_| with_rules);
         Some(
             (0..self.groups.len())
                 .map(|k| {
                     let j = k + 1 + age;
-                    if j < n {
-                        step_group(j).firing(plan, on_tol).0
-                    } else {
-                        Choice::Off
+                    match committed.and_then(|c| c.get(j)) {
+                        Some(&c) => c,
+                        None if j < n => step_group(j).firing(plan, on_tol).0,
+                        None => Choice::Off,
                     }
                 })
                 .collect(),
@@ -565,18 +581,41 @@ impl Controller for MilpMpc {
         ctx.check(self.qp.n)?;
         let start = Instant::now();
         self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let f_max = self.model.geometry.f_max;
+        // The operating rules: usable fractions (with the forced-off steps) as input bounds,
+        // and the dwell rules and the price of ignitions on the binary steps.
+        let rules = ctx
+            .operations
+            .map(|p| PlanRules::new(p, ctx.t, self.model.dt, self.qp.n, self.groups.len()));
+        let limits = rules
+            .as_ref()
+            .zip(ctx.operations)
+            .map(|(r, p)| r.input_limits(p));
+        self.qp.set_input_limits(limits.as_deref(), f_max);
+        let rules = rules.filter(|_| ctx.operations.is_some_and(PlanRules::has_dwell));
         let guess = if self.config.warm_start {
-            self.guess()
+            self.guess(rules.is_some())
         } else {
             None
         };
         let outcome = match &mut self.engine {
             Engine::Bnb(b) => {
                 let offset = self.qp.free_cost();
-                let r = b.solve(&self.qp.problem.data, offset, guess.as_deref())?;
+                let r = match &rules {
+                    None => b.solve(&self.qp.problem.data, offset, guess.as_deref())?,
+                    Some(rules) => b.solve_with(
+                        &self.qp.problem.data,
+                        offset,
+                        guess.as_deref(),
+                        Some(rules as &dyn AssignmentRules),
+                        Some(&rules.root_choices()),
+                    )?,
+                };
                 MilpOutcome {
                     x: r.x,
                     objective: r.objective,
+                    choices: r.choices,
+                    rule_cost: r.rule_cost,
                     status: r.status.into(),
                     nodes: r.nodes,
                     qps: r.qps,
@@ -594,7 +633,8 @@ impl Controller for MilpMpc {
                     (None, true) => Some((&off, 0)),
                     (_, false) => None,
                 };
-                h.solve(&self.qp, plan)?
+                let committed = self.plan_choices.as_deref().filter(|_| rules.is_some());
+                h.solve(&self.qp, plan, rules.as_ref(), committed)?
             }
         };
         if outcome.status.is_limit() {
@@ -604,6 +644,7 @@ impl Controller for MilpMpc {
             Some(x) => {
                 let u = self.one_thruster_move(x, 0);
                 self.plan.accept(x.clone());
+                self.plan_choices = rules.is_some().then(|| outcome.choices.clone());
                 (u, command_status(outcome.status))
             }
             None => match (self.plan.fall_back(self.qp.n), self.plan.get()) {
