@@ -6,15 +6,24 @@
 //! step is warm-started from its predecessor as in closed loop. Before criterion's estimates, a
 //! first pass times every step once and prints the median, p99 and max step time, the median
 //! and p99 nodes and the limit hits.
+//!
+//! Beside today's step (no operating rules), the default step with start-up binaries
+//! (`bnb/nb6/ignitions`: a price per ignition of `IGNITION_COST` and at most
+//! `MAX_IGNITIONS_PER_DAY` per thruster and day) replays the same recorded states; its burn
+//! states follow its own commands (a thruster commanded in a period fires to its end, so
+//! consecutive periods are one burn), restarting with the recording.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use geokeep_controllers::controller::{Controller, StepContext};
+use geokeep_controllers::controller::{Command, Controller, StepContext};
 use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, paper_models};
 use geokeep_controllers::milp_mpc::{MilpBackend, MilpMpcConfig};
+use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::{idx, LinearModel, StateVector};
+use geokeep_model::operations::{BurnState, DwellRules, PlanningContext};
+use geokeep_model::spacecraft::N_THRUSTERS;
 
 /// Closed-loop periods recorded.
 const RECORDED_STEPS: usize = 96;
@@ -52,6 +61,63 @@ fn record() -> Recorded {
     Recorded { lin, steps }
 }
 
+/// The price of an ignition in the step with start-up binaries (cost units; the full cost of
+/// a recorded step is of the order of 1 to 50, so it removes about half the ignitions).
+const IGNITION_COST: f64 = 0.5;
+
+/// The daily limit of the step with start-up binaries.
+const MAX_IGNITIONS_PER_DAY: u32 = 3;
+
+/// The burn states of a replay, following its commands.
+struct Burns {
+    burns: [BurnState; N_THRUSTERS],
+    ignitions: usize,
+}
+
+impl Burns {
+    fn new() -> Self {
+        Self {
+            burns: [BurnState::default(); N_THRUSTERS],
+            ignitions: 0,
+        }
+    }
+
+    fn context(&self, t: f64, n: usize) -> PlanningContext {
+        PlanningContext {
+            usable: vec![[1.0; N_THRUSTERS]; n],
+            dwell: DwellRules {
+                ignition_cost: IGNITION_COST,
+                max_ignitions_per_day: MAX_IGNITIONS_PER_DAY,
+                ..DwellRules::default()
+            },
+            burns: self.burns,
+            day_start_s: (t / DAY_S).floor() * DAY_S,
+        }
+    }
+
+    /// The state at `t + dt` after the period `[t, t + dt)` with command `cmd`.
+    fn advance(&mut self, t: f64, dt: f64, cmd: &Command) {
+        let day = |s: f64| (s / DAY_S).floor();
+        for (i, b) in self.burns.iter_mut().enumerate() {
+            if day(t + dt) != day(t) {
+                b.ignitions_today = 0;
+            }
+            let fired = cmd.u[2 * i] > 0.0 || cmd.u[2 * i + 1] > 0.0;
+            if fired && !b.on {
+                b.burn_start_s = t;
+                if day(t + dt) == day(t) {
+                    b.ignitions_today += 1;
+                }
+                self.ignitions += 1;
+            }
+            if !fired && b.on {
+                b.last_off_s = t;
+            }
+            b.on = fired;
+        }
+    }
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
@@ -63,32 +129,52 @@ fn bench(c: &mut Criterion) {
         .sample_size(20)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1));
-    let cases: Vec<(MilpBackend, usize)> = [1, 2, 3, 4, 6]
+    let cases: Vec<(MilpBackend, usize, bool)> = [1, 2, 3, 4, 6]
         .iter()
-        .map(|&nb| (MilpBackend::Bnb, nb))
-        .chain([1, 2, 3].iter().map(|&nb| (MilpBackend::Highs, nb)))
+        .map(|&nb| (MilpBackend::Bnb, nb, false))
+        .chain([(MilpBackend::Bnb, 6, true)])
+        .chain([1, 2, 3].iter().map(|&nb| (MilpBackend::Highs, nb, false)))
         .collect();
-    for (backend, nb) in cases {
+    for (backend, nb, rules) in cases {
         let config = MilpMpcConfig {
             backend,
             binary_horizon: nb,
             ..MilpMpcConfig::default()
         };
         let mut mpc = paper_milp_mpc(&rec.lin, &config);
-        let ctx = |i: usize| {
-            let (t, x, f) = &rec.steps[i % rec.steps.len()];
-            StepContext {
+        let n = config.horizon;
+        let len = rec.steps.len();
+        let mut burns = Burns::new();
+        // One step of the replay at recorded period i (the burn states follow the commands).
+        let mut step = |mpc: &mut geokeep_controllers::milp_mpc::MilpMpc, i: usize| {
+            let (t, x, f) = &rec.steps[i % len];
+            if i % len == 0 {
+                burns = Burns::new();
+            }
+            let ops = rules.then(|| burns.context(*t, n));
+            let ctx = StepContext {
                 t: *t,
                 x,
                 forcing: f,
-                operations: None,
-            }
+                operations: ops.as_ref(),
+            };
+            let cmd = mpc.step(&ctx).unwrap();
+            burns.advance(*t, rec.lin.dt, &cmd);
+            (cmd, burns.ignitions)
         };
-        mpc.init(&ctx(0)).unwrap();
+        let (t0, x0, f0) = &rec.steps[0];
+        mpc.init(&StepContext {
+            t: *t0,
+            x: x0,
+            forcing: f0,
+            operations: None,
+        })
+        .unwrap();
         // First pass: every step once.
-        let (mut times, mut nodes, mut hits) = (Vec::new(), Vec::new(), 0);
-        for i in 0..rec.steps.len() {
-            let cmd = mpc.step(&ctx(i)).unwrap();
+        let (mut times, mut nodes, mut hits, mut ignitions) = (Vec::new(), Vec::new(), 0, 0);
+        for i in 0..len {
+            let (cmd, ign) = step(&mut mpc, i);
+            ignitions = ign;
             times.push(cmd.stats.solve_time.as_secs_f64() * 1e3);
             nodes.push(cmd.stats.nodes as f64);
             hits +=
@@ -96,10 +182,14 @@ fn bench(c: &mut Criterion) {
         }
         times.sort_by(f64::total_cmp);
         nodes.sort_by(f64::total_cmp);
-        let name = format!("{}/nb{nb}", backend.as_str());
+        let name = if rules {
+            format!("{}/nb{nb}/ignitions", backend.as_str())
+        } else {
+            format!("{}/nb{nb}", backend.as_str())
+        };
         eprintln!(
             "{name}: step median {:.2} ms, p99 {:.2} ms, max {:.2} ms; nodes median {:.0}, p99 {:.0}; \
-             {hits} of {} steps on a limit",
+             {hits} of {} steps on a limit; {ignitions} ignitions applied",
             percentile(&times, 0.5),
             percentile(&times, 0.99),
             times.last().unwrap(),
@@ -107,10 +197,10 @@ fn bench(c: &mut Criterion) {
             percentile(&nodes, 0.99),
             times.len()
         );
-        let mut i = 0;
+        let mut i = len;
         group.bench_function(&name, |b| {
             b.iter(|| {
-                let cmd = mpc.step(&ctx(i)).unwrap();
+                let cmd = step(&mut mpc, i);
                 i += 1;
                 black_box(cmd)
             })

@@ -298,8 +298,8 @@ impl HighsMilp {
                     );
                 }
                 // Min on: b_τ ≥ s_k for τ = k + 1 … k + U − 1.
-                for tau in k + 1..(k + r.min_up).min(nb) {
-                    pb.add_row(0.0..=f64::INFINITY, [(b[tau][i], 1.0), (s[k][i], -1.0)]);
+                for bt in &b[k + 1..(k + r.min_up).min(nb)] {
+                    pb.add_row(0.0..=f64::INFINITY, [(bt[i], 1.0), (s[k][i], -1.0)]);
                 }
                 // Min off: b_τ + b_{k−1} − b_k ≤ 1 for τ = k + 1 … k + D − 1.
                 for tau in k + 1..(k + r.min_down).min(nb) {

@@ -114,8 +114,7 @@ impl PlanRules {
             })
             .collect();
         let mut forced = vec![None; nb];
-        for i in 0..N_THRUSTERS {
-            let b = &p.burns[i];
+        for (i, b) in p.burns.iter().enumerate() {
             if !b.on {
                 continue;
             }
