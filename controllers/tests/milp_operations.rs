@@ -409,3 +409,89 @@ fn both_back_ends_keep_the_same_rules_on_recorded_problems() {
     eprintln!("ignition counts agree on {agree} of {checked}");
     assert!(2 * agree >= checked, "{agree} of {checked}");
 }
+
+/// In closed loop on the recorded states, with the burn states following the committed
+/// thruster of each period's first step, the shifted previous plan (the warm start) is kept or
+/// dropped without a failure, and the applied burns keep every rule across periods.
+#[test]
+fn in_closed_loop_the_applied_burns_keep_the_rules_and_the_warm_start_never_fails() {
+    let dwell = DwellRules {
+        min_on_time_s: 5400.0,
+        min_off_time_s: 7200.0,
+        max_ignitions_per_day: 3,
+        ignition_cost: 0.5,
+    };
+    for (backend, nb, steps) in [(MilpBackend::Bnb, 6, STEPS), (MilpBackend::Highs, 3, 16)] {
+        let c = config(backend, nb);
+        let rec = recording();
+        let mut mpc = paper_milp_mpc(&rec.lin, &c);
+        let mut burns = [BurnState::default(); N_THRUSTERS];
+        // The committed thruster of every period.
+        let mut applied: Vec<Option<usize>> = Vec::new();
+        for i in 0..steps {
+            let t = rec.steps[i].0;
+            let ops = PlanningContext {
+                burns,
+                day_start_s: (t / DAY_S).floor() * DAY_S,
+                ..context(dwell)
+            };
+            let o = step(&mut mpc, i, Some(&ops));
+            let on = match o.choices[0] {
+                Choice::Only(j) => Some(j),
+                _ => None,
+            };
+            applied.push(on);
+            for (j, b) in burns.iter_mut().enumerate() {
+                if ((t + DT) / DAY_S).floor() != (t / DAY_S).floor() {
+                    b.ignitions_today = 0;
+                }
+                let fires = on == Some(j);
+                if fires && !b.on {
+                    b.burn_start_s = t;
+                    b.ignitions_today += 1;
+                }
+                if !fires && b.on {
+                    b.last_off_s = t;
+                }
+                b.on = fires;
+            }
+        }
+        assert_eq!(mpc.fallbacks(), 0);
+        eprintln!("{backend:?}: applied {applied:?}");
+        for j in 0..N_THRUSTERS {
+            let runs: Vec<(usize, bool)> = applied
+                .chunk_by(|a, b| (*a == Some(j)) == (*b == Some(j)))
+                .scan(0, |start, run| {
+                    let s = *start;
+                    *start += run.len();
+                    Some((s, run[0] == Some(j)))
+                })
+                .collect();
+            for w in runs.windows(3) {
+                let len = w[2].0 - w[1].0;
+                if w[1].1 {
+                    assert!(
+                        len >= 2,
+                        "thruster {j}: a burn of {len} period(s) at {}",
+                        w[1].0
+                    );
+                } else {
+                    assert!(
+                        len >= 2,
+                        "thruster {j}: a pause of {len} period(s) at {}",
+                        w[1].0
+                    );
+                }
+            }
+            let starts = runs.iter().filter(|r| r.1).map(|r| r.0);
+            let mut per_day = std::collections::BTreeMap::<usize, u32>::new();
+            for s in starts {
+                *per_day.entry(s * 3600 / 86_400).or_default() += 1;
+            }
+            assert!(
+                per_day.values().all(|&n| n <= 3),
+                "thruster {j}: {per_day:?}"
+            );
+        }
+    }
+}

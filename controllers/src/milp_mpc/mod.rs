@@ -54,6 +54,17 @@
 //! driven at once does not arise). The command carries that thruster's input only; a PWM
 //! quantizer downstream then fires exactly one thruster per period.
 //!
+//! **Operating rules** (`StepContext::operations`, [`operations`]). The usable fraction of each
+//! thruster and step bounds its inputs, `0 ≤ u_{i,k} ≤ usable[k][i] f_max` (with the steps a
+//! thruster is known to be unable to start at 0), through the condensed QP's input bounds; on
+//! the binary steps start-up binaries price each ignition (`ignition_cost`, part of the
+//! objective and of the gap), limit them per day and impose the minimum burn and pause in
+//! whole periods, with the burn in progress at the period's start continuing without an
+//! ignition. The formulation per back-end is in [`operations`]. Without operations, or with
+//! rules that restrict nothing, every plan is the one of the idealised thruster, bit for bit.
+//! With dwell rules a binary step's choice is a commitment: `Only(i)` keeps thruster i's burn
+//! going (no other fires) even where its planned thrust is zero ([`MilpOutcome::choices`]).
+//!
 //! **Back-ends.** `bnb` ([`geokeep_qp::bnb`]): branch and bound over the project's
 //! warm-started dual active-set QP, the paper's quadratic cost, with one exclusive set per
 //! binary step ([`step_group`]). `highs` ([`highs`]): a MILP with L1 costs on HiGHS.
