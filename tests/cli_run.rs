@@ -129,7 +129,12 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
     }
     // Unrated thrusters have no life-use figure.
     assert!(s["operations"]["life_use_per_year"][0].is_null());
-    assert!(s["operations"]["ignitions_per_thruster"][0].as_u64().unwrap() > 0);
+    assert!(
+        s["operations"]["ignitions_per_thruster"][0]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
     // A numerical failure has its own count (version 5).
     assert_eq!(s["solver"]["numerical_failures"], 0);
     assert!(s["warnings"].is_array());

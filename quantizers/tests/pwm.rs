@@ -332,9 +332,8 @@ fn continuing_burns_cross_the_boundaries_with_the_same_impulse() {
             log_seq.extend(a.schedule.firings);
             log_q.extend(b.schedule.firings);
         }
-        let ignitions = |log: &[geokeep_model::truth::Firing]| -> usize {
-            (0..4).map(|i| burns(log, i)).sum()
-        };
+        let ignitions =
+            |log: &[geokeep_model::truth::Firing]| -> usize { (0..4).map(|i| burns(log, i)).sum() };
         let (n_seq, n_q) = (ignitions(&log_seq), ignitions(&log_q));
         println!("N_p = {n_p}: {n_seq} ignitions sequential, {n_q} continuing");
         assert!(n_q < n_seq, "N_p = {n_p}: {n_q} ≥ {n_seq}");
