@@ -34,6 +34,11 @@ pub const EFFICIENT_FUEL_LINEAR: f64 = 3000.0;
 /// (1.090 against 1.133 at the paper's N = 15), both windows kept on the truth.
 pub const EFFICIENT_HORIZON: usize = 20;
 
+/// The price of an ignition in the `operations` scenario (`operations.ignition_cost`, in the
+/// units of the MILP MPC's cost): of 0, 5, 50 and 500, the one with the fewest ignitions at
+/// 2017 (1.2–1.3 a day per thruster), both windows kept on the truth.
+pub const OPERATIONS_IGNITION_COST: f64 = 500.0;
+
 /// Scenario identity, epoch and station.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -229,11 +234,16 @@ impl Config {
                 // The XIPS-25 life test: 14 134 cycles in 16 250 h; a 15-year GEO mission.
                 c.operations.rated_ignitions = 14_000.0;
                 c.operations.mission_years = 15.0;
-                // Sigma-delta holds a thruster's impulse until it is worth a pulse (9–11
-                // ignitions a day in the 2017 reproduction, against PWM's 56–69). No daily
-                // limit: enforced by dropping burns, 3 a day loses the station within days
-                // (docs/results/operations.md); the life-use warning says what it costs.
-                c.quantizer.kind = geokeep_quantizers::QuantizerKind::SigmaDelta;
+                // The MILP MPC plans one thruster at a time with a price on each ignition
+                // (start-up binaries), and PWM with one pulse per period continues a burn across
+                // the boundary when the next period fires the same thruster: 1.2–1.3 ignitions a
+                // day at 2017 with both windows kept, against 4.7–5.0 for the QP MPC with
+                // sigma-delta and 1.9–3.0 at no price (docs/results/operations.md).
+                c.controller.kind = ControllerKind::MilpMpc;
+                c.quantizer.kind = geokeep_quantizers::QuantizerKind::Pwm;
+                c.quantizer.pwm.pulses_per_period = 1;
+                c.quantizer.pwm.arrangement = geokeep_quantizers::pwm::Arrangement::Continuing;
+                c.operations.ignition_cost = OPERATIONS_IGNITION_COST;
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),
