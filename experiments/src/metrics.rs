@@ -185,6 +185,8 @@ pub struct Metrics {
     time_limit_hits: u64,
     numerical_failures: u64,
     nodes: Vec<f64>,
+    dropped_by_controller: f64,
+    dropped_by_quantizer: f64,
     /// Extremes of the current period (all periods, scored or not).
     envelope: PeriodEnvelope,
 }
@@ -247,6 +249,8 @@ impl Metrics {
             time_limit_hits: 0,
             numerical_failures: 0,
             nodes: Vec::new(),
+            dropped_by_controller: 0.0,
+            dropped_by_quantizer: 0.0,
             envelope: PeriodEnvelope::at(0.0, 0.0, [0.0; 3]),
         }
     }
@@ -386,6 +390,16 @@ impl Metrics {
         }
     }
 
+    /// Records the impulse the operating rules did not deliver in a scored period (N s), of
+    /// a schedule the controller planned itself or of the quantizer's.
+    pub fn record_dropped(&mut self, impulse_n_s: f64, planned_by_controller: bool) {
+        if planned_by_controller {
+            self.dropped_by_controller += impulse_n_s;
+        } else {
+            self.dropped_by_quantizer += impulse_n_s;
+        }
+    }
+
     /// Records the one-step prediction error of the linear model over a scored period: the
     /// measured linear state at the end of the period minus `A x + B u + forcing` from its
     /// start, with u the controller's command (so quantization error is included).
@@ -460,6 +474,7 @@ impl Metrics {
                 numerical_failures: self.numerical_failures,
                 nodes_median: percentile(&mut nodes, 50.0),
                 nodes_p99: percentile(&mut nodes, 99.0),
+                dropped_impulse_n_s: self.dropped_by_controller,
             },
             quantizer_stats: QuantizerSummary {
                 periods: self.periods,
@@ -469,6 +484,7 @@ impl Metrics {
                 below_min_on_time: self.q_below_min,
                 fallbacks: self.q_fallbacks,
                 median_time_us: percentile(&mut qt, 50.0),
+                dropped_impulse_n_s: self.dropped_by_quantizer,
             },
             prediction_error: {
                 let n = self.pred_n.max(1) as f64;
@@ -657,6 +673,9 @@ pub struct Solver {
     pub nodes_median: f64,
     /// 99th percentile of the nodes per step.
     pub nodes_p99: f64,
+    /// Impulse of the controller's own firing schedules that the operating rules did not
+    /// deliver (outages, forbidden shadow; N s; [`crate::operations`]).
+    pub dropped_impulse_n_s: f64,
 }
 
 /// Quantizer statistics over the scored window.
@@ -676,6 +695,9 @@ pub struct QuantizerSummary {
     pub fallbacks: u64,
     /// Median time per period (µs).
     pub median_time_us: f64,
+    /// Impulse of the quantizer's schedules that the operating rules did not deliver
+    /// (outages, forbidden shadow; N s; [`crate::operations`]).
+    pub dropped_impulse_n_s: f64,
 }
 
 /// One-step prediction error of the linear model over the scored periods (measured minus

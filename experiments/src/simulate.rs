@@ -269,6 +269,7 @@ pub fn simulate(
                 cmd.stats.nodes,
                 q,
             );
+            metrics.record_dropped(dropped.iter().sum(), cmd.schedule.is_some());
             let predicted = linear.step(&x_lin, &cmd.u, &forecast[0]);
             metrics.record_prediction(&(measured - predicted));
         }
