@@ -133,7 +133,8 @@ pub fn simulate(
     // The operating rules: without any (the default) the controller and the quantizer are
     // asked exactly as for the idealised thruster and the physics passes every firing.
     let ops = &scenario.config.operations;
-    let restricted = ops.restricts();
+    // A price on ignitions alone restricts nothing, but the planners must know it.
+    let restricted = ops.informs_planners();
     let forbidden = ops.eclipse == EclipseRule::Forbidden;
     let forecast_shadow = ShadowForecast::new(ops.eclipse_max_obscured);
     let enforcer = Enforcer::new(ops);

@@ -124,3 +124,19 @@ fn minimum_on_and_off_times_and_the_daily_limit_hold_across_period_boundaries() 
         assert!(across > 0, "{q:?}: no burn crossed a period boundary");
     }
 }
+
+#[test]
+fn a_price_on_ignitions_alone_reaches_the_milp_mpc_and_saves_ignitions() {
+    let ignitions = |cost: f64| {
+        let mut c = Config::builtin("operations").unwrap();
+        // Eclipses allowed: the price is the only rule.
+        c.operations.eclipse = EclipseRule::Allowed;
+        c.operations.ignition_cost = cost;
+        let (s, _) = run_days(&c, 4.0, 4.0);
+        assert_eq!(s.metrics.station_keeping.time_outside_fraction, 0.0);
+        s.operations.ignitions_per_thruster.iter().sum::<u64>()
+    };
+    let (free, priced) = (ignitions(0.0), ignitions(500.0));
+    println!("4 days: {free} ignitions free, {priced} at a price of 500");
+    assert!(priced < free, "{priced} ≥ {free}");
+}

@@ -188,6 +188,12 @@ impl OperationsConfig {
         self.eclipse == EclipseRule::Forbidden || self.has_dwell_rules() || !self.outage.is_empty()
     }
 
+    /// Whether the planners must be told anything: a restriction ([`Self::restricts`]) or a
+    /// price on ignitions. `false` for the default: the controllers get no planning context.
+    pub fn informs_planners(&self) -> bool {
+        self.restricts() || self.ignition_cost > 0.0
+    }
+
     /// Whether a minimum on/off time or a daily ignition limit is set.
     pub fn has_dwell_rules(&self) -> bool {
         self.min_on_time_s > 0.0 || self.min_off_time_s > 0.0 || self.max_ignitions_per_day > 0
