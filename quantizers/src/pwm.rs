@@ -242,10 +242,8 @@ impl Quantizer for SequentialPwm {
             let order = match (self.cfg.arrangement, continued) {
                 (Arrangement::Continuing, Some(c)) => {
                     let mut o = [c; N_THRUSTERS];
-                    let mut j = 1;
-                    for i in (0..N_THRUSTERS).filter(|&i| i != c) {
+                    for (j, i) in (1..).zip((0..N_THRUSTERS).filter(|&i| i != c)) {
                         o[j] = i;
-                        j += 1;
                     }
                     o
                 }
