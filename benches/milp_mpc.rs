@@ -18,10 +18,10 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use geokeep_controllers::controller::{Command, Controller, StepContext};
-use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, paper_models};
+use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, record_states};
 use geokeep_controllers::milp_mpc::{MilpBackend, MilpMpcConfig};
 use geokeep_model::constants::DAY_S;
-use geokeep_model::linear::{idx, LinearModel, StateVector};
+use geokeep_model::linear::{LinearModel, StateVector};
 use geokeep_model::operations::{BurnState, DwellRules, PlanningContext};
 use geokeep_model::spacecraft::N_THRUSTERS;
 
@@ -34,30 +34,7 @@ struct Recorded {
 }
 
 fn record() -> Recorded {
-    let config = MilpMpcConfig::default();
-    let n = config.horizon;
-    let (truth, lin) = paper_models((RECORDED_STEPS + n + 48) as f64 * 3600.0 + 86_400.0);
-    let mut mpc = paper_milp_mpc(&lin, &config);
-    let mut x = StateVector::zeros();
-    x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
-    let mut steps = Vec::with_capacity(RECORDED_STEPS);
-    for k in 0..RECORDED_STEPS {
-        let t = k as f64 * lin.dt;
-        let forcing = lin.forcing_horizon(&truth, t, n);
-        let ctx = StepContext {
-            t,
-            x: &x,
-            forcing: &forcing,
-            operations: None,
-        };
-        if k == 0 {
-            mpc.init(&ctx).unwrap();
-        }
-        let cmd = mpc.step(&ctx).unwrap();
-        let next = lin.step(&x, &cmd.u, &forcing[0]);
-        steps.push((t, x, forcing));
-        x = next;
-    }
+    let (lin, steps) = record_states(RECORDED_STEPS);
     Recorded { lin, steps }
 }
 

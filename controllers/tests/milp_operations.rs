@@ -4,10 +4,10 @@
 
 use geokeep_controllers::controller::{Controller, SolveStatus, StepContext};
 use geokeep_controllers::milp_mpc::operations::PlanRules;
-use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, paper_models};
+use geokeep_controllers::milp_mpc::testing::{paper_milp_mpc, record_states};
 use geokeep_controllers::milp_mpc::{MilpBackend, MilpMpc, MilpMpcConfig, MilpOutcome};
 use geokeep_model::constants::DAY_S;
-use geokeep_model::linear::{idx, LinearModel, StateVector, NU};
+use geokeep_model::linear::{LinearModel, StateVector, NU};
 use geokeep_model::operations::{BurnState, DwellRules, PlanningContext};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_qp::bnb::{AssignmentRules, Choice};
@@ -28,30 +28,7 @@ struct Recording {
 fn recording() -> &'static Recording {
     static REC: OnceLock<Recording> = OnceLock::new();
     REC.get_or_init(|| {
-        let config = MilpMpcConfig::default();
-        let n = config.horizon;
-        let (truth, lin) = paper_models((STEPS + n + 48) as f64 * DT + DAY_S);
-        let mut mpc = paper_milp_mpc(&lin, &config);
-        let mut x = StateVector::zeros();
-        x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
-        let mut steps = Vec::new();
-        for k in 0..STEPS {
-            let t = k as f64 * lin.dt;
-            let forcing = lin.forcing_horizon(&truth, t, n);
-            let ctx = StepContext {
-                t,
-                x: &x,
-                forcing: &forcing,
-                operations: None,
-            };
-            if k == 0 {
-                mpc.init(&ctx).unwrap();
-            }
-            let cmd = mpc.step(&ctx).unwrap();
-            let next = lin.step(&x, &cmd.u, &forcing[0]);
-            steps.push((t, x, forcing));
-            x = next;
-        }
+        let (lin, steps) = record_states(STEPS);
         Recording { lin, steps }
     })
 }

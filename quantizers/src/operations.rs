@@ -304,6 +304,13 @@ mod tests {
         }
     }
 
+    /// The schedule of `q` for a zero command over the period `[0, 3600]` under `r`.
+    fn within(q: &mut Fixed, guard: &mut DwellGuard, r: &PeriodRules) -> FiringSchedule {
+        schedule_within(q, guard, &InputVector::zeros(), 0.0, 3600.0, r)
+            .unwrap()
+            .schedule
+    }
+
     fn rules(dwell: DwellRules) -> PeriodRules {
         PeriodRules {
             dwell,
@@ -318,16 +325,7 @@ mod tests {
             windows: vec![(0.0, 1000.0), (2000.0, 3600.0)],
             ..PeriodRules::unrestricted(0.0, 3600.0)
         };
-        let s = schedule_within(
-            &mut q,
-            &mut DwellGuard::default(),
-            &InputVector::zeros(),
-            0.0,
-            3600.0,
-            &r,
-        )
-        .unwrap()
-        .schedule;
+        let s = within(&mut q, &mut DwellGuard::default(), &r);
         // 0.75 of the 2600 s usable: 1950 s, 1000 before the shadow and 950 after it.
         assert_eq!(s.firings.len(), 2);
         assert_eq!((s.firings[0].t_on, s.firings[0].t_off), (0.0, 1000.0));
@@ -346,16 +344,7 @@ mod tests {
         // 600 s, kept, lengthened), then 360 s from 1620 s, which would start 420 s after the
         // second: it starts at 1800 s and is lengthened to 300 s.
         let mut q = Fixed(vec![(0, 0.0, 0.01), (0, 0.25, 0.26), (0, 0.45, 0.55)]);
-        let s = schedule_within(
-            &mut q,
-            &mut DwellGuard::default(),
-            &InputVector::zeros(),
-            0.0,
-            3600.0,
-            &rules(dwell),
-        )
-        .unwrap()
-        .schedule;
+        let s = within(&mut q, &mut DwellGuard::default(), &rules(dwell));
         let f: Vec<(f64, f64)> = s.firings.iter().map(|f| (f.t_on, f.t_off)).collect();
         let want = [(0.0, 300.0), (900.0, 1200.0), (1800.0, 2100.0)];
         assert_eq!(f.len(), 3, "{f:?}");
@@ -408,16 +397,7 @@ mod tests {
             ignitions_today: 1,
         };
         let mut q = Fixed(vec![(0, 0.0, 0.1), (0, 0.3, 0.4), (0, 0.6, 0.7)]);
-        let s = schedule_within(
-            &mut q,
-            &mut DwellGuard::default(),
-            &InputVector::zeros(),
-            0.0,
-            3600.0,
-            &r,
-        )
-        .unwrap()
-        .schedule;
+        let s = within(&mut q, &mut DwellGuard::default(), &r);
         // The continuation and one new burn (the second of the day); the third is dropped.
         assert_eq!(s.firings.len(), 2);
         assert!((s.firings[1].t_on - 1080.0).abs() < 1e-9);

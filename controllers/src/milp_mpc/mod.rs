@@ -748,6 +748,31 @@ pub mod testing {
         .expect("MILP MPC step");
         out
     }
+
+    /// `(t, x, forecast)` of `steps` periods of the default MILP MPC in closed loop on the
+    /// discrete linear model from the J2 equilibrium, with that linear model: the states on
+    /// which tests and benches replay one step with other settings or operating rules.
+    pub fn record_states(steps: usize) -> (Arc<LinearModel>, Vec<RecordedState>) {
+        let config = MilpMpcConfig::default();
+        let dt = 3600.0;
+        let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + 86_400.0;
+        let (truth, lin) = paper_models(span);
+        let mut mpc = paper_milp_mpc(&lin, &config);
+        let mut x = StateVector::zeros();
+        x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
+        let mut out = Vec::with_capacity(steps);
+        let n = config.horizon;
+        crate::linear_loop::run_on_linear_model(&mut mpc, &lin, &truth, x, steps, |k, _, x, _| {
+            let t = k as f64 * lin.dt;
+            out.push((t, *x, lin.forcing_horizon(&truth, t, n)));
+            Ok::<(), ControllerError>(())
+        })
+        .expect("MILP MPC step");
+        (lin, out)
+    }
+
+    /// One recorded period: its start (s), the linear state and the forecast over the horizon.
+    pub type RecordedState = (f64, StateVector, Vec<StateVector>);
 }
 
 #[cfg(test)]
