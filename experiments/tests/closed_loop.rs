@@ -99,7 +99,7 @@ fn intersample_bounds_keep_the_forced_oscillator_inside_the_window() {
 
 #[test]
 fn intersample_thrust_bounds_allow_for_an_inward_firing_at_the_bound() {
-    // The worst case of issue 4's oscillator with the thrust in it: every thruster that pushes
+    // The worst case of the forced oscillator with the thrust in it: every thruster that pushes
     // inwards across the latitude (cross-track) bound at f_max for the whole period, on top of
     // the peak perturbation. With `intersample` the path leaves the window between the two
     // samples at the bound; with `intersample-thrust` it stays inside.
