@@ -157,9 +157,9 @@ pub fn run_with(
         progress,
     )?;
     let metrics = out.metrics.summary();
-    let warnings = crate::summary::warnings_with(
+    let warnings = crate::summary::warnings(
         &metrics,
-        Some(&out.operations),
+        &out.operations,
         cfg.spacecraft.wheel_max_speed_rad_s,
         crate::summary::WarningThresholds::default(),
     );

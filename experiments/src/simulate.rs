@@ -134,7 +134,7 @@ pub fn simulate(
     // asked exactly as for the idealised thruster and the physics passes every firing.
     let ops = &scenario.config.operations;
     // A price on ignitions alone restricts nothing, but the planners must know it.
-    let restricted = ops.informs_planners();
+    let rules_apply = ops.informs_planners();
     let forbidden = ops.eclipse == EclipseRule::Forbidden;
     let forecast_shadow = ShadowForecast::new(ops.eclipse_max_obscured);
     let enforcer = Enforcer::new(ops);
@@ -150,7 +150,7 @@ pub fn simulate(
         scenario.config.faults.at_period(t, dt)?;
         // What the controller sees: the exact linear state, or a noisy measurement of it.
         let seen = uncertainty.measure(&x_lin);
-        let planning = restricted.then(|| {
+        let planning = rules_apply.then(|| {
             let by_step: &[Vec<Interval>] = if forbidden {
                 shadow.make_contiguous()
             } else {
@@ -207,7 +207,7 @@ pub fn simulate(
         // The physics of the rules: nothing from a thruster in outage, nothing in a forbidden
         // shadow (found on the truth's own orbit).
         let near = !shadow[0].is_empty();
-        let enforced = restricted.then(|| {
+        let enforced = rules_apply.then(|| {
             let dark = enforcer.shadow_on_truth(plant, &x, t, t + dt, near);
             let (firings, dropped) = enforcer.deliver(&q.schedule.firings, &dark);
             let schedule = FiringSchedule {

@@ -222,41 +222,34 @@ impl Default for WarningThresholds {
 
 /// The health warnings of a run: plain sentences naming the figure and its threshold, empty
 /// when healthy. `wheel_limit_rad_s` is the wheels' speed limit
-/// (`spacecraft.wheel_max_speed_rad_s`).
-pub fn warnings(m: &MetricsSummary, wheel_limit_rad_s: f64, th: WarningThresholds) -> Vec<String> {
-    warnings_with(m, None, wheel_limit_rad_s, th)
-}
-
-/// [`warnings`] with the operations figures: a thruster whose yearly ignitions exceed its
-/// rated life's share (`life_use_per_year > 1`), and impulse dropped by the operating rules
-/// above `th.dropped_impulse` of the plan.
-pub fn warnings_with(
+/// (`spacecraft.wheel_max_speed_rad_s`). Among them, from the operations figures (`ops`): a
+/// thruster whose yearly ignitions exceed its rated life's share (`life_use_per_year > 1`),
+/// and impulse dropped by the operating rules above `th.dropped_impulse` of the plan.
+pub fn warnings(
     m: &MetricsSummary,
-    ops: Option<&OperationsSummary>,
+    ops: &OperationsSummary,
     wheel_limit_rad_s: f64,
     th: WarningThresholds,
 ) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(o) = ops {
-        for (i, life) in o.life_use_per_year.iter().enumerate() {
-            if let Some(l) = life.filter(|&l| l > 1.0) {
-                out.push(format!(
-                    "thruster {} starts {:.0} burns a year, {l:.2}× its rated ignitions per \
-                     year (operations.rated_ignitions / operations.mission_years)",
-                    i + 1,
-                    o.ignitions_per_day_mean[i] * 365.25,
-                ));
-            }
-        }
-        if o.dropped_share > th.dropped_impulse {
+    for (i, life) in ops.life_use_per_year.iter().enumerate() {
+        if let Some(l) = life.filter(|&l| l > 1.0) {
             out.push(format!(
-                "the operating rules dropped {:.3} % of the planned impulse ({:.1} N s, in \
-                 outages and forbidden shadow), above the {:.3} % threshold",
-                100.0 * o.dropped_share,
-                o.dropped_impulse_n_s.iter().sum::<f64>(),
-                100.0 * th.dropped_impulse
+                "thruster {} starts {:.0} burns a year, {l:.2}× its rated ignitions per \
+                 year (operations.rated_ignitions / operations.mission_years)",
+                i + 1,
+                ops.ignitions_per_day_mean[i] * 365.25,
             ));
         }
+    }
+    if ops.dropped_share > th.dropped_impulse {
+        out.push(format!(
+            "the operating rules dropped {:.3} % of the planned impulse ({:.1} N s, in \
+             outages and forbidden shadow), above the {:.3} % threshold",
+            100.0 * ops.dropped_share,
+            ops.dropped_impulse_n_s.iter().sum::<f64>(),
+            100.0 * th.dropped_impulse
+        ));
     }
     let pct = |f: f64| format!("{:.3} %", 100.0 * f);
     let q = &m.quantizer_stats;
