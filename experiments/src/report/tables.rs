@@ -230,12 +230,13 @@ pub fn resources_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String
 /// The table of thruster operations per case ([`crate::operations::OperationsSummary`]), each
 /// figure per thruster 1 / 2 / 3 / 4 over the scored window.
 pub fn operations_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
-    const HEADER: [&str; 8] = [
+    const HEADER: [&str; 9] = [
         "Case",
         "Ignitions",
         "Ignitions/day mean",
         "Ignitions/day max",
-        "Shortest burn / gap (s)",
+        "Shortest burn (s)",
+        "Shortest gap (s)",
         "Shadow on-time (s)",
         "Life use/yr",
         "Dropped impulse (N s)",
@@ -258,20 +259,14 @@ pub fn operations_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> Strin
             continue;
         };
         let o = &r.summary.operations;
-        let shortest = |i: usize| {
-            format!(
-                "{} / {}",
-                opt(o.shortest_burn_s[i]),
-                opt(o.shortest_gap_s[i])
-            )
-        };
         let _ = writeln!(
             md,
-            "| {name} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
             four(o.ignitions_per_thruster.map(|n| n.to_string())),
             four(o.ignitions_per_day_mean.map(|x| sig(x, 3))),
             four(o.ignitions_per_day_max.map(|n| n.to_string())),
-            four(std::array::from_fn(shortest)),
+            four(o.shortest_burn_s.map(opt)),
+            four(o.shortest_gap_s.map(opt)),
             four(o.shadow_on_time_s.map(|x| format!("{x:.0}"))),
             four(o.life_use_per_year.map(opt)),
             four(o.dropped_impulse_n_s.map(|x| sig(x, 3))),
