@@ -265,6 +265,89 @@ impl InnerLoop {
         tau: &[f64; 3],
         tau_thrust: &[f64; 3],
     ) -> ClosedLoopRates {
+        self.rates::<false>(
+            c_pg,
+            dg_sin_cos,
+            rate_d,
+            omega,
+            omega,
+            wheel,
+            xd,
+            inertia,
+            inertia_inv,
+            js,
+            inv_js,
+            tau,
+            tau_thrust,
+        )
+    }
+
+    /// [`InnerLoop::closed_loop_rates`] when the controller and its observer see a believed
+    /// attitude `c_pg_believed` (`C_p̂g`, row-major) and rate `omega_believed` (`ω̂`) instead of
+    /// the true ones, while the rigid body moves with the true rate `omega`.
+    ///
+    /// The wheel command `η̂ = −J_s⁻¹ ν̂` is evaluated on the believed state; the body obeys
+    /// `J ω̇ = −ω × h − J_s η̂ + τ` with the true `h = J ω + J_s γ̇`, so the gyroscopic term
+    /// no longer cancels exactly: `ω̇ = −(K1 Ŝ̇ + ω̂_pd × ω̂) + J⁻¹ (τ + ν̂2 + ν̂3 + ω̂ × ĥ − ω × h)`.
+    /// With the believed state equal to the truth this is [`InnerLoop::closed_loop_rates`] up to
+    /// round-off (that function is the exact-knowledge case, with its own arithmetic).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn closed_loop_rates_believed(
+        &self,
+        c_pg_believed: &[[f64; 3]; 3],
+        dg_sin_cos: (f64, f64),
+        rate_d: f64,
+        omega_believed: &[f64; 3],
+        omega: &[f64; 3],
+        wheel: &[f64; 3],
+        xd: &[f64; 6],
+        inertia: &[f64; 3],
+        inertia_inv: &[f64; 3],
+        js: f64,
+        inv_js: f64,
+        tau: &[f64; 3],
+        tau_thrust: &[f64; 3],
+    ) -> ClosedLoopRates {
+        self.rates::<true>(
+            c_pg_believed,
+            dg_sin_cos,
+            rate_d,
+            omega_believed,
+            omega,
+            wheel,
+            xd,
+            inertia,
+            inertia_inv,
+            js,
+            inv_js,
+            tau,
+            tau_thrust,
+        )
+    }
+
+    /// The closed-loop rates with the controller on `(c_pg, omega_c)` and the body on the
+    /// true rate `omega`. `BELIEVED = false` is the exact-knowledge case (`omega_c` is
+    /// `omega`): its arithmetic is that of the cancelled gyroscopic term, and nothing of the
+    /// believed case is computed.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn rates<const BELIEVED: bool>(
+        &self,
+        c_pg: &[[f64; 3]; 3],
+        dg_sin_cos: (f64, f64),
+        rate_d: f64,
+        omega_c: &[f64; 3],
+        omega: &[f64; 3],
+        wheel: &[f64; 3],
+        xd: &[f64; 6],
+        inertia: &[f64; 3],
+        inertia_inv: &[f64; 3],
+        js: f64,
+        inv_js: f64,
+        tau: &[f64; 3],
+        tau_thrust: &[f64; 3],
+    ) -> ClosedLoopRates {
         let (sf, cf) = dg_sin_cos;
         let c = c_pg;
         // C_pd = C_pg C3(φ)ᵀ.
@@ -276,9 +359,9 @@ impl InnerLoop {
         }
         // ω_pd = ω − C_pd ω_d with ω_d = rate_d d3.
         let w = [
-            omega[0] - rate_d * p[0][2],
-            omega[1] - rate_d * p[1][2],
-            omega[2] - rate_d * p[2][2],
+            omega_c[0] - rate_d * p[0][2],
+            omega_c[1] - rate_d * p[1][2],
+            omega_c[2] - rate_d * p[2][2],
         ];
         // S = −P_a(C_pd)^∨.
         let s = [
@@ -306,7 +389,7 @@ impl InnerLoop {
             xd_dot[2 * k + 1] = x1 + a00 * x2 + b[1] * ud[k];
         }
         if !self.enabled {
-            // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ.
+            // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ (the true rate).
             let h = [
                 inertia[0] * omega[0] + js * wheel[0],
                 inertia[1] * omega[1] + js * wheel[1],
@@ -323,13 +406,25 @@ impl InnerLoop {
                 xd_dot,
             };
         }
+        // The controller's ω × h.
         let h = [
-            inertia[0] * omega[0] + js * wheel[0],
-            inertia[1] * omega[1] + js * wheel[1],
-            inertia[2] * omega[2] + js * wheel[2],
+            inertia[0] * omega_c[0] + js * wheel[0],
+            inertia[1] * omega_c[1] + js * wheel[1],
+            inertia[2] * omega_c[2] + js * wheel[2],
         ];
-        let wxh = cross(omega, &h);
-        let wpd_x_w = cross(&w, omega);
+        let wxh = cross(omega_c, &h);
+        // The body's ω × h (the controller's when it knows the rate).
+        let wxh_true = if BELIEVED {
+            let h_true = [
+                inertia[0] * omega[0] + js * wheel[0],
+                inertia[1] * omega[1] + js * wheel[1],
+                inertia[2] * omega[2] + js * wheel[2],
+            ];
+            cross(omega, &h_true)
+        } else {
+            wxh
+        };
+        let wpd_x_w = cross(&w, omega_c);
         let tau_hat = [xd[0], xd[2], xd[4]];
         let (kp, kn) = (self.kp, self.k_nu);
         let mut omega_dot = [0.0; 3];
@@ -345,12 +440,17 @@ impl InnerLoop {
             }
             let nu = wxh[i] - inertia[i] * jr + n23;
             eta[i] = -nu * inv_js;
-            omega_dot[i] = inertia_inv[i] * (tau[i] + n23) - jr;
+            omega_dot[i] = if BELIEVED {
+                // The residual of the gyroscopic term, ω̂ × ĥ − ω × h.
+                inertia_inv[i] * (tau[i] + n23 + (wxh[i] - wxh_true[i])) - jr
+            } else {
+                inertia_inv[i] * (tau[i] + n23) - jr
+            };
             if nu.abs() > limit {
                 // Saturated wheel: J_s η = −sign(ν) τ_max, the body takes the remainder.
                 let wheel_torque = limit.copysign(-nu);
                 eta[i] = wheel_torque * inv_js;
-                omega_dot[i] = inertia_inv[i] * (tau[i] - wxh[i] - wheel_torque);
+                omega_dot[i] = inertia_inv[i] * (tau[i] - wxh_true[i] - wheel_torque);
             }
         }
         ClosedLoopRates {
@@ -460,6 +560,326 @@ pub fn quat_rate(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
 mod tests {
     use super::*;
     use crate::rotation::{c1, c2, c3};
+
+    /// The exact-knowledge closed-loop rates as they were before the believed-state variant
+    /// existed, verbatim: [`InnerLoop::closed_loop_rates`] must reproduce them bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    fn legacy_closed_loop_rates(
+        l: &InnerLoop,
+        c_pg: &[[f64; 3]; 3],
+        dg_sin_cos: (f64, f64),
+        rate_d: f64,
+        omega: &[f64; 3],
+        wheel: &[f64; 3],
+        xd: &[f64; 6],
+        inertia: &[f64; 3],
+        inertia_inv: &[f64; 3],
+        js: f64,
+        inv_js: f64,
+        tau: &[f64; 3],
+        tau_thrust: &[f64; 3],
+    ) -> ClosedLoopRates {
+        let (sf, cf) = dg_sin_cos;
+        let c = c_pg;
+        // C_pd = C_pg C3(φ)ᵀ.
+        let mut p = [[0.0; 3]; 3];
+        for i in 0..3 {
+            p[i][0] = c[i][0] * cf + c[i][1] * sf;
+            p[i][1] = c[i][1] * cf - c[i][0] * sf;
+            p[i][2] = c[i][2];
+        }
+        // ω_pd = ω − C_pd ω_d with ω_d = rate_d d3.
+        let w = [
+            omega[0] - rate_d * p[0][2],
+            omega[1] - rate_d * p[1][2],
+            omega[2] - rate_d * p[2][2],
+        ];
+        // S = −P_a(C_pd)^∨.
+        let s = [
+            -0.5 * (p[2][1] - p[1][2]),
+            -0.5 * (p[0][2] - p[2][0]),
+            -0.5 * (p[1][0] - p[0][1]),
+        ];
+        // Ṡ = P_a(ω_pd^× C_pd)^∨ from the six off-diagonal entries of ω_pd^× C_pd.
+        let m21 = w[0] * p[1][1] - w[1] * p[0][1];
+        let m12 = w[2] * p[0][2] - w[0] * p[2][2];
+        let m02 = w[1] * p[2][2] - w[2] * p[1][2];
+        let m20 = w[0] * p[1][0] - w[1] * p[0][0];
+        let m10 = w[2] * p[0][0] - w[0] * p[2][0];
+        let m01 = w[1] * p[2][1] - w[2] * p[1][1];
+        let s_dot = [0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)];
+        let k1 = l.k1;
+        let ud = [w[0] + k1 * s[0], w[1] + k1 * s[1], w[2] + k1 * s[2]];
+        // Ā_d = [[−ζ, −ω_d²], [1, −ζ]] (see `new`): the unit entry needs no product.
+        let (a, b) = (&l.block_a, &l.block_b);
+        let (a00, a01) = (a[(0, 0)], a[(0, 1)]);
+        let mut xd_dot = [0.0; 6];
+        for k in 0..3 {
+            let (x1, x2) = (xd[2 * k], xd[2 * k + 1]);
+            xd_dot[2 * k] = a00 * x1 + a01 * x2 + b[0] * ud[k];
+            xd_dot[2 * k + 1] = x1 + a00 * x2 + b[1] * ud[k];
+        }
+        if !l.enabled {
+            // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ.
+            let h = [
+                inertia[0] * omega[0] + js * wheel[0],
+                inertia[1] * omega[1] + js * wheel[1],
+                inertia[2] * omega[2] + js * wheel[2],
+            ];
+            let wxh = super::cross(omega, &h);
+            return ClosedLoopRates {
+                omega_dot: [
+                    inertia_inv[0] * (tau[0] - wxh[0]),
+                    inertia_inv[1] * (tau[1] - wxh[1]),
+                    inertia_inv[2] * (tau[2] - wxh[2]),
+                ],
+                eta: [0.0; 3],
+                xd_dot,
+            };
+        }
+        let h = [
+            inertia[0] * omega[0] + js * wheel[0],
+            inertia[1] * omega[1] + js * wheel[1],
+            inertia[2] * omega[2] + js * wheel[2],
+        ];
+        let wxh = super::cross(omega, &h);
+        let wpd_x_w = super::cross(&w, omega);
+        let tau_hat = [xd[0], xd[2], xd[4]];
+        let (kp, kn) = (l.kp, l.k_nu);
+        let mut omega_dot = [0.0; 3];
+        let mut eta = [0.0; 3];
+        let ff = l.thrust_torque_feedforward;
+        let limit = l.wheel_max_torque;
+        for i in 0..3 {
+            // J (K1 Ṡ + ω_pd × ω) and ν2 + ν3.
+            let jr = k1 * s_dot[i] + wpd_x_w[i];
+            let mut n23 = -tau_hat[i] - kn * ud[i] - kp * s[i];
+            if ff {
+                n23 -= tau_thrust[i];
+            }
+            let nu = wxh[i] - inertia[i] * jr + n23;
+            eta[i] = -nu * inv_js;
+            omega_dot[i] = inertia_inv[i] * (tau[i] + n23) - jr;
+            if nu.abs() > limit {
+                // Saturated wheel: J_s η = −sign(ν) τ_max, the body takes the remainder.
+                let wheel_torque = limit.copysign(-nu);
+                eta[i] = wheel_torque * inv_js;
+                omega_dot[i] = inertia_inv[i] * (tau[i] - wxh[i] - wheel_torque);
+            }
+        }
+        ClosedLoopRates {
+            omega_dot,
+            eta,
+            xd_dot,
+        }
+    }
+
+    /// The inputs of one closed-loop evaluation: a body near the desired attitude, rates,
+    /// wheels, observer and torques drawn from `g`.
+    struct Inputs {
+        c: [[f64; 3]; 3],
+        dg: (f64, f64),
+        omega: [f64; 3],
+        wheel: [f64; 3],
+        xd: [f64; 6],
+        tau: [f64; 3],
+        tau_thrust: [f64; 3],
+    }
+
+    fn draw_inputs(g: &mut crate::rng::SplitMix64) -> Inputs {
+        let phi = g.range(-3.0, 3.0);
+        let c_pd = c1(g.range(-1e-2, 1e-2)) * c2(g.range(-1e-2, 1e-2)) * c3(g.range(-1e-2, 1e-2));
+        let c_pg = c_pd * c3(phi);
+        let mut v = |k: f64| g.range(-k, k);
+        Inputs {
+            c: std::array::from_fn(|i| std::array::from_fn(|j| c_pg[(i, j)])),
+            dg: phi.sin_cos(),
+            omega: [v(1e-3), v(1e-3), 7.29e-5 + v(1e-3)],
+            wheel: [v(50.0), v(50.0), v(50.0)],
+            xd: std::array::from_fn(|_| v(1e-4)),
+            tau: [v(1e-3), v(1e-3), v(1e-3)],
+            tau_thrust: [v(1e-3), v(1e-3), v(1e-3)],
+        }
+    }
+
+    const JD: [f64; 3] = [7700.0, 7700.0, 4100.0];
+    const JS: f64 = 5.625;
+
+    /// The loops the comparisons run: the paper's, with the feed-forward, with wheels that
+    /// saturate on some inputs, and idle.
+    fn loops() -> Vec<InnerLoop> {
+        let ff = AttitudeLoopConfig {
+            thrust_torque_feedforward: true,
+            ..Default::default()
+        };
+        let idle = AttitudeLoopConfig {
+            enabled: false,
+            ..Default::default()
+        };
+        vec![
+            InnerLoop::new(&AttitudeLoopConfig::default()),
+            InnerLoop::new(&ff),
+            InnerLoop::new(&ff).with_wheel_max_torque(0.05),
+            InnerLoop::new(&idle),
+        ]
+    }
+
+    #[test]
+    fn exact_knowledge_rates_are_the_legacy_arithmetic_bit_for_bit() {
+        let mut g = crate::rng::SplitMix64::new(7);
+        let jinv = JD.map(|j| 1.0 / j);
+        let mut saturated = 0;
+        for l in loops() {
+            for _ in 0..2000 {
+                let x = draw_inputs(&mut g);
+                let rate_d = 7.29e-5;
+                let new = l.closed_loop_rates(
+                    &x.c,
+                    x.dg,
+                    rate_d,
+                    &x.omega,
+                    &x.wheel,
+                    &x.xd,
+                    &JD,
+                    &jinv,
+                    JS,
+                    1.0 / JS,
+                    &x.tau,
+                    &x.tau_thrust,
+                );
+                let old = legacy_closed_loop_rates(
+                    &l,
+                    &x.c,
+                    x.dg,
+                    rate_d,
+                    &x.omega,
+                    &x.wheel,
+                    &x.xd,
+                    &JD,
+                    &jinv,
+                    JS,
+                    1.0 / JS,
+                    &x.tau,
+                    &x.tau_thrust,
+                );
+                let bits = |r: &ClosedLoopRates| {
+                    (r.omega_dot.iter().chain(&r.eta).chain(&r.xd_dot))
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&new), bits(&old));
+                saturated += usize::from(new.eta.iter().any(|e| (JS * e).abs() >= 0.05));
+            }
+        }
+        assert!(saturated > 0, "no saturated case exercised");
+    }
+
+    #[test]
+    fn believed_rates_are_the_controller_on_the_belief_and_the_body_on_the_truth() {
+        let mut g = crate::rng::SplitMix64::new(11);
+        let jinv = JD.map(|j| 1.0 / j);
+        let inertia = Matrix3::from_diagonal(&Vector3::from(JD));
+        let rate_d = 7.29e-5;
+        for l in loops()
+            .into_iter()
+            .filter(|l| l.wheel_max_torque.is_infinite())
+        {
+            for _ in 0..500 {
+                let x = draw_inputs(&mut g);
+                let c_pg = Matrix3::from_fn(|i, j| x.c[i][j]);
+                let c_hat = nalgebra::Rotation3::from_scaled_axis(Vector3::new(
+                    g.range(-1e-3, 1e-3),
+                    g.range(-1e-3, 1e-3),
+                    g.range(-1e-3, 1e-3),
+                ))
+                .into_inner()
+                    * c_pg;
+                let w = Vector3::from(x.omega);
+                let w_hat = w + Vector3::new(
+                    g.range(-1e-5, 1e-5),
+                    g.range(-1e-5, 1e-5),
+                    g.range(-1e-5, 1e-5),
+                );
+                let rows = std::array::from_fn(|i| std::array::from_fn(|j| c_hat[(i, j)]));
+                let got = l.closed_loop_rates_believed(
+                    &rows,
+                    x.dg,
+                    rate_d,
+                    &[w_hat.x, w_hat.y, w_hat.z],
+                    &x.omega,
+                    &x.wheel,
+                    &x.xd,
+                    &JD,
+                    &jinv,
+                    JS,
+                    1.0 / JS,
+                    &x.tau,
+                    &[0.0; 3],
+                );
+                // The reference: the generic controller on the belief, the rigid body on the
+                // truth.
+                let (s, c) = x.dg;
+                let c_dg = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+                let wheel = Vector3::from(x.wheel);
+                let il = l.eval(
+                    &c_hat,
+                    &w_hat,
+                    &wheel,
+                    &SVector::<f64, 6>::from(x.xd),
+                    &c_dg,
+                    &Vector3::new(0.0, 0.0, rate_d),
+                    &inertia,
+                    JS,
+                );
+                let h = inertia * w + JS * wheel;
+                let wdot = inertia.try_inverse().unwrap()
+                    * (-w.cross(&h) - JS * il.eta + Vector3::from(x.tau));
+                let scale = wdot.norm() + 1e-9;
+                assert!(
+                    (Vector3::from(got.omega_dot) - wdot).norm() < 1e-9 * scale,
+                    "{:?} vs {wdot}",
+                    got.omega_dot
+                );
+                assert!((Vector3::from(got.eta) - il.eta).norm() < 1e-9 * (il.eta.norm() + 1e-9));
+                let xdd = SVector::<f64, 6>::from(got.xd_dot);
+                assert!((xdd - il.xd_dot).norm() < 1e-9 * (il.xd_dot.norm() + 1e-12));
+                // The same belief as the truth: the exact-knowledge rates, to round-off.
+                let same = l.closed_loop_rates_believed(
+                    &x.c,
+                    x.dg,
+                    rate_d,
+                    &x.omega,
+                    &x.omega,
+                    &x.wheel,
+                    &x.xd,
+                    &JD,
+                    &jinv,
+                    JS,
+                    1.0 / JS,
+                    &x.tau,
+                    &[0.0; 3],
+                );
+                let exact = l.closed_loop_rates(
+                    &x.c,
+                    x.dg,
+                    rate_d,
+                    &x.omega,
+                    &x.wheel,
+                    &x.xd,
+                    &JD,
+                    &jinv,
+                    JS,
+                    1.0 / JS,
+                    &x.tau,
+                    &[0.0; 3],
+                );
+                let d = Vector3::from(same.omega_dot) - Vector3::from(exact.omega_dot);
+                assert!(d.norm() < 1e-12 * (Vector3::from(exact.omega_dot).norm() + 1e-9));
+                assert_eq!(same.eta, exact.eta);
+                assert_eq!(same.xd_dot, exact.xd_dot);
+            }
+        }
+    }
 
     #[test]
     fn dcm_from_quat_is_the_hughes_formula() {

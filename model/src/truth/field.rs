@@ -2,6 +2,7 @@
 //! ([`TimeContext`]), the thrust input as it enters ([`ThrustInput`]), and the orbit and
 //! attitude rates on plain arrays that the integrator steps.
 
+use super::knowledge::Belief;
 use super::state::{as_array, att, att_quat, idx, StateVec, ATT_DIM, TRUTH_DIM};
 use super::TruthModel;
 use crate::attitude::dcm_rows_from_quat;
@@ -69,6 +70,9 @@ pub(super) struct Drive {
     ff_torque_p: [f64; 3],
     /// Whether any thrust acts (or any known thrust torque is fed forward).
     on: bool,
+    /// The inner loop's inexact attitude knowledge, or `None` when it sees the truth
+    /// ([`TruthModel::propagate_with_knowledge`]).
+    belief: Option<Belief>,
 }
 
 impl Drive {
@@ -77,6 +81,12 @@ impl Drive {
     pub(super) fn with_known_torque(mut self, ff: &Vector3<f64>) -> Self {
         self.ff_torque_p = [ff.x, ff.y, ff.z];
         self.on |= (ff.x != 0.0) | (ff.y != 0.0) | (ff.z != 0.0);
+        self
+    }
+
+    /// The same drive with the inner loop's attitude knowledge `belief` (`None`: exact).
+    pub(super) fn with_belief(mut self, belief: Option<Belief>) -> Self {
+        self.belief = belief;
         self
     }
 }
@@ -153,6 +163,7 @@ impl TruthModel {
                 | (t.x != 0.0)
                 | (t.y != 0.0)
                 | (t.z != 0.0),
+            belief: None,
         }
     }
 
@@ -301,27 +312,48 @@ impl TruthModel {
                 &c_rel
             }
         };
-        let att = self.inner.closed_loop_rates(
-            c_in,
-            ac.dg_sin_cos,
-            self.nominal.rate,
-            &w,
-            &[y[att::WHEEL], y[att::WHEEL + 1], y[att::WHEEL + 2]],
-            &[
-                y[att::XD],
-                y[att::XD + 1],
-                y[att::XD + 2],
-                y[att::XD + 3],
-                y[att::XD + 4],
-                y[att::XD + 5],
-            ],
-            &jd,
-            &jinv,
-            self.js,
-            self.inv_js,
-            &tau,
-            &tau_known,
-        );
+        let wheels = [y[att::WHEEL], y[att::WHEEL + 1], y[att::WHEEL + 2]];
+        let xd = [
+            y[att::XD],
+            y[att::XD + 1],
+            y[att::XD + 2],
+            y[att::XD + 3],
+            y[att::XD + 4],
+            y[att::XD + 5],
+        ];
+        let att = match &u.belief {
+            None => self.inner.closed_loop_rates(
+                c_in,
+                ac.dg_sin_cos,
+                self.nominal.rate,
+                &w,
+                &wheels,
+                &xd,
+                &jd,
+                &jinv,
+                self.js,
+                self.inv_js,
+                &tau,
+                &tau_known,
+            ),
+            // The controller and its observer on the believed attitude and rate, the body on
+            // the true ones.
+            Some(b) => self.inner.closed_loop_rates_believed(
+                &b.attitude(c_in),
+                ac.dg_sin_cos,
+                self.nominal.rate,
+                &b.rate(&w),
+                &w,
+                &wheels,
+                &xd,
+                &jd,
+                &jinv,
+                self.js,
+                self.inv_js,
+                &tau,
+                &tau_known,
+            ),
+        };
         // Quaternion rate for Ċ = −ω^× C: ε̇ = ½ (η ω + ε × ω), η̇ = −½ εᵀ ω.
         let (e, n) = ([y[att::Q], y[att::Q + 1], y[att::Q + 2]], y[att::Q + 3]);
         // In the order of the attitude part: q̇, ω̇, γ̈ = η, dx̂_d/dt.
@@ -365,11 +397,23 @@ mod tests {
     use crate::attitude::{dcm_from_quat, quat_rate, AttitudeLoopConfig};
     use crate::constants::geo_radius;
     use crate::forces::{two_body, PerturbationConfig};
-    use crate::truth::{InitialStateConfig, StateLayout, TruthState};
+    use crate::truth::{AttitudeKnowledge, InitialStateConfig, StateLayout, TruthState};
 
     /// The vector field written with generic matrix algebra, straight from eq. 1 and the
     /// public inner-loop evaluation.
     fn reference(m: &TruthModel, t: f64, x: &StateVec, u: &ThrustInput) -> StateVec {
+        reference_believed(m, t, x, u, &AttitudeKnowledge::default())
+    }
+
+    /// [`reference`] with the inner loop evaluated on the believed attitude
+    /// `exp(−e^×) C_pg` and rate `ω + rate_error`, the rest on the truth.
+    fn reference_believed(
+        m: &TruthModel,
+        t: f64,
+        x: &StateVec,
+        u: &ThrustInput,
+        k: &AttitudeKnowledge,
+    ) -> StateVec {
         let xs = TruthState(*x);
         let (r, v, q, w, wheels, xd) = (xs.r(), xs.v(), xs.q(), xs.omega(), xs.wheels(), xs.xd());
         let c_pg = dcm_from_quat(&q);
@@ -388,8 +432,8 @@ mod tests {
             tau += 3.0 * MU_EARTH / (rn * rn * rn) * rp.cross(&(m.inertia * rp));
         }
         let il = m.inner.eval(
-            &c_pg,
-            &w,
+            &(k.attitude_rotation() * c_pg),
+            &(w + k.rate_error),
             &wheels,
             &xd,
             &m.nominal.c_dg(t),
@@ -489,6 +533,32 @@ mod tests {
                     assert!(
                         err <= 1e-12 * b.norm() + 1e-300,
                         "{name}, rows {lo}..{}: {a} vs {b} (k = {k})",
+                        lo + len
+                    );
+                }
+                // The same with an inexact attitude knowledge.
+                let knowledge = AttitudeKnowledge {
+                    angle_error: Vector3::new(
+                        1e-3 * noise(&mut seed),
+                        1e-3 * noise(&mut seed),
+                        1e-3 * noise(&mut seed),
+                    ),
+                    rate_error: Vector3::new(
+                        1e-5 * noise(&mut seed),
+                        1e-5 * noise(&mut seed),
+                        1e-5 * noise(&mut seed),
+                    ),
+                };
+                let drive = m.drive(&u).with_belief(Belief::new(&knowledge));
+                let fast = StateVec::from(m.field(&m.time_context(t), as_array(&x), &drive));
+                let slow = reference_believed(&m, t, &x, &u, &knowledge);
+                for (name, lo, len) in blocks {
+                    let a = fast.rows(lo, len);
+                    let b = slow.rows(lo, len);
+                    let err = (a - b).norm();
+                    assert!(
+                        err <= 1e-12 * b.norm() + 1e-300,
+                        "believed {name}, rows {lo}..{}: {a} vs {b} (k = {k})",
                         lo + len
                     );
                 }

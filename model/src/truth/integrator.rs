@@ -3,6 +3,7 @@
 //! every thruster switch time.
 
 use super::field::{AttitudeContext, Drive, ThrustInput, TimeContext};
+use super::knowledge::{AttitudeKnowledge, Belief};
 use super::state::{as_array_mut, att, att_quat, idx, StateVec, TruthState, ATT_DIM, TRUTH_DIM};
 use super::{Firing, TruthModel};
 use crate::attitude::dcm_rows_from_quat;
@@ -124,9 +125,38 @@ impl TruthModel {
         t1: f64,
         firings: &[Firing],
         known: &[Firing],
+        observe: impl FnMut(f64, &TruthState),
+    ) {
+        self.propagate_with_knowledge(
+            x,
+            t0,
+            t1,
+            firings,
+            known,
+            &AttitudeKnowledge::default(),
+            observe,
+        );
+    }
+
+    /// [`TruthModel::propagate_with_known`] with the inner loop's controller and disturbance
+    /// observer evaluated on a believed attitude and rate, in error from the truth by
+    /// `knowledge` (constant over `[t0, t1]`; see [`AttitudeKnowledge`]). The physics stays on
+    /// the truth: the kinematics from the true rate, the rigid-body dynamics, the disturbance
+    /// torques and the thrust direction. Exact knowledge (both errors zero) is
+    /// [`TruthModel::propagate_with_known`] bit for bit, with nothing extra computed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn propagate_with_knowledge(
+        &self,
+        x: &mut TruthState,
+        t0: f64,
+        t1: f64,
+        firings: &[Firing],
+        known: &[Firing],
+        knowledge: &AttitudeKnowledge,
         mut observe: impl FnMut(f64, &TruthState),
     ) {
         debug_assert!(t1 >= t0);
+        let belief = Belief::new(knowledge);
         let separate = !std::ptr::eq(firings, known) || self.thruster_misalignment.is_some();
         let mut breaks: Vec<f64> = Vec::with_capacity(2 * firings.len() + 2);
         breaks.push(t0);
@@ -153,6 +183,7 @@ impl TruthModel {
             if separate {
                 u = u.with_known_torque(&self.known_thrust_torque(known, mid));
             }
+            u = u.with_belief(belief);
             self.segment(x, a, b, &u, &mut buffer, &mut observe);
         }
     }
@@ -498,34 +529,177 @@ mod tests {
                     attitude_error_deg: [0.1, -0.1, 0.2],
                     ..Default::default()
                 };
-                let u = m.drive(&ThrustInput {
+                let exact = m.drive(&ThrustInput {
                     force_p: Vector3::new(0.01, -0.1, 0.05),
                     torque_p: Vector3::new(1e-3, 2e-4, -5e-4),
                 });
-                let (mut x, mut y) = (m.initial_state(&init), m.initial_state(&init));
-                let (mut bx, mut by) = (Vec::new(), Vec::new());
-                let (mut ox, mut oy) = (Vec::new(), Vec::new());
-                m.segment_body(
-                    &mut x,
-                    0.0,
-                    7_000.3,
-                    &u,
-                    &mut bx,
-                    &mut |_, s: &TruthState| ox.push(s.0),
-                );
-                // SAFETY: AVX was detected above.
-                unsafe {
-                    m.segment_avx(
-                        &mut y,
+                let inexact = exact.with_belief(Belief::new(&AttitudeKnowledge {
+                    angle_error: Vector3::new(1e-4, -2e-4, 3e-4),
+                    rate_error: Vector3::new(-1e-6, 2e-6, 5e-7),
+                }));
+                for u in [exact, inexact] {
+                    let (mut x, mut y) = (m.initial_state(&init), m.initial_state(&init));
+                    let (mut bx, mut by) = (Vec::new(), Vec::new());
+                    let (mut ox, mut oy) = (Vec::new(), Vec::new());
+                    m.segment_body(
+                        &mut x,
                         0.0,
                         7_000.3,
                         &u,
-                        &mut by,
-                        &mut |_, s: &TruthState| oy.push(s.0),
-                    )
-                };
-                assert_eq!(ox, oy);
-                assert_eq!(x.0, y.0);
+                        &mut bx,
+                        &mut |_, s: &TruthState| ox.push(s.0),
+                    );
+                    // SAFETY: AVX was detected above.
+                    unsafe {
+                        m.segment_avx(
+                            &mut y,
+                            0.0,
+                            7_000.3,
+                            &u,
+                            &mut by,
+                            &mut |_, s: &TruthState| oy.push(s.0),
+                        )
+                    };
+                    assert_eq!(ox, oy);
+                    assert_eq!(x.0, y.0);
+                }
+            }
+        }
+    }
+
+    /// Three firings over the first hour, one of them delivered with less thrust than
+    /// commanded.
+    fn hour_of_firings() -> (Vec<Firing>, Vec<Firing>) {
+        let f = |thruster, t_on, t_off, gamma| Firing {
+            thruster,
+            t_on,
+            t_off,
+            gamma,
+            thrust: 0.1,
+        };
+        let known = vec![
+            f(0, 100.0, 700.3, 0.1),
+            f(2, 500.0, 1900.0, -0.05),
+            f(3, 2500.7, 3100.0, 0.0),
+        ];
+        let mut delivered = known.clone();
+        delivered[1].thrust = 0.09;
+        (delivered, known)
+    }
+
+    #[test]
+    fn exact_knowledge_is_the_propagation_with_known_firings_bit_for_bit() {
+        let (delivered, known) = hour_of_firings();
+        let exact = [
+            AttitudeKnowledge::default(),
+            AttitudeKnowledge {
+                angle_error: Vector3::new(-0.0, 0.0, -0.0),
+                rate_error: Vector3::new(0.0, -0.0, 0.0),
+            },
+        ];
+        for single_rate in [false, true] {
+            let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+            m.single_rate = single_rate;
+            let init = InitialStateConfig {
+                attitude_error_deg: [0.1, -0.1, 0.2],
+                rate_error_rad_s: [1e-4, -2e-4, 5e-5],
+                ..Default::default()
+            };
+            let mut reference = m.initial_state(&init);
+            let mut trace = Vec::new();
+            m.propagate_with_known(&mut reference, 0.0, 3600.0, &delivered, &known, |_, s| {
+                trace.push(s.0)
+            });
+            for k in &exact {
+                let mut x = m.initial_state(&init);
+                let mut other = Vec::new();
+                m.propagate_with_knowledge(&mut x, 0.0, 3600.0, &delivered, &known, k, |_, s| {
+                    other.push(s.0)
+                });
+                assert_eq!(x.0, reference.0, "single_rate = {single_rate}");
+                assert_eq!(other, trace, "single_rate = {single_rate}");
+            }
+            // An inexact knowledge does change the run.
+            let mut x = m.initial_state(&init);
+            let k = AttitudeKnowledge {
+                angle_error: Vector3::new(0.0, 0.0, 1e-6),
+                ..Default::default()
+            };
+            m.propagate_with_knowledge(&mut x, 0.0, 3600.0, &delivered, &known, &k, |_, _| {});
+            assert_ne!(x.0, reference.0);
+        }
+    }
+
+    /// The true attitude error `δθ` (3-2-1 small angles of `C_pd`) at the end of each of `hours`
+    /// hours from the nominal state, with the inner loop on `knowledge`, minus the same with
+    /// exact knowledge.
+    fn attitude_offsets(
+        m: &TruthModel,
+        knowledge: &AttitudeKnowledge,
+        hours: usize,
+    ) -> Vec<Vector3<f64>> {
+        let x0 = m.initial_state(&InitialStateConfig::default());
+        let (mut exact, mut believed) = (x0, x0);
+        (0..hours)
+            .map(|h| {
+                let (t0, t1) = (h as f64 * 3600.0, (h + 1) as f64 * 3600.0);
+                m.propagate(&mut exact, t0, t1, &[], |_, _| {});
+                m.propagate_with_knowledge(&mut believed, t0, t1, &[], &[], knowledge, |_, _| {});
+                m.observables(t1, &believed).att_err - m.observables(t1, &exact).att_err
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_constant_angle_error_about_p3_settles_the_true_attitude_at_minus_it() {
+        // The loop drives the believed attitude to nadir: the true one settles at −e. About p3,
+        // the axis of the desired rate, nothing else enters (about p1 and p2 the believed
+        // C_p̂d also resolves ω_d into a spurious rate e × ω_d, which adds an offset of
+        // 0.5 % of e; see the rate-error test).
+        let m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+        let e = 1e-4;
+        let k = AttitudeKnowledge {
+            angle_error: Vector3::new(0.0, 0.0, e),
+            ..Default::default()
+        };
+        for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
+            assert!((d.z + e).abs() < 1e-4 * e, "hour {h}: {d}");
+            assert!(d.x.abs().max(d.y.abs()) < 1e-4 * e, "hour {h}: {d}");
+        }
+    }
+
+    #[test]
+    fn a_constant_rate_error_settles_the_attitude_at_a_bounded_offset() {
+        // Steady state with the true body at rest relative to the desired frame: the
+        // controller sees ω̂_pd = r and Ŝ̇ = r, the observer's τ̂ = c u_d with c its DC gain, and
+        // the torque balance about each axis, −τ̂ − Kν u_d − Kp S − J K1 r = 0 with
+        // u_d = r + K1 S, gives S = −(c + Kν + J K1) r / ((c + Kν) K1 + Kp): the true attitude
+        // settles opposite the rate error, by 42 s (p3) to 75 s (p1, p2) times it with the
+        // paper's gains.
+        let m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+        let l = &m.inner;
+        let a = l.a_d.fixed_view::<2, 2>(0, 0).into_owned();
+        let b = l.b_d.fixed_view::<2, 1>(0, 0).into_owned();
+        let c = -(a.try_inverse().unwrap() * b)[0];
+        for axis in [2, 0] {
+            let r = 1e-6;
+            let mut k = AttitudeKnowledge::default();
+            k.rate_error[axis] = r;
+            let j = m.inertia[(axis, axis)];
+            let expected = -(c + l.k_nu + j * l.k1) * r / ((c + l.k_nu) * l.k1 + l.kp);
+            assert!(expected < -40.0 * r && expected > -80.0 * r, "{expected}");
+            for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
+                assert!(
+                    (d[axis] - expected).abs() < 1e-3 * expected.abs(),
+                    "hour {h}: {d}"
+                );
+                // Off-axis: the gyroscopic residual and the slightly rotated disturbance
+                // torques, small and slow.
+                let off = (0..3)
+                    .filter(|&i| i != axis)
+                    .map(|i| d[i].abs())
+                    .fold(0.0, f64::max);
+                assert!(off < 0.02 * expected.abs(), "hour {h}: {d}");
             }
         }
     }

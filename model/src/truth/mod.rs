@@ -7,18 +7,21 @@
 //! ([`StateLayout::TRUTH`]).
 //!
 //! The parts: `config` (integration settings, initial deviation), `nominal` (the nominal orbit
-//! and desired attitude), `state` (the state and its layout), `field` (the vector field) and
-//! `integrator` (RK4 through the switch times); this module assembles the model and exports
-//! the public items of all of them.
+//! and desired attitude), `state` (the state and its layout), `knowledge` (the inner loop's
+//! attitude knowledge when it is not exact), `field` (the vector field) and `integrator` (RK4
+//! through the switch times); this module assembles the model and exports the public items of
+//! all of them.
 
 mod config;
 mod field;
 mod integrator;
+mod knowledge;
 mod nominal;
 mod state;
 
 pub use self::config::{InitialStateConfig, IntegratorConfig};
 pub use self::field::{ThrustInput, TimeContext};
+pub use self::knowledge::AttitudeKnowledge;
 pub use self::nominal::NominalOrbit;
 pub use self::state::{
     idx, orbital_angular_momentum, orbital_energy, StateLayout, StateVec, TruthState, TRUTH_DIM,
