@@ -53,6 +53,47 @@ fn a_user_file_overrides_any_field() {
 /// Each case: a TOML body, and what the error must mention.
 const BAD: &[(&str, &str, &[&str])] = &[
     (
+        "old-position-noise-key",
+        "[uncertainty]\nposition_noise_sigma_m = [10.0, 30.0, 10.0]\n",
+        &[
+            "uncertainty.position_noise_sigma_m",
+            "navigation.position_sigma_m",
+        ],
+    ),
+    (
+        "old-attitude-noise-key",
+        "[uncertainty]\nattitude_noise_sigma_deg = [0.001, 0.001, 0.003]\n",
+        &[
+            "uncertainty.attitude_noise_sigma_deg",
+            "navigation.attitude_sigma_deg",
+        ],
+    ),
+    (
+        "unknown-estimator",
+        "[navigation]\nestimator = \"particle\"\n",
+        &["particle", "perfect, raw, kalman, ekf"],
+    ),
+    (
+        "negative-fix-sigma",
+        "[navigation]\nestimator = \"kalman\"\nposition_sigma_m = [10.0, -1.0, 10.0]\n",
+        &["navigation.position_sigma_m[1] = -1"],
+    ),
+    (
+        "fix-period-off-the-grid",
+        "[navigation]\nposition_period_s = 1000.0\n",
+        &["navigation.position_period_s = 1000", "controller.dt_s"],
+    ),
+    (
+        "gate-below-one",
+        "[navigation]\noutlier_gate = 0.5\n",
+        &["navigation.outlier_gate = 0.5"],
+    ),
+    (
+        "kalman-without-noise",
+        "[navigation]\nestimator = \"kalman\"\n",
+        &["navigation.position_sigma_m[0] = 0", "kalman"],
+    ),
+    (
         "outage-thruster-0",
         "[[operations.outage]]\nthruster = 0\nfrom_day = 3\n",
         &["operations.outage[0].thruster = 0", "1 to 4"],

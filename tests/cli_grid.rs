@@ -155,6 +155,12 @@ fn the_spec_of_the_design_runs_and_its_table_has_the_named_columns() {
         "shadow_on_time_s",
         "life_use_per_year_max",
         "dropped_impulse_share",
+        "nav_position_error_rms_radial_m",
+        "nav_position_error_rms_along_m",
+        "nav_position_error_rms_cross_m",
+        "nav_position_error_max_m",
+        "nav_nees_mean",
+        "nav_outliers_rejected",
         "warnings",
         "wall_time_s",
         "error",
@@ -629,20 +635,28 @@ fn the_built_in_grids_resolve() {
         .map(|c| c.config.quantizer.pwm.pulses_per_period)
         .collect();
     assert_eq!(pulses, [1, 2, 5, 10, 20]);
-    // The Monte Carlo grid: at least 20 distinct seeds of `realistic` with the QP MPC and
-    // PWM, every error on, over the paper's protocol.
+    // The Monte Carlo grid: 20 distinct seeds of `realistic` with the QP MPC and PWM, every
+    // error on, over the paper's protocol, each with the Kalman filter and with exact
+    // knowledge.
     let mc = Grid::load(&root.join("monte-carlo.toml")).unwrap();
-    assert!(mc.cells.len() >= 20);
+    assert_eq!(mc.cells.len(), 40);
     assert_eq!((mc.protocol.days, mc.protocol.scored_days), (425.0, 365.0));
-    let seeds: std::collections::BTreeSet<u64> =
-        mc.cells.iter().map(|c| c.config.uncertainty.seed).collect();
-    assert_eq!(seeds.len(), mc.cells.len());
+    for estimator in ["kalman", "perfect"] {
+        let seeds: std::collections::BTreeSet<u64> = mc
+            .cells
+            .iter()
+            .filter(|c| c.config.navigation.estimator.as_str() == estimator)
+            .map(|c| c.config.uncertainty.seed)
+            .collect();
+        assert_eq!(seeds.len(), 20, "{estimator}");
+    }
     for c in &mc.cells {
         assert_eq!(c.config.scenario.name, "realistic");
         assert_eq!(c.config.controller.kind.to_string(), "qp-mpc");
         assert_eq!(c.config.quantizer.kind.to_string(), "pwm");
         let u = &c.config.uncertainty;
-        assert!(u.perturbs_firings() && u.perturbs_measurement() && u.perturbs_plant());
+        assert!(u.perturbs_firings() && u.perturbs_plant());
+        assert_eq!(c.config.navigation.position_sigma_m, [10.0, 30.0, 10.0]);
     }
     // Every spec in grids/ resolves: its paths, values and combinations are valid.
     for entry in std::fs::read_dir(&root).unwrap() {

@@ -111,7 +111,20 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scored = s["days_scored"].as_f64().unwrap();
     assert!((scored - 3.0 * 365.0 / 425.0).abs() < 1e-12, "{scored}");
-    assert_eq!(s["schema_version"], 6);
+    assert_eq!(s["schema_version"], 7);
+    // How well the spacecraft knew its state (version 7): exactly, by default.
+    assert_eq!(s["navigation"]["estimator"], "perfect");
+    for key in [
+        "position_error_rms_m",
+        "position_error_max_m",
+        "attitude_error_rms_deg",
+    ] {
+        let v = s["navigation"][key].as_array();
+        assert_eq!(v.map(Vec::len), Some(3), "navigation.{key}: {v:?}");
+    }
+    assert!(s["navigation"]["nees_mean"].is_null());
+    assert!(s["navigation"]["nees_interval"].is_null());
+    assert_eq!(s["navigation"]["outliers_rejected"], 0);
     // What operators count (version 6): every figure a list of four, one per thruster.
     for key in [
         "ignitions_per_thruster",

@@ -8,6 +8,7 @@ use crate::faults::FaultConfig;
 use crate::uncertainty::UncertaintyConfig;
 use geokeep_controllers::mpc::StateBounds;
 pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
+use geokeep_estimators::NavigationConfig;
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::forces::PerturbationConfig;
@@ -139,6 +140,9 @@ pub struct Config {
     /// The thrusters' operating rules: eclipses, dwell times, ignitions, outages (none by
     /// default: the idealised thruster; [`geokeep_model::operations`]).
     pub operations: OperationsConfig,
+    /// The measurements of the truth and the estimator between them and the controller
+    /// (`perfect` by default: the exact state; [`geokeep_estimators`]).
+    pub navigation: NavigationConfig,
 }
 
 /// Why a configuration could not be loaded.
@@ -196,16 +200,11 @@ impl Config {
                 c.controller.forecast_torque = true;
                 c.controller.bounds = BoundsMode::IntersampleThrust;
                 // Imperfect thrusters and SRP model, representative values (their sources in
-                // `UncertaintyConfig::realistic`); `uncertainty.seed` picks one draw. The
-                // measurement noise stays off: fed to the MPC without an estimator (none is
-                // built), it makes the MPC answer every hourly error with thrust (+40 % Δv in
-                // grids/monte-carlo.toml, which turns it on) and, against the 0.2 N m wheels,
-                // loses the attitude in 4 of 20 seeds (docs/results/monte-carlo.md).
-                c.uncertainty = UncertaintyConfig {
-                    position_noise_sigma_m: [0.0; 3],
-                    attitude_noise_sigma_deg: [0.0; 3],
-                    ..UncertaintyConfig::realistic()
-                };
+                // `UncertaintyConfig::realistic`); `uncertainty.seed` picks one draw.
+                c.uncertainty = UncertaintyConfig::realistic();
+                // Navigation in the loop: hourly position fixes, a star tracker and a gyro,
+                // and the Kalman filter between them and the MPC (docs/navigation.md).
+                c.navigation = NavigationConfig::realistic();
                 Ok(c)
             }
             "efficient" => {
@@ -337,6 +336,11 @@ impl CheckedConfig {
         self.epoch
     }
 
+    /// The checked navigation table.
+    pub fn navigation(&self) -> Checked<&NavigationConfig> {
+        self.config.as_ref().map(|c| &c.navigation)
+    }
+
     /// The checked controller table.
     pub fn controller(&self) -> Checked<&ControllerConfig> {
         self.config.as_ref().map(|c| &c.controller)
@@ -385,6 +389,9 @@ impl Validate for Config {
         self.faults.validate("faults")?;
         self.uncertainty.validate("uncertainty")?;
         self.operations.validate("operations")?;
+        self.navigation.validate("navigation")?;
+        self.navigation
+            .fix_cadence("navigation", self.controller.dt_s)?;
         Ok(())
     }
 }

@@ -10,6 +10,7 @@ pub mod faults;
 pub mod grid;
 pub mod ideal;
 pub mod metrics;
+pub mod navigation;
 pub mod operations;
 pub mod plot;
 pub mod propagate;

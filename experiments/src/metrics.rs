@@ -46,6 +46,9 @@ pub struct PeriodRecord {
     /// ∫ |f_net,h_j| / m dt over the period per Hill axis (m/s), the net thrust resolved at
     /// the nominal attitude ([`delta_v_split`]).
     pub dv_hill_m_s: [f64; 3],
+    /// The controller's estimate at the start: its error on the truth and its σ (zero with
+    /// exact knowledge).
+    pub estimate: crate::navigation::EstimateRecord,
 }
 
 /// The minimum and maximum over every integration step of one control period of the
@@ -133,6 +136,7 @@ impl PeriodRecord {
             envelope: PeriodEnvelope::at(o.lat.to_degrees(), o.lon.to_degrees(), att_err_deg),
             dv_thruster_m_s: dv_thruster,
             dv_hill_m_s: dv_hill,
+            estimate: Default::default(),
         }
     }
 }

@@ -8,7 +8,7 @@
 use crate::atomic::write;
 use crate::config::{CheckedConfig, Config};
 use crate::scenario::Scenario;
-use crate::simulate::{simulate, Protocol, RunOutput, SimulationError};
+use crate::simulate::{simulate_with, Protocol, RunOutput, SimulationError};
 use geokeep_controllers::controller::{Controller, ControllerError};
 use geokeep_controllers::registry::BuildContext;
 use geokeep_model::constants::DAY_S;
@@ -124,7 +124,22 @@ pub fn run_with(
         _ => Scenario::new(cfg, span),
     };
     let linear = Arc::new(sc.linear_model()?);
-    let bounds = sc.state_bounds(&linear, span);
+    let navigation = crate::navigation::Navigation::new(cfg, &sc, &linear)
+        .map_err(crate::simulate::SimulationError::from)?;
+    let mut bounds = sc.state_bounds(&linear, span);
+    // Bounds that know the uncertainty: the station bounds less k σ of the estimator's
+    // steady-state position uncertainty (`navigation.bound_margin_sigma`).
+    let k = cfg.navigation.bound_margin_sigma;
+    if let Some(sigma) = navigation
+        .as_ref()
+        .and_then(|n| n.steady_position_sigma())
+        .filter(|_| k > 0.0)
+    {
+        bounds.along_track_m =
+            (bounds.along_track_m - k * sigma[1]).max(0.1 * bounds.along_track_m);
+        bounds.cross_track_m =
+            (bounds.cross_track_m - k * sigma[2]).max(0.1 * bounds.cross_track_m);
+    }
     let controller = match parts.controller {
         Some(make) => {
             let ctx = BuildContext {
@@ -148,12 +163,13 @@ pub fn run_with(
         Some(make) => make(&sc.truth.geometry)?,
         None => geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry)?,
     };
-    let out = simulate(
+    let out = simulate_with(
         &sc,
         &linear,
         controller.as_mut(),
         quantizer.as_mut(),
         protocol,
+        navigation,
         progress,
     )?;
     let metrics = out.metrics.summary();
@@ -192,6 +208,7 @@ pub fn run_with(
         metrics,
         delta_v_split,
         operations: out.operations.clone(),
+        navigation: out.navigation.clone(),
         warnings,
         wall_time_s: start.elapsed().as_secs_f64(),
     };

@@ -8,6 +8,7 @@
 //! ([`Metrics`]); an hourly time series and the firing log are kept for the outputs.
 
 use crate::metrics::{Metrics, PeriodRecord};
+use crate::navigation::{EstimateRecord, Navigation, NavigationSummary};
 use crate::operations::{
     complement, planning_context, BurnTracker, Enforcer, Interval, OperationsCounter,
     OperationsSummary, ShadowForecast,
@@ -48,6 +49,9 @@ pub enum SimulationError {
     /// The truth left the domain where the run means anything.
     #[error("the truth state became non-finite at t = {0} s")]
     NonFinite(f64),
+    /// The estimator could not be built.
+    #[error("navigation: {0}")]
+    Navigation(#[from] geokeep_estimators::EstimatorError),
     /// An error injected by `faults.error_at_hour` (a testing aid, [`crate::faults`]).
     #[error("injected fault at simulated hour {0} (faults.error_at_hour)")]
     InjectedFault(f64),
@@ -95,18 +99,36 @@ pub struct RunOutput {
     pub firings: Vec<Firing>,
     /// What operators count: ignitions, burns, shadow on-time, dropped impulse.
     pub operations: OperationsSummary,
+    /// How well the spacecraft knew its state.
+    pub navigation: NavigationSummary,
     /// Final truth state.
     pub final_state: TruthState,
 }
 
-/// Runs `controller` and `quantizer` in closed loop with the truth of `scenario`.
-/// `progress(fraction)` is called once per period.
+/// Runs `controller` and `quantizer` in closed loop with the truth of `scenario`, with the
+/// navigation of its `[navigation]` table. `progress(fraction)` is called once per period.
 pub fn simulate(
     scenario: &Scenario,
     linear: &Arc<LinearModel>,
     controller: &mut dyn Controller,
     quantizer: &mut dyn Quantizer,
     protocol: Protocol,
+    progress: impl FnMut(f64),
+) -> Result<RunOutput, SimulationError> {
+    let navigation = Navigation::new(&scenario.config, scenario, linear)?;
+    simulate_with(
+        scenario, linear, controller, quantizer, protocol, navigation, progress,
+    )
+}
+
+/// [`simulate`] with the run's navigation built by the caller (`None`: exact knowledge).
+pub fn simulate_with(
+    scenario: &Scenario,
+    linear: &Arc<LinearModel>,
+    controller: &mut dyn Controller,
+    quantizer: &mut dyn Quantizer,
+    protocol: Protocol,
+    mut navigation: Option<Navigation>,
     mut progress: impl FnMut(f64),
 ) -> Result<RunOutput, SimulationError> {
     // The controller's model (forecast, linear state) and the truth integrated: the same
@@ -130,6 +152,9 @@ pub fn simulate(
     let mut dv_cum = 0.0;
     // The linear state measured at the end of a period starts the next one.
     let mut x_lin = linear.linear_state(truth, 0.0, &x);
+    if let Some(nav) = &mut navigation {
+        nav.begin(&x, &x_lin);
+    }
     // The operating rules: without any (the default) the controller and the quantizer are
     // asked exactly as for the idealised thruster and the physics passes every firing.
     let ops = &scenario.config.operations;
@@ -148,8 +173,15 @@ pub fn simulate(
     for k in 0..periods {
         let t = k as f64 * dt;
         scenario.config.faults.at_period(t, dt)?;
-        // What the controller sees: the exact linear state, or a noisy measurement of it.
-        let seen = uncertainty.measure(&x_lin);
+        let scored = t >= t_score;
+        // What the controller sees: the exact linear state, or the estimator's.
+        let (seen, estimate_record) = match &mut navigation {
+            Some(nav) => {
+                let (est, rec) = nav.control_step(&x_lin, scored);
+                (Some(est.x), rec)
+            }
+            None => (None, EstimateRecord::default()),
+        };
         let planning = rules_apply.then(|| {
             let by_step: &[Vec<Interval>] = if forbidden {
                 shadow.make_contiguous()
@@ -203,7 +235,6 @@ pub fn simulate(
                 stats: commanded.stats,
             });
         let q = delivered.as_ref().unwrap_or(&commanded);
-        let scored = t >= t_score;
         // The physics of the rules: nothing from a thruster in outage, nothing in a forbidden
         // shadow (found on the truth's own orbit).
         let near = !shadow[0].is_empty();
@@ -237,6 +268,7 @@ pub fn simulate(
         );
         let mut rec = PeriodRecord::new(scenario, t, &x, &x_lin, &cmd, q);
         rec.dv_cum_m_s = dv_cum;
+        rec.estimate = estimate_record;
         metrics.begin_period(rec.envelope);
         dv_cum += q
             .schedule
@@ -245,17 +277,30 @@ pub fn simulate(
             .map(|f| f.thrust * (f.t_off - f.t_on))
             .sum::<f64>()
             / truth.mass;
-        plant.propagate_with_known(
-            &mut x,
-            t,
-            t + dt,
-            &q.schedule.firings,
-            &commanded.schedule.firings,
-            |ts, s| {
-                metrics.observe_step(ts, s);
-                counter.observe_step(plant, ts, s);
-            },
-        );
+        let mut observe = |ts: f64, s: &TruthState| {
+            metrics.observe_step(ts, s);
+            counter.observe_step(plant, ts, s);
+        };
+        match &mut navigation {
+            None => plant.propagate_with_known(
+                &mut x,
+                t,
+                t + dt,
+                &q.schedule.firings,
+                &commanded.schedule.firings,
+                observe,
+            ),
+            Some(nav) => nav.propagate(
+                plant,
+                truth,
+                &mut x,
+                t,
+                dt,
+                &q.schedule.firings,
+                &commanded.schedule.firings,
+                &mut observe,
+            ),
+        }
         if !x.0.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::NonFinite(t + dt));
         }
@@ -286,9 +331,13 @@ pub fn simulate(
     }
     metrics.finish(&x, t_end);
     let operations = counter.summary(&all_firings);
+    let navigation = navigation
+        .as_ref()
+        .map_or_else(NavigationSummary::perfect, Navigation::summary);
     Ok(RunOutput {
         metrics,
         operations,
+        navigation,
         periods: records,
         firings: all_firings,
         final_state: x,

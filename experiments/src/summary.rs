@@ -15,8 +15,9 @@ use thiserror::Error;
 /// warnings were added; version 2 adds `schema_version` and `warnings`; version 3 the
 /// `delta_v_split`; version 4 its ideal out-of-plane Δv and efficiency ratio; version 5 the
 /// solver's `numerical_failures` (a numerical failure used to count as a time limit); version 6
-/// the `operations` object (ignitions, burns, shadow on-time, dropped impulse).
-pub const SCHEMA_VERSION: u32 = 6;
+/// the `operations` object (ignitions, burns, shadow on-time, dropped impulse); version 7 the
+/// `navigation` object (estimation errors, NEES, rejected fixes).
+pub const SCHEMA_VERSION: u32 = 7;
 
 /// The paper's split of the annual Δv (§IV): north-south station keeping is the net
 /// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
@@ -97,6 +98,8 @@ pub struct Summary {
     pub delta_v_split: DeltaVSplit,
     /// What operators count, per thruster ([`crate::operations`]).
     pub operations: OperationsSummary,
+    /// How well the spacecraft knew its state ([`crate::navigation`]).
+    pub navigation: crate::navigation::NavigationSummary,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).

@@ -4,7 +4,8 @@
 //!
 //! Each row holds the state at the start of the period (latitude, longitude, Hill offset,
 //! attitude error, wheel speeds), the command and what the quantizer made of it, the Δv
-//! delivered so far, the controller's status, and the envelope (minimum and maximum over every
+//! delivered so far, the controller's status, the estimate's error on the truth and its σ
+//! (`est_err_*`, `est_sigma_*`; zero with exact knowledge), and the envelope (minimum and maximum over every
 //! integration step of the period) of the quantities judged against a window, so that a figure
 //! drawn from the file shows the excursions between samples. Degrees at this edge, SI inside.
 //!
@@ -120,6 +121,18 @@ struct Row {
     dv_hill_1_m_s: Sci,
     dv_hill_2_m_s: Sci,
     dv_hill_3_m_s: Sci,
+    est_err_dr_h1_m: Sci,
+    est_err_dr_h2_m: Sci,
+    est_err_dr_h3_m: Sci,
+    est_err_dtheta1_deg: Sci,
+    est_err_dtheta2_deg: Sci,
+    est_err_dtheta3_deg: Sci,
+    est_sigma_dr_h1_m: Sci,
+    est_sigma_dr_h2_m: Sci,
+    est_sigma_dr_h3_m: Sci,
+    est_sigma_dtheta1_deg: Sci,
+    est_sigma_dtheta2_deg: Sci,
+    est_sigma_dtheta3_deg: Sci,
     status: Status,
 }
 
@@ -142,6 +155,13 @@ impl From<&PeriodRecord> for Row {
         let [dv_thruster_1_m_s, dv_thruster_2_m_s, dv_thruster_3_m_s, dv_thruster_4_m_s] =
             r.dv_thruster_m_s.map(Sci);
         let [dv_hill_1_m_s, dv_hill_2_m_s, dv_hill_3_m_s] = r.dv_hill_m_s.map(Sci);
+        let n = &r.estimate;
+        let [est_err_dr_h1_m, est_err_dr_h2_m, est_err_dr_h3_m] = n.position_error_m.map(Sci);
+        let [est_err_dtheta1_deg, est_err_dtheta2_deg, est_err_dtheta3_deg] =
+            n.attitude_error_deg.map(Sci);
+        let [est_sigma_dr_h1_m, est_sigma_dr_h2_m, est_sigma_dr_h3_m] = n.position_sigma_m.map(Sci);
+        let [est_sigma_dtheta1_deg, est_sigma_dtheta2_deg, est_sigma_dtheta3_deg] =
+            n.attitude_sigma_deg.map(Sci);
         Self {
             t_s: Time(r.t_s),
             lat_deg: Sci(r.lat_deg),
@@ -193,6 +213,18 @@ impl From<&PeriodRecord> for Row {
             dv_hill_1_m_s,
             dv_hill_2_m_s,
             dv_hill_3_m_s,
+            est_err_dr_h1_m,
+            est_err_dr_h2_m,
+            est_err_dr_h3_m,
+            est_err_dtheta1_deg,
+            est_err_dtheta2_deg,
+            est_err_dtheta3_deg,
+            est_sigma_dr_h1_m,
+            est_sigma_dr_h2_m,
+            est_sigma_dr_h3_m,
+            est_sigma_dtheta1_deg,
+            est_sigma_dtheta2_deg,
+            est_sigma_dtheta3_deg,
             status: Status(r.status),
         }
     }
@@ -338,6 +370,14 @@ pub struct TimeSeries {
     pub dv_thruster_m_s: [Vec<f64>; 4],
     /// ∫ |f_net,h_j| / m dt in the period per Hill axis (m/s).
     pub dv_hill_m_s: [Vec<f64>; 3],
+    /// The estimate's error on the truth of δr_h at the start (m; zero with exact knowledge).
+    pub est_err_dr_h_m: [Vec<f64>; 3],
+    /// The estimate's error of δθ at the start (rad).
+    pub est_err_att_rad: [Vec<f64>; 3],
+    /// The estimate's standard deviation of δr_h (m).
+    pub est_sigma_dr_h_m: [Vec<f64>; 3],
+    /// The estimate's standard deviation of δθ (rad).
+    pub est_sigma_att_rad: [Vec<f64>; 3],
     /// The controller's status of each period.
     pub status: Vec<SolveStatus>,
 }
@@ -420,6 +460,26 @@ impl TimeSeries {
         push_each(&mut self.dv_thruster_m_s, dv, same);
         let hill = [r.dv_hill_1_m_s, r.dv_hill_2_m_s, r.dv_hill_3_m_s];
         push_each(&mut self.dv_hill_m_s, hill, same);
+        let e = [r.est_err_dr_h1_m, r.est_err_dr_h2_m, r.est_err_dr_h3_m];
+        push_each(&mut self.est_err_dr_h_m, e, same);
+        let e = [
+            r.est_err_dtheta1_deg,
+            r.est_err_dtheta2_deg,
+            r.est_err_dtheta3_deg,
+        ];
+        push_each(&mut self.est_err_att_rad, e, rad);
+        let e = [
+            r.est_sigma_dr_h1_m,
+            r.est_sigma_dr_h2_m,
+            r.est_sigma_dr_h3_m,
+        ];
+        push_each(&mut self.est_sigma_dr_h_m, e, same);
+        let e = [
+            r.est_sigma_dtheta1_deg,
+            r.est_sigma_dtheta2_deg,
+            r.est_sigma_dtheta3_deg,
+        ];
+        push_each(&mut self.est_sigma_att_rad, e, rad);
         self.status.push(r.status.0);
     }
 
@@ -533,10 +593,11 @@ mod tests {
     #[test]
     fn the_header_is_the_row_struct_in_order() {
         let c = columns();
-        assert_eq!(c.len(), 51);
+        assert_eq!(c.len(), 63);
         assert_eq!(c[0], "t_s");
         assert_eq!(c[12], "u1_sin_N");
-        assert_eq!(c[50], "status");
+        assert_eq!(c[50], "est_err_dr_h1_m");
+        assert_eq!(c[62], "status");
         let unique: HashSet<&str> = c.iter().copied().collect();
         assert_eq!(unique.len(), c.len());
     }

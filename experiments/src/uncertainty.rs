@@ -1,6 +1,6 @@
 //! Uncertainty for Monte Carlo runs: the `[uncertainty]` table. The truth receives imperfect
-//! thrusters and a mis-modelled SRP, the controller an imperfect measurement of the state;
-//! the metrics stay on the exact truth. Everything is off by default (every σ zero), and a
+//! thrusters and a mis-modelled SRP (the measurements of the state are the `[navigation]`
+//! table's); the metrics stay on the exact truth. Everything is off by default (every σ zero), and a
 //! configuration with every σ zero runs bit-identically to one without the table.
 //!
 //! What one `seed` draws (standard normals z from SplitMix64 through Box–Muller,
@@ -17,17 +17,16 @@
 //! - per control period, per thruster (whether or not it fires): a relative thrust noise
 //!   `n_{i,k} = σ_n z` and a gimbal angle noise `σ_gn z`; every pulse of thruster `i` in period
 //!   `k` delivers `f (1 + b_i + n_{i,k})` (never below 0) at `γ + g_i + γ_{n,i,k}`;
-//! - per control period: measurement noise on the linear state the controller sees, `σ_r z`
-//!   (m) on each Hill axis of δr_h and `σ_θ z` on each body axis of δθ.
+//! - the measurements of the navigation sensors (`[navigation]`, docs/navigation.md), from
+//!   [`sensor_streams`].
 //!
-//! The four draws come from four streams derived from the seed, so that switching one kind of
-//! error on or off leaves the draws of the others unchanged. The inner attitude loop knows the
+//! The draws come from streams derived from the seed, one per kind, so that switching one
+//! kind of error on or off leaves the draws of the others unchanged. The inner attitude loop knows the
 //! commanded firings only: its thrust-torque feed-forward uses the nominal thrust, angle and
 //! geometry ([`TruthModel::propagate_with_known`]).
 
 use geokeep_model::error::{require_non_negative, ConfigError};
 use geokeep_model::firing::FiringSchedule;
-use geokeep_model::linear::{idx, StateVector};
 use geokeep_model::rng::SplitMix64;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
 use geokeep_model::truth::TruthModel;
@@ -54,12 +53,12 @@ pub struct UncertaintyConfig {
     pub gimbal_bias_sigma_deg: f64,
     /// Gimbal angle noise of each thruster, drawn per control period (σ, deg).
     pub gimbal_noise_sigma_deg: f64,
-    /// Noise on the position error δr_h the controller sees, per Hill axis (radial,
-    /// along-track, cross-track), drawn per control period (σ, m).
-    pub position_noise_sigma_m: [f64; 3],
-    /// Noise on the attitude error δθ the controller sees, per body axis, drawn per control
-    /// period (σ, deg).
-    pub attitude_noise_sigma_deg: [f64; 3],
+    /// Replaced by `navigation.position_sigma_m` (rejected with a message naming it).
+    #[serde(skip_serializing)]
+    pub position_noise_sigma_m: Option<serde::de::IgnoredAny>,
+    /// Replaced by `navigation.attitude_sigma_deg` (rejected with a message naming it).
+    #[serde(skip_serializing)]
+    pub attitude_noise_sigma_deg: Option<serde::de::IgnoredAny>,
     /// Relative error of the SRP coefficient in the truth against the model, drawn once (σ,
     /// fraction).
     pub srp_coefficient_sigma: f64,
@@ -78,14 +77,6 @@ impl UncertaintyConfig {
     ///   literature on thrust-vector misalignment);
     /// - gimbal bias 0.05°, noise 0.02°: a stepper-driven thruster pointing mechanism's
     ///   pointing accuracy (**assumption**, about one motor step of such mechanisms);
-    /// - position noise 10 m radial, 30 m along-track, 10 m cross-track: GEO orbit
-    ///   determination of a few to a few tens of metres (GNSS-based or multi-station
-    ///   ranging; e.g. short-arc transfer-ranging POD better than 10 m, Remote Sensing 14
-    ///   (2022) 1572; along-track is the weakest axis of ranging), as white noise per hour,
-    ///   which is pessimistic against a filtered estimate (**assumption** for the split);
-    /// - attitude noise 0.001° (3.6″) about p1 and p2 and 0.003° about p3: a modern star
-    ///   tracker's few arcseconds cross-boresight and several times that about the
-    ///   boresight (**assumption**: a tracker looking along ±p3, north/south);
     /// - SRP coefficient 5 %: the uncertainty of an a-priori reflectivity model against the
     ///   coefficient an orbit-determination fit estimates (**assumption**).
     ///
@@ -99,8 +90,8 @@ impl UncertaintyConfig {
             misalignment_sigma_deg: 0.25,
             gimbal_bias_sigma_deg: 0.05,
             gimbal_noise_sigma_deg: 0.02,
-            position_noise_sigma_m: [10.0, 30.0, 10.0],
-            attitude_noise_sigma_deg: [0.001, 0.001, 0.003],
+            position_noise_sigma_m: None,
+            attitude_noise_sigma_deg: None,
             srp_coefficient_sigma: 0.05,
         }
     }
@@ -127,7 +118,7 @@ impl UncertaintyConfig {
                 return Err(ConfigError::invalid(field, v, "must be ≤ 1 (a fraction)"));
             }
         }
-        let mut angles = vec![
+        let angles = vec![
             (
                 "misalignment_sigma_deg".to_string(),
                 self.misalignment_sigma_deg,
@@ -141,9 +132,6 @@ impl UncertaintyConfig {
                 self.gimbal_noise_sigma_deg,
             ),
         ];
-        for (i, v) in self.attitude_noise_sigma_deg.iter().enumerate() {
-            angles.push((format!("attitude_noise_sigma_deg[{i}]"), *v));
-        }
         for (name, v) in angles {
             let field = format!("{prefix}.{name}");
             require_non_negative(&field, v)?;
@@ -151,8 +139,28 @@ impl UncertaintyConfig {
                 return Err(ConfigError::invalid(field, v, "must be ≤ 10°"));
             }
         }
-        for (i, v) in self.position_noise_sigma_m.iter().enumerate() {
-            require_non_negative(&format!("{prefix}.position_noise_sigma_m[{i}]"), *v)?;
+        let replaced = [
+            (
+                self.position_noise_sigma_m.is_some(),
+                "position_noise_sigma_m",
+                "navigation.position_sigma_m",
+            ),
+            (
+                self.attitude_noise_sigma_deg.is_some(),
+                "attitude_noise_sigma_deg",
+                "navigation.attitude_sigma_deg",
+            ),
+        ];
+        if let Some((_, name, replacement)) = replaced.iter().find(|r| r.0) {
+            return Err(ConfigError::invalid(
+                format!("{prefix}.{name}"),
+                "(set)",
+                format!(
+                    "replaced by {replacement} in the [navigation] table (with \
+                     navigation.estimator = \"raw\" for a controller handed each measurement \
+                     as it is, or \"kalman\" for the filter; docs/navigation.md)"
+                ),
+            ));
         }
         Ok(())
     }
@@ -165,12 +173,6 @@ impl UncertaintyConfig {
             || self.gimbal_noise_sigma_deg > 0.0
     }
 
-    /// Whether the controller sees a noisy state.
-    pub fn perturbs_measurement(&self) -> bool {
-        self.position_noise_sigma_m.iter().any(|&s| s > 0.0)
-            || self.attitude_noise_sigma_deg.iter().any(|&s| s > 0.0)
-    }
-
     /// Whether the truth differs from the controller's model (SRP or misalignment).
     pub fn perturbs_plant(&self) -> bool {
         self.srp_coefficient_sigma > 0.0 || self.misalignment_sigma_deg > 0.0
@@ -178,7 +180,7 @@ impl UncertaintyConfig {
 
     /// Whether any uncertainty is on.
     pub fn is_on(&self) -> bool {
-        self.perturbs_firings() || self.perturbs_measurement() || self.perturbs_plant()
+        self.perturbs_firings() || self.perturbs_plant()
     }
 }
 
@@ -187,6 +189,17 @@ const STREAM_CONSTANTS: u64 = 0x6A09_E667_F3BC_C908;
 const STREAM_THRUST: u64 = 0xBB67_AE85_84CA_A73B;
 const STREAM_GIMBAL: u64 = 0x3C6E_F372_FE94_F82B;
 const STREAM_MEASUREMENT: u64 = 0xA54F_F53A_5F1D_36F1;
+const STREAM_ATTITUDE_SENSORS: u64 = 0x510E_527F_ADE6_82D1;
+
+/// The draws of the navigation sensors for `seed` (`[uncertainty] seed`): the position
+/// fixes' stream and the attitude sensors' (star tracker and gyro) stream, independent of
+/// each other and of the thruster and SRP draws.
+pub fn sensor_streams(seed: u64) -> (SplitMix64, SplitMix64) {
+    (
+        stream(seed, STREAM_MEASUREMENT),
+        stream(seed, STREAM_ATTITUDE_SENSORS),
+    )
+}
 
 /// The stream of kind `tag` for `seed`: the seed and the tag hashed through one SplitMix64
 /// output, so that neighbouring seeds start far apart.
@@ -276,7 +289,6 @@ pub struct Uncertainty {
     draws: RunDraws,
     thrust: SplitMix64,
     gimbal: SplitMix64,
-    measurement: SplitMix64,
 }
 
 impl Uncertainty {
@@ -287,7 +299,6 @@ impl Uncertainty {
             draws: RunDraws::new(cfg, geometry),
             thrust: stream(cfg.seed, STREAM_THRUST),
             gimbal: stream(cfg.seed, STREAM_GIMBAL),
-            measurement: stream(cfg.seed, STREAM_MEASUREMENT),
         }
     }
 
@@ -313,23 +324,6 @@ impl Uncertainty {
             f.gamma += self.draws.gimbal_bias[i] + angle[i];
         }
         Some(out)
-    }
-
-    /// The linear state the controller sees for the exact `x` (call once per period, in
-    /// order): `None` when it sees `x`.
-    pub fn measure(&mut self, x: &StateVector) -> Option<StateVector> {
-        if !self.cfg.perturbs_measurement() {
-            return None;
-        }
-        let mut y = *x;
-        for j in 0..3 {
-            y[idx::DR + j] += self.cfg.position_noise_sigma_m[j] * self.measurement.normal();
-        }
-        for j in 0..3 {
-            y[idx::DTHETA + j] +=
-                self.cfg.attitude_noise_sigma_deg[j].to_radians() * self.measurement.normal();
-        }
-        Some(y)
     }
 }
 
@@ -361,14 +355,14 @@ mod tests {
                 "20",
             ),
             (
-                |c| c.position_noise_sigma_m[1] = -3.0,
-                "position_noise_sigma_m[1]",
-                "-3",
+                |c| c.position_noise_sigma_m = Some(serde::de::IgnoredAny),
+                "position_noise_sigma_m",
+                "navigation.position_sigma_m",
             ),
             (
-                |c| c.attitude_noise_sigma_deg[2] = f64::INFINITY,
-                "attitude_noise_sigma_deg[2]",
-                "inf",
+                |c| c.attitude_noise_sigma_deg = Some(serde::de::IgnoredAny),
+                "attitude_noise_sigma_deg",
+                "navigation.attitude_sigma_deg",
             ),
         ];
         for (set, field, value) in cases {

@@ -25,6 +25,7 @@ fn record(t_s: f64, status: SolveStatus) -> PeriodRecord {
         envelope,
         dv_thruster_m_s: [1e-4, 2e-4, 3e-4, 4e-4],
         dv_hill_m_s: [5e-5, 6e-5, f64::NAN],
+        estimate: Default::default(),
     }
 }
 
@@ -61,7 +62,16 @@ fn the_writer_keeps_the_header_and_number_formats() {
         "{}",
         lines[0]
     );
-    assert!(lines[0].ends_with(",dv_hill_3_m_s,status"), "{}", lines[0]);
+    assert!(
+        lines[0].ends_with(
+            ",dv_hill_3_m_s,est_err_dr_h1_m,est_err_dr_h2_m,est_err_dr_h3_m,\
+             est_err_dtheta1_deg,est_err_dtheta2_deg,est_err_dtheta3_deg,est_sigma_dr_h1_m,\
+             est_sigma_dr_h2_m,est_sigma_dr_h3_m,est_sigma_dtheta1_deg,est_sigma_dtheta2_deg,\
+             est_sigma_dtheta3_deg,status"
+        ),
+        "{}",
+        lines[0]
+    );
     // The time in its shortest form, every other number as {:.9e}, the status by name.
     assert!(
         lines[2].starts_with("3600.5,5.000000000e-2,-2.000000000e-2,1.000000000e0,-2.500000000e0,"),
@@ -69,8 +79,10 @@ fn the_writer_keeps_the_header_and_number_formats() {
         lines[2]
     );
     assert!(lines[1].starts_with("0,"), "{}", lines[1]);
+    // Exact knowledge: the estimate's twelve columns are zero.
+    let zeros = "0.000000000e0,".repeat(12);
     assert!(
-        lines[2].ends_with(",6.000000000e-5,NaN,time_limit"),
+        lines[2].ends_with(&format!(",6.000000000e-5,NaN,{zeros}time_limit")),
         "{}",
         lines[2]
     );
@@ -189,7 +201,7 @@ fn a_repeated_column_or_a_bad_status_is_an_error() {
     assert!(msg.contains("line 2: column `status`: \"solved\""), "{msg}");
     let short = format!("{}0,1\n", text);
     let msg = read(&short).unwrap_err().to_string();
-    assert!(msg.contains("line 3: expected 51 fields, found 2"), "{msg}");
+    assert!(msg.contains("line 3: expected 63 fields, found 2"), "{msg}");
     let msg = read("").unwrap_err().to_string();
     assert!(msg.contains("line 1: empty file"), "{msg}");
 }

@@ -218,8 +218,8 @@ fn the_srp_error_reaches_the_truth_and_not_the_forecast() {
 #[test]
 fn measurement_noise_changes_the_commands_and_never_the_truth() {
     let toml = format!(
-        "{PWM}[uncertainty]\nseed = 9\nposition_noise_sigma_m = [10.0, 30.0, 10.0]\n\
-         attitude_noise_sigma_deg = [0.001, 0.001, 0.003]\n"
+        "{PWM}[uncertainty]\nseed = 9\n[navigation]\nestimator = \"raw\"\n\
+         position_sigma_m = [10.0, 30.0, 10.0]\n"
     );
     let cfg = config(&toml);
     let noisy = run(&cfg, ONE_DAY, |_| {}).unwrap().1;

@@ -442,6 +442,29 @@ pub const MEASURED: &[MeasuredColumn] = &[
     ("dropped_impulse_share", |s| {
         Measure::Real(s.operations.dropped_share)
     }),
+    ("nav_position_error_rms_radial_m", |s| {
+        Measure::Real(s.navigation.position_error_rms_m[0])
+    }),
+    ("nav_position_error_rms_along_m", |s| {
+        Measure::Real(s.navigation.position_error_rms_m[1])
+    }),
+    ("nav_position_error_rms_cross_m", |s| {
+        Measure::Real(s.navigation.position_error_rms_m[2])
+    }),
+    ("nav_position_error_max_m", |s| {
+        Measure::Real(
+            s.navigation
+                .position_error_max_m
+                .iter()
+                .fold(0.0_f64, |a, &b| a.max(b)),
+        )
+    }),
+    ("nav_nees_mean", |s| {
+        Measure::Real(s.navigation.nees_mean.unwrap_or(f64::NAN))
+    }),
+    ("nav_outliers_rejected", |s| {
+        Measure::Count(s.navigation.outliers_rejected)
+    }),
     ("warnings", |s| Measure::Count(s.warnings.len() as u64)),
     ("wall_time_s", |s| Measure::Real(s.wall_time_s)),
 ];

@@ -466,3 +466,102 @@ pub fn delta_v_all(
         ),
     })
 }
+
+/// The navigation figure of a run with an estimator: the estimate's error on the truth per
+/// Hill axis with its ±3σ band, and per body axis of the attitude, over the scored window
+/// (`None` for exact knowledge).
+pub fn navigation(
+    fig_dir: &Path,
+    case: &ReportCase,
+    run: &CaseRun,
+) -> Result<Option<FigureEntry>, ReportError> {
+    let nav = &run.summary.navigation;
+    if nav.estimator == "perfect" {
+        return Ok(None);
+    }
+    let range = scored_range(run);
+    let ts = &run.series;
+    let band = |err: &[f64], sigma: &[f64], scale: f64| -> Vec<(f64, f64, f64)> {
+        ts.t_s
+            .iter()
+            .zip(err.iter().zip(sigma))
+            .filter(|(t, _)| **t >= range.0 && **t <= range.1)
+            .map(|(t, (_, s))| (t / DAY_S, -3.0 * s * scale, 3.0 * s * scale))
+            .collect()
+    };
+    let axes = ["radial", "along-track", "cross-track"];
+    let mut panels = Vec::new();
+    for (j, axis) in axes.iter().enumerate() {
+        let mut p = panel(
+            &format!(
+                "({}) {axis} position error of the estimate",
+                ["a", "b", "c"][j]
+            ),
+            "estimate − truth (m)",
+            range,
+        );
+        let mut c = Curve::new(
+            "error",
+            j,
+            samples(&ts.t_s, &ts.est_err_dr_h_m[j], 1.0, range),
+        );
+        c.band = band(&ts.est_err_dr_h_m[j], &ts.est_sigma_dr_h_m[j], 1.0);
+        c.band_label = "±3σ of the estimator".into();
+        p.curves.push(c);
+        panels.push(p);
+    }
+    let deg = 1.0_f64.to_degrees();
+    let mut att = panel(
+        "(d) attitude error of the estimate",
+        "estimate − truth (deg)",
+        range,
+    );
+    for j in 0..3 {
+        let mut c = Curve::new(
+            format!("p{}", j + 1),
+            j,
+            samples(&ts.t_s, &ts.est_err_att_rad[j], deg, range),
+        );
+        if j == 2 {
+            c.band = band(&ts.est_err_att_rad[j], &ts.est_sigma_att_rad[j], deg);
+            c.band_label = "±3σ about p3".into();
+        }
+        att.curves.push(c);
+    }
+    panels.push(att);
+    let file = format!("navigation_{}.svg", file_stem(&case.name));
+    plot::render(
+        &fig_dir.join(&file),
+        &format!("Navigation: the estimate against the truth, {}", case.name),
+        &panels,
+        2,
+        plot::PANEL_HEIGHT_PX,
+    )?;
+    let nees = match (nav.nees_mean, nav.nees_interval) {
+        (Some(m), Some([lo, hi])) => format!(
+            " Mean NEES of the orbit block {} (a consistent filter: {} to {}).",
+            plain(m),
+            plain(lo),
+            plain(hi)
+        ),
+        _ => String::new(),
+    };
+    Ok(Some(FigureEntry {
+        heading: format!("Navigation of `{}`", case.name),
+        file,
+        caption: format!(
+            "Case `{}`, estimator `{}`: the error of the state the controller planned from \
+             against the truth at each control step of the scored window, per Hill axis with \
+             the estimator's ±3σ band, and the attitude error per body axis. RMS position \
+             error {} / {} / {} m (radial / along / cross), {} of {} fixes rejected by the \
+             gate.{nees}",
+            case.name,
+            nav.estimator,
+            plain(nav.position_error_rms_m[0]),
+            plain(nav.position_error_rms_m[1]),
+            plain(nav.position_error_rms_m[2]),
+            nav.outliers_rejected,
+            nav.fixes
+        ),
+    }))
+}

@@ -207,6 +207,9 @@ fn draw_figures(
     if done.len() > 1 {
         out.push(figures::delta_v_all(&fig_dir, &done)?);
     }
+    for &(c, r) in &done {
+        out.extend(figures::navigation(&fig_dir, c, r)?);
+    }
     Ok(out)
 }
 
