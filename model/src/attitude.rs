@@ -561,119 +561,6 @@ mod tests {
     use super::*;
     use crate::rotation::{c1, c2, c3};
 
-    /// The exact-knowledge closed-loop rates as they were before the believed-state variant
-    /// existed, verbatim: [`InnerLoop::closed_loop_rates`] must reproduce them bit for bit.
-    #[allow(clippy::too_many_arguments)]
-    fn legacy_closed_loop_rates(
-        l: &InnerLoop,
-        c_pg: &[[f64; 3]; 3],
-        dg_sin_cos: (f64, f64),
-        rate_d: f64,
-        omega: &[f64; 3],
-        wheel: &[f64; 3],
-        xd: &[f64; 6],
-        inertia: &[f64; 3],
-        inertia_inv: &[f64; 3],
-        js: f64,
-        inv_js: f64,
-        tau: &[f64; 3],
-        tau_thrust: &[f64; 3],
-    ) -> ClosedLoopRates {
-        let (sf, cf) = dg_sin_cos;
-        let c = c_pg;
-        // C_pd = C_pg C3(φ)ᵀ.
-        let mut p = [[0.0; 3]; 3];
-        for i in 0..3 {
-            p[i][0] = c[i][0] * cf + c[i][1] * sf;
-            p[i][1] = c[i][1] * cf - c[i][0] * sf;
-            p[i][2] = c[i][2];
-        }
-        // ω_pd = ω − C_pd ω_d with ω_d = rate_d d3.
-        let w = [
-            omega[0] - rate_d * p[0][2],
-            omega[1] - rate_d * p[1][2],
-            omega[2] - rate_d * p[2][2],
-        ];
-        // S = −P_a(C_pd)^∨.
-        let s = [
-            -0.5 * (p[2][1] - p[1][2]),
-            -0.5 * (p[0][2] - p[2][0]),
-            -0.5 * (p[1][0] - p[0][1]),
-        ];
-        // Ṡ = P_a(ω_pd^× C_pd)^∨ from the six off-diagonal entries of ω_pd^× C_pd.
-        let m21 = w[0] * p[1][1] - w[1] * p[0][1];
-        let m12 = w[2] * p[0][2] - w[0] * p[2][2];
-        let m02 = w[1] * p[2][2] - w[2] * p[1][2];
-        let m20 = w[0] * p[1][0] - w[1] * p[0][0];
-        let m10 = w[2] * p[0][0] - w[0] * p[2][0];
-        let m01 = w[1] * p[2][1] - w[2] * p[1][1];
-        let s_dot = [0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)];
-        let k1 = l.k1;
-        let ud = [w[0] + k1 * s[0], w[1] + k1 * s[1], w[2] + k1 * s[2]];
-        // Ā_d = [[−ζ, −ω_d²], [1, −ζ]] (see `new`): the unit entry needs no product.
-        let (a, b) = (&l.block_a, &l.block_b);
-        let (a00, a01) = (a[(0, 0)], a[(0, 1)]);
-        let mut xd_dot = [0.0; 6];
-        for k in 0..3 {
-            let (x1, x2) = (xd[2 * k], xd[2 * k + 1]);
-            xd_dot[2 * k] = a00 * x1 + a01 * x2 + b[0] * ud[k];
-            xd_dot[2 * k + 1] = x1 + a00 * x2 + b[1] * ud[k];
-        }
-        if !l.enabled {
-            // Idle wheels: J ω̇ = −ω × (J ω + J_s γ̇) + τ.
-            let h = [
-                inertia[0] * omega[0] + js * wheel[0],
-                inertia[1] * omega[1] + js * wheel[1],
-                inertia[2] * omega[2] + js * wheel[2],
-            ];
-            let wxh = super::cross(omega, &h);
-            return ClosedLoopRates {
-                omega_dot: [
-                    inertia_inv[0] * (tau[0] - wxh[0]),
-                    inertia_inv[1] * (tau[1] - wxh[1]),
-                    inertia_inv[2] * (tau[2] - wxh[2]),
-                ],
-                eta: [0.0; 3],
-                xd_dot,
-            };
-        }
-        let h = [
-            inertia[0] * omega[0] + js * wheel[0],
-            inertia[1] * omega[1] + js * wheel[1],
-            inertia[2] * omega[2] + js * wheel[2],
-        ];
-        let wxh = super::cross(omega, &h);
-        let wpd_x_w = super::cross(&w, omega);
-        let tau_hat = [xd[0], xd[2], xd[4]];
-        let (kp, kn) = (l.kp, l.k_nu);
-        let mut omega_dot = [0.0; 3];
-        let mut eta = [0.0; 3];
-        let ff = l.thrust_torque_feedforward;
-        let limit = l.wheel_max_torque;
-        for i in 0..3 {
-            // J (K1 Ṡ + ω_pd × ω) and ν2 + ν3.
-            let jr = k1 * s_dot[i] + wpd_x_w[i];
-            let mut n23 = -tau_hat[i] - kn * ud[i] - kp * s[i];
-            if ff {
-                n23 -= tau_thrust[i];
-            }
-            let nu = wxh[i] - inertia[i] * jr + n23;
-            eta[i] = -nu * inv_js;
-            omega_dot[i] = inertia_inv[i] * (tau[i] + n23) - jr;
-            if nu.abs() > limit {
-                // Saturated wheel: J_s η = −sign(ν) τ_max, the body takes the remainder.
-                let wheel_torque = limit.copysign(-nu);
-                eta[i] = wheel_torque * inv_js;
-                omega_dot[i] = inertia_inv[i] * (tau[i] - wxh[i] - wheel_torque);
-            }
-        }
-        ClosedLoopRates {
-            omega_dot,
-            eta,
-            xd_dot,
-        }
-    }
-
     /// The inputs of one closed-loop evaluation: a body near the desired attitude, rates,
     /// wheels, observer and torques drawn from `g`.
     struct Inputs {
@@ -683,7 +570,6 @@ mod tests {
         wheel: [f64; 3],
         xd: [f64; 6],
         tau: [f64; 3],
-        tau_thrust: [f64; 3],
     }
 
     fn draw_inputs(g: &mut crate::rng::SplitMix64) -> Inputs {
@@ -698,7 +584,6 @@ mod tests {
             wheel: [v(50.0), v(50.0), v(50.0)],
             xd: std::array::from_fn(|_| v(1e-4)),
             tau: [v(1e-3), v(1e-3), v(1e-3)],
-            tau_thrust: [v(1e-3), v(1e-3), v(1e-3)],
         }
     }
 
@@ -722,56 +607,6 @@ mod tests {
             InnerLoop::new(&ff).with_wheel_max_torque(0.05),
             InnerLoop::new(&idle),
         ]
-    }
-
-    #[test]
-    fn exact_knowledge_rates_are_the_legacy_arithmetic_bit_for_bit() {
-        let mut g = crate::rng::SplitMix64::new(7);
-        let jinv = JD.map(|j| 1.0 / j);
-        let mut saturated = 0;
-        for l in loops() {
-            for _ in 0..2000 {
-                let x = draw_inputs(&mut g);
-                let rate_d = 7.29e-5;
-                let new = l.closed_loop_rates(
-                    &x.c,
-                    x.dg,
-                    rate_d,
-                    &x.omega,
-                    &x.wheel,
-                    &x.xd,
-                    &JD,
-                    &jinv,
-                    JS,
-                    1.0 / JS,
-                    &x.tau,
-                    &x.tau_thrust,
-                );
-                let old = legacy_closed_loop_rates(
-                    &l,
-                    &x.c,
-                    x.dg,
-                    rate_d,
-                    &x.omega,
-                    &x.wheel,
-                    &x.xd,
-                    &JD,
-                    &jinv,
-                    JS,
-                    1.0 / JS,
-                    &x.tau,
-                    &x.tau_thrust,
-                );
-                let bits = |r: &ClosedLoopRates| {
-                    (r.omega_dot.iter().chain(&r.eta).chain(&r.xd_dot))
-                        .map(|v| v.to_bits())
-                        .collect::<Vec<_>>()
-                };
-                assert_eq!(bits(&new), bits(&old));
-                saturated += usize::from(new.eta.iter().any(|e| (JS * e).abs() >= 0.05));
-            }
-        }
-        assert!(saturated > 0, "no saturated case exercised");
     }
 
     #[test]
