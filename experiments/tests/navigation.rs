@@ -131,6 +131,21 @@ fn a_runs_mean_nees_lies_in_its_interval() {
 }
 
 #[test]
+fn fixes_between_control_steps_are_all_taken() {
+    // Four fixes an hour: the filter steps every 900 s and takes each.
+    let out = days(&format!("{KALMAN}position_period_s = 900.0\n"), 2.0);
+    let nav = &out.navigation;
+    assert_eq!(nav.fixes, 2 * 96 + 1);
+    let hourly = days(KALMAN, 2.0).navigation;
+    assert_eq!(hourly.fixes, 2 * 24 + 1);
+    // Four times the fixes: a smaller along-track error.
+    assert!(
+        nav.position_error_rms_m[1] < hourly.position_error_rms_m[1],
+        "{nav:?} {hourly:?}"
+    );
+}
+
+#[test]
 fn the_gate_rejects_a_1_km_fix_and_counts_it() {
     let cfg = config(&format!("{KALMAN}outlier_gate = 16.27\n"));
     let sc = Scenario::new(&cfg, span_s(&cfg, Protocol::scored_by_default(1.0)));

@@ -66,6 +66,20 @@ pub fn run(args: RunArgs) -> Result<()> {
         (summary.days_scored * 100.0).round() / 100.0,
         m.wheels.max_abs_speed_rad_s,
     );
+    let nav = &summary.navigation;
+    if nav.estimator != "perfect" {
+        let e = nav.position_error_rms_m;
+        let nees = nav
+            .nees_mean
+            .zip(nav.nees_interval)
+            .map(|(m, [lo, hi])| format!(", mean NEES {m:.2} (consistent: {lo:.2} to {hi:.2})"))
+            .unwrap_or_default();
+        eprintln!(
+            "{who}: navigation `{}`: RMS position error {:.1} / {:.1} / {:.1} m (radial / \
+             along / cross){nees}, {} of {} fixes rejected",
+            nav.estimator, e[0], e[1], e[2], nav.outliers_rejected, nav.fixes
+        );
+    }
     print_warnings(&who, &summary.warnings);
     eprintln!("wrote {}", args.out.display());
     if args.fail_on_warning && !summary.warnings.is_empty() {
