@@ -84,9 +84,9 @@ const BAD: &[(&str, &str, &[&str])] = &[
         &["navigation.position_period_s = 1000", "controller.dt_s"],
     ),
     (
-        "gate-below-one",
-        "[navigation]\noutlier_gate = 0.5\n",
-        &["navigation.outlier_gate = 0.5"],
+        "gate-too-tight",
+        "[navigation]\noutlier_gate = 3.0\n",
+        &["navigation.outlier_gate = 3", "7.815"],
     ),
     (
         "kalman-without-noise",

@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 /// times in 1000.
 pub const CHI2_3DOF_999: f64 = 16.266;
 
+/// χ² with 3 degrees of freedom at 0.95: the lowest gate accepted (a consistent filter's fixes
+/// fail it 5 times in 100).
+pub const CHI2_3DOF_95: f64 = 7.815;
+
 /// The `[navigation]` table. `Default` is `perfect` with every sensor off: the controller and
 /// the inner attitude loop know the truth exactly, as in the paper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,7 +39,7 @@ pub struct NavigationConfig {
     /// One-sigma constant gyro bias per axis, drawn once per run (deg/h).
     pub gyro_bias_sigma_deg_per_h: f64,
     /// χ² threshold on a fix's normalised innovation above which the filter rejects it (3
-    /// degrees of freedom); 0 accepts every fix.
+    /// degrees of freedom; 0 accepts every fix, otherwise at least [`CHI2_3DOF_95`]).
     pub outlier_gate: f64,
     /// The MPC's station bounds are tightened by this many standard deviations of the
     /// estimator's steady-state position uncertainty (0: not tightened).
@@ -188,12 +192,15 @@ impl Validate for NavigationConfig {
             }
         }
         require_non_negative(&f("outlier_gate"), self.outlier_gate)?;
-        if self.outlier_gate > 0.0 && self.outlier_gate < 1.0 {
+        if self.outlier_gate > 0.0 && self.outlier_gate < CHI2_3DOF_95 {
             return Err(ConfigError::invalid(
                 f("outlier_gate"),
                 self.outlier_gate,
-                "must be 0 (off) or ≥ 1 (a χ² threshold with 3 degrees of freedom; \
-                 16.27 passes 99.9 % of consistent fixes)",
+                format!(
+                    "must be 0 (off) or ≥ {CHI2_3DOF_95} (a χ² threshold with 3 degrees of \
+                     freedom: a lower one rejects more than 5 % of a consistent filter's \
+                     fixes; {CHI2_3DOF_999} rejects 0.1 %)"
+                ),
             ));
         }
         require_non_negative(&f("bound_margin_sigma"), self.bound_margin_sigma)?;
@@ -252,7 +259,7 @@ mod tests {
                 "gyro_noise_deg_per_sqrt_h",
                 "-1",
             ),
-            (|c| c.outlier_gate = 0.5, "outlier_gate", "0.5"),
+            (|c| c.outlier_gate = 3.0, "outlier_gate", "3"),
             (|c| c.bound_margin_sigma = 20.0, "bound_margin_sigma", "20"),
             (
                 |c| {

@@ -176,6 +176,7 @@ pub fn run_with(
     let warnings = crate::summary::warnings(
         &metrics,
         &out.operations,
+        &out.navigation,
         cfg.spacecraft.wheel_max_speed_rad_s,
         crate::summary::WarningThresholds::default(),
     );

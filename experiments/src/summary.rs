@@ -209,6 +209,10 @@ pub struct WarningThresholds {
     pub solver_steps: f64,
     /// Share of the planned impulse that the physics of the operating rules dropped.
     pub dropped_impulse: f64,
+    /// Share of the position fixes the outlier gate rejected.
+    pub rejected_fixes: f64,
+    /// Ratio of a filter's mean NEES to the upper end of its consistent interval.
+    pub nees_ratio: f64,
 }
 
 impl Default for WarningThresholds {
@@ -219,6 +223,8 @@ impl Default for WarningThresholds {
             attitude_time: 0.01,
             solver_steps: 0.01,
             dropped_impulse: 0.01,
+            rejected_fixes: 0.01,
+            nees_ratio: 2.0,
         }
     }
 }
@@ -227,14 +233,41 @@ impl Default for WarningThresholds {
 /// when healthy. `wheel_limit_rad_s` is the wheels' speed limit
 /// (`spacecraft.wheel_max_speed_rad_s`). Among them, from the operations figures (`ops`): a
 /// thruster whose yearly ignitions exceed its rated life's share (`life_use_per_year > 1`),
-/// and impulse dropped by the operating rules above `th.dropped_impulse` of the plan.
+/// and impulse dropped by the operating rules above `th.dropped_impulse` of the plan; from the
+/// navigation figures (`nav`): a filter whose mean NEES exceeds `th.nees_ratio` times the top
+/// of its consistent interval (it trusts an estimate that errs more than its covariance
+/// says), and a gate that rejects more than `th.rejected_fixes` of the fixes.
 pub fn warnings(
     m: &MetricsSummary,
     ops: &OperationsSummary,
+    nav: &crate::navigation::NavigationSummary,
     wheel_limit_rad_s: f64,
     th: WarningThresholds,
 ) -> Vec<String> {
     let mut out = Vec::new();
+    if let (Some(mean), Some([_, hi])) = (nav.nees_mean, nav.nees_interval) {
+        if mean > th.nees_ratio * hi {
+            out.push(format!(
+                "the {} filter is inconsistent: its mean NEES is {mean:.2}, above {:.0}× the \
+                 {hi:.2} a consistent filter stays below; its estimate errs by more than its \
+                 covariance says",
+                nav.estimator, th.nees_ratio
+            ));
+        }
+    }
+    if nav.fixes > 0 {
+        let share = nav.outliers_rejected as f64 / nav.fixes as f64;
+        if share > th.rejected_fixes {
+            out.push(format!(
+                "the outlier gate rejected {} of {} position fixes ({:.2} %), above the {:.2} % \
+                 threshold: the filter has lost track or navigation.outlier_gate is too tight",
+                nav.outliers_rejected,
+                nav.fixes,
+                100.0 * share,
+                100.0 * th.rejected_fixes
+            ));
+        }
+    }
     for (i, life) in ops.life_use_per_year.iter().enumerate() {
         if let Some(l) = life.filter(|&l| l > 1.0) {
             out.push(format!(
