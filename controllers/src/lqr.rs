@@ -9,7 +9,7 @@
 //! converges depends on the weights, not on the size of the offset: on the discrete model it
 //! converges with the position weights in km (`position_unit = "km"`) and drifts away with the
 //! SI-metre weights, whose unconstrained gain relies on symmetric ± commands
-//! (`controllers/tests/lqr.rs`).
+//! (`controllers/tests/integration/lqr.rs`).
 
 use crate::controller::{
     saturate, Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,

@@ -13,7 +13,7 @@
 //! which the Keplerian solution leaves out (≈ 6″). Montenbruck & Gill, *Satellite Orbits*
 //! (2000) §3.3.2, eq. 3.43–3.44, hold the perihelion (Ω + ω = 282.94°) fixed, which against
 //! DE421 leaves errors growing to 0.1° by 2030; Meeus's version is used for that reason.
-//! Against DE421 over 2016–2029 (`tests/ephemeris.rs`): direction ≤ 30″ (0.008°), distance
+//! Against DE421 over 2016–2029 (`tests/integration/ephemeris.rs`): direction ≤ 30″ (0.008°), distance
 //! ≤ 0.005 %.
 //!
 //! **Moon** — Montenbruck & Gill §3.3.2, eq. 3.47–3.49 (after Brown's theory as truncated by

@@ -48,7 +48,7 @@
 //! ```
 //!
 //! The paper prints `−J_p Kν` for `−J_p⁻¹ Kν`, `−J_p⁻¹ C_d τ̂_p^p` for `−J_p⁻¹ C_d x̂_d` and
-//! `τ_p^thrust` without `J_p⁻¹`; the test `model/tests/linear.rs` checks the form above against a
+//! `τ_p^thrust` without `J_p⁻¹`; the test `model/tests/integration/linear.rs` checks the form above against a
 //! finite-difference Jacobian of the truth. The wheels (eq. 1d, `γ̈ = η`) follow from the same
 //! terms, or from angular momentum, `J δω̇ + J_s γ̈ = ((Jω̄)^× − ω̄^× J) δω − J_s ω̄^× γ̇ + τ`:
 //!

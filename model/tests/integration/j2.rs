@@ -1,6 +1,6 @@
 //! J2 only: the geostationary radius moves ≈ 0.52 km up (docs/architecture.md §9).
 
-mod common;
+use crate::common;
 use common::*;
 use geokeep_model::constants::{J2, MU_EARTH, OMEGA_EARTH, R_EARTH};
 use geokeep_model::forces::PerturbationConfig;

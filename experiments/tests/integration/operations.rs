@@ -2,7 +2,7 @@
 //! in a forbidden shadow on the truth, nothing from a thruster in outage, the minimum on/off
 //! times and the daily limit in every firing log, across period boundaries.
 
-mod common;
+use crate::common;
 
 use common::run_days;
 use geokeep_experiments::config::Config;

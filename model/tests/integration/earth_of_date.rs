@@ -3,7 +3,7 @@
 //! are over the true equator and in the true-of-date Earth-fixed frame, and the nominal station
 //! stays at its Earth-fixed longitude.
 
-mod common;
+use crate::common;
 use common::*;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::linear::LinearModel;

@@ -1,6 +1,6 @@
 //! Natural inclination growth from luni-solar perturbation over one year (docs/architecture.md §9).
 
-mod common;
+use crate::common;
 use common::*;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::truth::InitialStateConfig;

@@ -1,6 +1,6 @@
 //! The `[quantizer]` table: kinds, defaults, validation and `build`.
 
-mod common;
+use crate::common;
 
 use geokeep_model::error::{Checked, Validate};
 use geokeep_quantizers::{build, QuantizerConfig, QuantizerKind};

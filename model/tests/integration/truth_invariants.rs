@@ -1,6 +1,6 @@
 //! Invariants of the truth integrator with perturbations and control off.
 
-mod common;
+use crate::common;
 use common::*;
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::truth::{orbital_angular_momentum, orbital_energy, InitialStateConfig};

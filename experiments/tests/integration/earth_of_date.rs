@@ -2,7 +2,7 @@
 //! `realistic`; on, the loop keeps the windows measured in the frame of date, at the Δv of the
 //! fixed equator to within the few per cent a small frame change can move it.
 
-mod common;
+use crate::common;
 
 use common::run_days;
 use geokeep_experiments::config::Config;

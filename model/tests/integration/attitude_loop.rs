@@ -1,6 +1,6 @@
 //! The inner-loop attitude controller and observer (paper §III-A) with the SRP torque on.
 
-mod common;
+use crate::common;
 use common::*;
 use geokeep_model::attitude::AttitudeLoopConfig;
 use geokeep_model::forces::PerturbationConfig;

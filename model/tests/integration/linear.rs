@@ -3,7 +3,7 @@
 //! Clohessy–Wiltshire block against its closed form, the ZOH discretisation against an
 //! independent exponential, and the forcing quadrature.
 
-mod common;
+use crate::common;
 
 use geokeep_model::attitude::{dcm_from_quat, AttitudeLoopConfig};
 use geokeep_model::forces::PerturbationConfig;

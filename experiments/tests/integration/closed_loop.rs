@@ -2,7 +2,7 @@
 //! paper's weights, integration accuracy under step halving, and the quantizers' invariants on the
 //! firings the truth actually received.
 
-mod common;
+use crate::common;
 
 use common::run_days;
 use geokeep_controllers::mpc::StateBounds;

@@ -1,6 +1,6 @@
 //! The ideal throttle delivers exactly the (magnitude-limited) command.
 
-mod common;
+use crate::common;
 
 use common::*;
 use geokeep_model::linear::InputVector;

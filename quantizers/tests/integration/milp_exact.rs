@@ -1,7 +1,7 @@
 //! MILP-exact: one thruster at a time, minimum on-time, exact when realisable, never worse
 //! than sequential PWM with one pulse per period, and the fallback path.
 
-mod common;
+use crate::common;
 
 use common::*;
 use geokeep_model::error::{Checked, Validate};

@@ -1,6 +1,6 @@
 //! Sigma-delta: bounded residual, cumulative tracking, sub-bit commands eventually fire.
 
-mod common;
+use crate::common;
 
 use common::*;
 use geokeep_model::error::{Checked, Validate};

@@ -1,7 +1,7 @@
 //! Sequential PWM (paper §IV): exact on-times, exact impulse without overflow, and the
 //! overflow and minimum-on-time policies.
 
-mod common;
+use crate::common;
 
 use common::*;
 use geokeep_model::error::{Checked, Validate};
