@@ -127,7 +127,7 @@ impl Navigation {
     pub fn new(
         cfg: &CheckedConfig,
         scenario: &Scenario,
-        linear: &LinearModel,
+        linear: &Arc<LinearModel>,
     ) -> Result<Option<Self>, EstimatorError> {
         let nav = cfg.navigation();
         if !nav.is_on() {
@@ -140,7 +140,7 @@ impl Navigation {
         let steps_per_period = fixes_per_period;
         let h = dt / steps_per_period as f64;
         let step = if steps_per_period == 1 {
-            Arc::new(linear.clone())
+            Arc::clone(linear)
         } else {
             Arc::new(
                 LinearModel::new(&scenario.truth, h)
@@ -266,6 +266,8 @@ impl Navigation {
     /// Integrates the truth `x` over the period `[t, t + dt]` with the `delivered` firings
     /// (the inner loop's feed-forward knowing the `commanded` ones), stopping at every
     /// navigation event: the attitude filter's samples, the estimator's steps and the fixes.
+    /// `forcing` is the forecast forcing of the whole period (the step's when the estimator
+    /// steps once a period).
     #[allow(clippy::too_many_arguments)]
     pub fn propagate(
         &mut self,
@@ -274,53 +276,51 @@ impl Navigation {
         x: &mut TruthState,
         t: f64,
         dt: f64,
+        forcing: &StateVector,
         delivered: &[Firing],
         commanded: &[Firing],
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
-        let h = dt / self.steps_per_period as f64;
-        // (time, is a step end): the steps' ends, and the attitude samples.
-        let mut events: Vec<(f64, bool)> = (1..=self.steps_per_period)
-            .map(|j| (t + j as f64 * h, true))
+        let n = self.steps_per_period;
+        let h = dt / n as f64;
+        // The steps' ends (the last one exactly t + dt), then the attitude samples that do not
+        // fall on one (within a nanosecond): (time, whether a step ends there).
+        let mut events: Vec<(f64, bool)> = (1..=n)
+            .map(|j| (if j == n { t + dt } else { t + j as f64 * h }, true))
             .collect();
-        if self.attitude.is_some() {
-            let period = self.sensors.as_ref().map_or(dt, |s| s.period_s);
-            let mut k = (t / period + 1e-9).floor() as u64 + 1;
-            loop {
-                let ts = k as f64 * period;
-                if ts > t + dt + 1e-9 {
-                    break;
+        let sample_period = self
+            .attitude
+            .as_ref()
+            .and(self.sensors.as_ref())
+            .map(|s| s.period_s);
+        if let Some(period) = sample_period {
+            let mut k = (t / period + 1e-9).floor() + 1.0;
+            while k * period <= t + dt + 1e-9 {
+                let ts = k * period;
+                if events.iter().all(|e| (e.0 - ts).abs() >= 1e-9) {
+                    events.push((ts, false));
                 }
-                events.push((ts, false));
-                k += 1;
+                k += 1.0;
             }
+            events.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
-        events.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut a = t;
-        let mut i = 0;
-        while i < events.len() {
-            let e = events[i].0;
-            // Events within a nanosecond of each other are one instant.
-            let mut step_end = false;
-            let mut sample = false;
-            while i < events.len() && (events[i].0 - e).abs() < 1e-9 {
-                step_end |= events[i].1;
-                sample |= !events[i].1;
-                i += 1;
-            }
-            let e = if step_end { events[i - 1].0.max(e) } else { e };
-            if e > a {
-                plant.propagate_with_knowledge(
-                    x,
-                    a,
-                    e,
-                    delivered,
-                    commanded,
-                    &self.knowledge,
-                    &mut *observe,
-                );
-            }
-            if sample {
+        for (e, step_end) in events {
+            plant.propagate_with_knowledge(
+                x,
+                a,
+                e,
+                delivered,
+                commanded,
+                &self.knowledge,
+                &mut *observe,
+            );
+            a = e;
+            // Every step's end is on the sampling grid when the sample period divides the
+            // step; either way an event is a sample when the grid says so.
+            let on_grid =
+                sample_period.is_some_and(|p| ((e / p) - (e / p).round()).abs() * p < 1e-9);
+            if on_grid {
                 if let Some(filter) = &mut self.attitude {
                     let q = x.q();
                     self.knowledge = filter.sample(
@@ -335,16 +335,19 @@ impl Navigation {
             }
             if step_end {
                 let t0 = e - h;
-                let forcing = self.step.forcing(truth, t0);
+                let step_forcing = if n == 1 {
+                    *forcing
+                } else {
+                    self.step.forcing(truth, t0)
+                };
                 let inputs = substep_inputs(commanded, t0, h, self.substeps);
-                self.estimator.predict(&forcing, &inputs);
+                self.estimator.predict(&step_forcing, &inputs);
                 self.steps_done += 1;
                 if self.steps_done % self.steps_per_fix == 0 {
                     let x_lin = self.step.linear_state(truth, e, x);
                     self.take_fix(&x_lin);
                 }
             }
-            a = e;
         }
     }
 

@@ -296,6 +296,7 @@ pub fn simulate_with(
                 &mut x,
                 t,
                 dt,
+                &forecast[0],
                 &q.schedule.firings,
                 &commanded.schedule.firings,
                 &mut observe,

@@ -16,6 +16,7 @@ pub mod linear;
 pub mod nutation;
 pub mod operations;
 pub mod precession;
+pub mod registry;
 pub mod rng;
 pub mod rotation;
 pub mod spacecraft;

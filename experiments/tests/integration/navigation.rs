@@ -149,7 +149,7 @@ fn fixes_between_control_steps_are_all_taken() {
 fn the_gate_rejects_a_1_km_fix_and_counts_it() {
     let cfg = config(&format!("{KALMAN}outlier_gate = 16.27\n"));
     let sc = Scenario::new(&cfg, span_s(&cfg, Protocol::scored_by_default(1.0)));
-    let linear = sc.linear_model().unwrap();
+    let linear = std::sync::Arc::new(sc.linear_model().unwrap());
     let mut nav = Navigation::new(&cfg, &sc, &linear).unwrap().unwrap();
     let x = sc.initial_state();
     let x_lin = linear.linear_state(&sc.truth, 0.0, &x);
@@ -177,7 +177,7 @@ fn raw_hands_the_controller_the_fix_as_it_is() {
          position_sigma_m = [10.0, 30.0, 10.0]\nbias_m = [0.0, 50.0, 0.0]\n",
     );
     let sc = Scenario::new(&cfg, span_s(&cfg, Protocol::scored_by_default(1.0)));
-    let linear = sc.linear_model().unwrap();
+    let linear = std::sync::Arc::new(sc.linear_model().unwrap());
     let mut nav = Navigation::new(&cfg, &sc, &linear).unwrap().unwrap();
     let x = sc.initial_state();
     let x_lin: StateVector = linear.linear_state(&sc.truth, 0.0, &x);
