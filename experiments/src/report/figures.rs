@@ -539,10 +539,7 @@ pub fn navigation(
     )?;
     let nees = match (nav.nees_mean, nav.nees_interval) {
         (Some(m), Some([lo, hi])) => format!(
-            " Mean NEES of the orbit block {} (a consistent filter: {} to {}).",
-            plain(m),
-            plain(lo),
-            plain(hi)
+            " Mean NEES of the orbit block {m:.2} (a consistent filter: {lo:.2} to {hi:.2})."
         ),
         _ => String::new(),
     };
@@ -553,13 +550,13 @@ pub fn navigation(
             "Case `{}`, estimator `{}`: the error of the state the controller planned from \
              against the truth at each control step of the scored window, per Hill axis with \
              the estimator's ±3σ band, and the attitude error per body axis. RMS position \
-             error {} / {} / {} m (radial / along / cross), {} of {} fixes rejected by the \
-             gate.{nees}",
+             error {:.1} / {:.1} / {:.1} m (radial / along / cross), {} of {} fixes rejected \
+             by the gate.{nees}",
             case.name,
             nav.estimator,
-            plain(nav.position_error_rms_m[0]),
-            plain(nav.position_error_rms_m[1]),
-            plain(nav.position_error_rms_m[2]),
+            nav.position_error_rms_m[0],
+            nav.position_error_rms_m[1],
+            nav.position_error_rms_m[2],
             nav.outliers_rejected,
             nav.fixes
         ),
