@@ -33,7 +33,7 @@ use geokeep_model::error::{require_finite, require_positive, Checked, ConfigErro
 use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
 use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolution,
-    QpSolver, SoftBoundSolver,
+    QpSolver, RiccatiSettings, RiccatiSolver, SoftBoundSolver, StageData, StageQp,
 };
 use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::{Deserialize, Serialize};
@@ -50,6 +50,10 @@ pub enum QpBackend {
     /// Clarabel's interior-point solver on the sparse form (reference; cones).
     #[serde(rename = "clarabel")]
     Clarabel,
+    /// The interior point on the stage-wise form with a Riccati factorisation
+    /// ([`geokeep_qp::riccati`]): an iteration costs O(N), for long horizons.
+    #[serde(rename = "riccati")]
+    Riccati,
 }
 
 impl QpBackend {
@@ -58,6 +62,7 @@ impl QpBackend {
         match self {
             QpBackend::ActiveSet => "active-set",
             QpBackend::Clarabel => "clarabel",
+            QpBackend::Riccati => "riccati",
         }
     }
 }
@@ -182,6 +187,8 @@ pub struct QpMpc {
     qp: CondensedQp,
     backend: Box<dyn QpSolver>,
     last_solution: Option<QpSolution>,
+    /// x_0 and the forcing of the most recent step (for its stage-wise form).
+    last_inputs: Option<(StateVector, Vec<StateVector>)>,
     plan: LastPlan,
 }
 
@@ -227,6 +234,10 @@ impl QpMpc {
             QpBackend::Clarabel => {
                 Box::new(ClarabelSolver::new(problem, ClarabelSettings::default())?)
             }
+            QpBackend::Riccati => {
+                let stage = qp.stage.as_ref().expect("the QP MPC has no extra rows");
+                Box::new(RiccatiSolver::new(stage, RiccatiSettings::default())?)
+            }
         };
         Ok(Self {
             model,
@@ -235,6 +246,7 @@ impl QpMpc {
             qp,
             backend,
             last_solution: None,
+            last_inputs: None,
             plan: LastPlan::default(),
         })
     }
@@ -257,6 +269,21 @@ impl QpMpc {
     /// The QP of the most recent step (H, A fixed; f and bounds of that step).
     pub fn last_problem(&self) -> &QpProblem {
         &self.qp.problem
+    }
+
+    /// The QP of the most recent step in its stage-wise form: the fixed part and the natural
+    /// data (x_0, the forecast forcing; [`geokeep_qp::riccati`]). Its objective is the
+    /// condensed one plus [`Self::free_cost`].
+    pub fn last_stage_problem(&self) -> Option<(&StageQp, StageData)> {
+        let stage = self.qp.stage.as_ref()?;
+        let (x0, forcing) = self.last_inputs.as_ref()?;
+        Some((stage, self.qp.stage_data(x0, forcing)))
+    }
+
+    /// The cost of the free response of the most recent step: eq. 10's cost is the QP
+    /// objective plus this.
+    pub fn free_cost(&self) -> f64 {
+        self.qp.free_cost()
     }
 
     /// The back-end's solution of the most recent step.
@@ -320,6 +347,12 @@ impl Controller for QpMpc {
         ctx.check(self.qp.n)?;
         let start = Instant::now();
         self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let (x0, forcing) = self
+            .last_inputs
+            .get_or_insert_with(|| (StateVector::zeros(), Vec::new()));
+        *x0 = *ctx.x;
+        forcing.clear();
+        forcing.extend(ctx.forcing.iter().take(self.qp.n));
         // The operating rules over the horizon (outages known to the controller, forbidden
         // eclipses) as time-varying input bounds.
         let usable = ctx.operations.map(|o| &o.usable[..]);
@@ -453,6 +486,16 @@ pub mod testing {
     /// [`record_closed_loop`] runs (see `SoftBoundSolver::set_shift`).
     pub fn closed_loop_shift(config: &QpMpcConfig) -> Vec<Option<usize>> {
         paper_mpc(86_400.0 * 3.0, config).2.qp.shift_map()
+    }
+
+    /// The stage-wise form of the QP that [`record_closed_loop`] records (its condensed twin
+    /// has the recorded QPs' H and A).
+    pub fn closed_loop_stage(config: &QpMpcConfig) -> geokeep_qp::StageQp {
+        paper_mpc(86_400.0 * 3.0, config)
+            .2
+            .qp
+            .stage
+            .expect("the QP MPC has a stage-wise form")
     }
 
     /// The QPs of `steps` periods of the paper's MPC (default weights, paper windows, `config`)

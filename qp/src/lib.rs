@@ -45,6 +45,7 @@ pub mod bnb;
 pub mod clarabel;
 pub mod highs_qp;
 mod kernels;
+pub mod riccati;
 pub mod soft;
 #[doc(hidden)]
 pub mod testing;
@@ -52,6 +53,7 @@ pub mod testing;
 pub use active_set::{ActiveSetSettings, ActiveSetSolver, WorkingSet};
 pub use clarabel::{ClarabelSettings, ClarabelSolver};
 pub use highs_qp::HighsQpSolver;
+pub use riccati::{RiccatiSettings, RiccatiSolver, StageData, StageQp};
 pub use soft::{soft_pairs, SoftBoundSolver, SoftPair};
 
 /// Bounds of at least this magnitude mean "no bound".

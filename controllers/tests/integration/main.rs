@@ -8,3 +8,4 @@ mod qp_backends;
 mod qp_mpc;
 mod qp_mpc_options;
 mod riccati;
+mod stagewise;

@@ -21,7 +21,7 @@ use crate::riccati::{dare_fixed_with, DareOptions};
 use crate::weights::MpcWeights;
 use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
 use geokeep_model::spacecraft::N_THRUSTERS;
-use geokeep_qp::{QpData, QpProblem, INFINITY};
+use geokeep_qp::{QpData, QpProblem, StageQp, INFINITY};
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 /// What the condensed QP is built from besides the model, the weights and the bounds (the QP
@@ -75,6 +75,10 @@ pub(crate) struct CondensedQp {
     pub fuel_linear: f64,
     /// Whether the input box `0 ≤ u ≤ f_max` is kept ([`CondenseOptions::input_bounds`]).
     pub input_bounds: bool,
+    /// The same QP in its stage-wise form (states as variables, the dynamics as equalities;
+    /// [`geokeep_qp::riccati`]), whose condensed twin is `problem`; `None` with extra rows,
+    /// which the stage-wise form does not hold.
+    pub stage: Option<StageQp>,
 }
 
 impl CondensedQp {
@@ -135,6 +139,16 @@ impl CondensedQp {
         } else {
             Vec::new()
         };
+        let stage = extra.is_none().then(|| {
+            stage_form(
+                model,
+                &stage_weights,
+                &r,
+                &outs,
+                options.slack_quadratic,
+                options.gimbal_limits_deg,
+            )
+        });
         let problem = QpProblem {
             h,
             a: rows.a,
@@ -162,7 +176,39 @@ impl CondensedQp {
             free: DVector::zeros(NX * n),
             fuel_linear: weights.fuel_linear,
             input_bounds: options.input_bounds,
+            stage,
         })
+    }
+
+    /// The natural stage-wise data of the last update ([`geokeep_qp::StageData`]): x_0 and the
+    /// forecast forcing instead of the free response, the windows as ±1 on the outputs, the
+    /// fuel price and the slack penalty in f. Its objective is the QP's plus
+    /// [`Self::free_cost`].
+    pub(crate) fn stage_data(
+        &self,
+        x0: &StateVector,
+        forcing: &[StateVector],
+    ) -> geokeep_qp::StageData {
+        let n = self.n;
+        let mut qp = self.problem.data.clone();
+        for i in 0..(NU * n) {
+            qp.f[i] = self.fuel_linear;
+        }
+        let ny = self.outputs.len();
+        for r in 0..(ny * n) {
+            qp.bu[2 * r] = 1.0;
+            qp.bl[2 * r + 1] = -1.0;
+        }
+        let mut f = DVector::zeros(NX * n);
+        for (k, fk) in forcing.iter().take(n).enumerate() {
+            f.rows_mut(NX * k, NX).copy_from(fk);
+        }
+        geokeep_qp::StageData {
+            x0: DVector::from_column_slice(x0.as_slice()),
+            forcing: f,
+            q_lin: DVector::zeros(NX * n),
+            qp,
+        }
     }
 
     /// Updates the per-step data of the QP from the measured state and the forecast.
@@ -280,5 +326,45 @@ impl CondensedQp {
         (0..self.n)
             .map(|k| StateVector::from_column_slice(x.rows(NX * k, NX).as_slice()))
             .collect()
+    }
+}
+
+/// The stage-wise form of the condensed QP (the ½ convention: `Q_k = 2 W_k`, `R = 2 R`,
+/// `q_s = 2 × the quadratic slack weight`); the gimbal rows of [`rows`] as the stage's input
+/// rows, in the same order.
+fn stage_form(
+    model: &LinearModel,
+    stage_weights: &[SMatrix<f64, NX, NX>],
+    r: &SMatrix<f64, NU, NU>,
+    outputs: &[(usize, f64)],
+    slack_quadratic: f64,
+    gimbal_limits_deg: Option<[f64; 2]>,
+) -> StageQp {
+    let dense = |m: &[f64], rows: usize, cols: usize| DMatrix::from_column_slice(rows, cols, m);
+    let input_rows = match gimbal_limits_deg {
+        Some([gmin, gmax]) => {
+            let (tmin, tmax) = (gmin.to_radians().tan(), gmax.to_radians().tan());
+            let mut d = DMatrix::zeros(2 * N_THRUSTERS, NU);
+            for i in 0..N_THRUSTERS {
+                d[(2 * i, 2 * i)] = 1.0;
+                d[(2 * i, 2 * i + 1)] = -tmax;
+                d[(2 * i + 1, 2 * i)] = 1.0;
+                d[(2 * i + 1, 2 * i + 1)] = -tmin;
+            }
+            d
+        }
+        None => DMatrix::zeros(0, NU),
+    };
+    StageQp {
+        a: dense(model.a_d.as_slice(), NX, NX),
+        b: dense(model.b_d.as_slice(), NX, NU),
+        q: stage_weights
+            .iter()
+            .map(|w| dense(w.as_slice(), NX, NX) * 2.0)
+            .collect(),
+        r: dense(r.as_slice(), NU, NU) * 2.0,
+        outputs: outputs.to_vec(),
+        slack_hessian: 2.0 * slack_quadratic,
+        input_rows,
     }
 }
