@@ -2,8 +2,11 @@
 //! on the slack-free QP first, `SoftBoundSolver`) warm, cold and with its working set shifted
 //! by one period, the active set on the soft QP warm and cold, and the peers Clarabel (interior
 //! point) and HiGHS (its QP solver, rebuilt per solve: the `highs` crate's model cannot be
-//! re-solved with new row bounds); and the growth of the default back-end's warm solve time with
-//! the horizon N ∈ {5, 10, 15, 30, 60} (`qp/growth`), with the fitted exponent printed.
+//! re-solved with new row bounds), and the stage-wise interior point (`riccati`); the growth of
+//! every back-end's solve time with the horizon N ∈ {5, 15, 30, 60, 120} at the paper's 3600 s
+//! period and at 900 s (`qp/growth`), with the fitted exponents printed; and the dense kernels
+//! of the Riccati recursion and of the condensing, nalgebra against faer
+//! (`qp/riccati_kernels`).
 //!
 //! By default the sequence is 200 QPs recorded from the paper's MPC (horizon 15: 120 inputs in
 //! [0, 0.1] N plus 75 output slacks, 150 soft rows) run in closed loop on the linear model with
@@ -15,7 +18,9 @@
 //!
 //! Besides criterion's estimates (time per solve), a first pass times every solve of the
 //! sequence once and prints the median, p90, p99 and max per back-end. The growth pass writes
-//! its medians to `target/criterion/qp-growth.csv` (`horizon,variables,rows,median_us,p99_us`).
+//! its medians to `target/criterion/qp-growth.csv`
+//! (`period_s,backend,horizon,variables,rows,median_us,p99_us`) and draws
+//! `target/criterion/qp-growth.svg` (`docs/perf/qp-growth.svg` is a copy).
 
 mod common;
 
@@ -23,12 +28,15 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
+use geokeep_controllers::qp_mpc::testing::{
+    closed_loop_shift, closed_loop_stage, closed_loop_stage_at, record_closed_loop,
+    record_closed_loop_at,
+};
 use geokeep_controllers::qp_mpc::QpMpcConfig;
 use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig};
 use geokeep_qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
-    SoftBoundSolver,
+    RiccatiSolver, SoftBoundSolver,
 };
 
 /// Closed-loop periods recorded for the default sequence.
@@ -140,95 +148,272 @@ fn exponent(points: &[(f64, f64)]) -> f64 {
 }
 
 /// Horizons of the growth pass.
-const GROWTH_HORIZONS: [usize; 5] = [5, 10, 15, 30, 60];
+const GROWTH_HORIZONS: [usize; 5] = [5, 15, 30, 60, 120];
+/// Control periods of the growth pass: the paper's and the 900 s of the long-horizon studies.
+const GROWTH_PERIODS: [f64; 2] = [3600.0, 900.0];
 /// Closed-loop periods recorded per horizon for the growth pass.
-const GROWTH_STEPS: usize = 96;
+const GROWTH_STEPS: usize = 48;
+/// Of them, how many the slow reference back-ends (Clarabel, HiGHS) solve, and up to which
+/// horizon (their dense forms take seconds a solve beyond it).
+const GROWTH_STEPS_SLOW: usize = 4;
+const SLOW_MAX_HORIZON: usize = 60;
+
+/// One back-end's points of the growth pass: (N, median µs, p99 µs) per horizon.
+struct Growth {
+    label: &'static str,
+    period: f64,
+    points: Vec<(f64, f64, f64)>,
+}
 
 fn qp_growth(c: &mut Criterion) {
     let mut group = c.benchmark_group("qp/growth");
-    let mut points = Vec::new();
-    let mut csv = String::from("horizon,variables,rows,median_us,p99_us\n");
-    println!(
-        "Warm hard-first active-set solve time against the horizon ({GROWTH_STEPS} recorded QPs \
-         each):"
-    );
-    for n in GROWTH_HORIZONS {
-        let config = QpMpcConfig {
-            horizon: n,
-            ..QpMpcConfig::default()
-        };
-        let problems = record_closed_loop(GROWTH_STEPS, &config);
-        let first = &problems[0];
-        // The MPC's back-end: the soft QP solved hard first.
-        let solver = || SoftBoundSolver::new(first, Default::default()).expect("setup");
-        let mut runner = Runner::new(solver(), &problems, Mode::Warm);
-        let (median, p99) = per_solve_stats(&format!("N = {n:>2}"), &mut runner);
-        let (hard, soft) = (runner.solver.hard_accepted(), runner.solver.soft_solves());
+    let mut curves: Vec<Growth> = Vec::new();
+    let mut csv = String::from("period_s,backend,horizon,variables,rows,median_us,p99_us\n");
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    for period in GROWTH_PERIODS {
         println!(
-            "{:<18} the hard QP answered {hard} of {} solves",
-            "",
-            hard + soft
+            "Solve time against the horizon at a {period} s period ({GROWTH_STEPS} recorded QPs \
+             each; Clarabel and HiGHS on {GROWTH_STEPS_SLOW}, up to N = {SLOW_MAX_HORIZON}):"
         );
-        let us = |d: Duration| d.as_secs_f64() * 1e6;
-        points.push((n as f64, us(median)));
-        csv.push_str(&format!(
-            "{n},{},{},{:.2},{:.2}\n",
-            first.n(),
-            first.m(),
-            us(median),
-            us(p99)
-        ));
-        let mut warm = Runner::new(solver(), &problems, Mode::Warm);
-        group.bench_function(format!("hard_first_warm_n{n}"), |b| {
-            b.iter(|| black_box(warm.step()))
-        });
+        let mut here: Vec<Growth> = [
+            "hard-first warm",
+            "active-set warm",
+            "riccati",
+            "clarabel",
+            "highs",
+        ]
+        .into_iter()
+        .map(|label| Growth {
+            label,
+            period,
+            points: Vec::new(),
+        })
+        .collect();
+        for n in GROWTH_HORIZONS {
+            let config = QpMpcConfig {
+                horizon: n,
+                ..QpMpcConfig::default()
+            };
+            let problems = record_closed_loop_at(GROWTH_STEPS, &config, period);
+            let stage = closed_loop_stage_at(&config, period);
+            let first = &problems[0];
+            let slow = &problems[..GROWTH_STEPS_SLOW];
+            let mut stats = Vec::new();
+            let hf = || SoftBoundSolver::new(first, Default::default()).expect("setup");
+            let ric = || RiccatiSolver::new(&stage, Default::default()).expect("setup");
+            let label = |b: &str| format!("N = {n:>3} {b}");
+            stats.push(per_solve_stats(
+                &label("hard-first"),
+                &mut Runner::new(hf(), &problems, Mode::Warm),
+            ));
+            stats.push(per_solve_stats(
+                &label("active set"),
+                &mut Runner::new(
+                    ActiveSetSolver::new(first, Default::default()).expect("setup"),
+                    &problems,
+                    Mode::Warm,
+                ),
+            ));
+            stats.push(per_solve_stats(
+                &label("riccati"),
+                &mut Runner::new(ric(), &problems, Mode::Warm),
+            ));
+            if n <= SLOW_MAX_HORIZON {
+                stats.push(per_solve_stats(
+                    &label("clarabel"),
+                    &mut Runner::new(
+                        ClarabelSolver::new(first, Default::default()).expect("setup"),
+                        slow,
+                        Mode::Warm,
+                    ),
+                ));
+                stats.push(per_solve_stats(
+                    &label("highs"),
+                    &mut Runner::new(HighsQpSolver::new(first).expect("setup"), slow, Mode::Warm),
+                ));
+            }
+            for (g, (median, p99)) in here.iter_mut().zip(stats) {
+                g.points.push((n as f64, us(median), us(p99)));
+                csv.push_str(&format!(
+                    "{period},{},{n},{},{},{:.2},{:.2}\n",
+                    g.label,
+                    first.n(),
+                    first.m(),
+                    us(median),
+                    us(p99)
+                ));
+            }
+            if period == GROWTH_PERIODS[0] {
+                let mut warm = Runner::new(hf(), &problems, Mode::Warm);
+                group.bench_function(format!("hard_first_warm_n{n}"), |b| {
+                    b.iter(|| black_box(warm.step()))
+                });
+                let mut r = Runner::new(ric(), &problems, Mode::Warm);
+                group.bench_function(format!("riccati_n{n}"), |b| b.iter(|| black_box(r.step())));
+            }
+        }
+        for g in &here {
+            let pts: Vec<(f64, f64)> = g.points.iter().map(|p| (p.0, p.1)).collect();
+            let from15: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 >= 15.0).collect();
+            println!(
+                "{:<16} observed exponent of the median against N: {:.2} (N = 5 … 120), {:.2} \
+                 (N = 15 … 120)",
+                g.label,
+                exponent(&pts),
+                exponent(&from15)
+            );
+        }
+        curves.extend(here);
     }
     group.finish();
-    println!(
-        "observed exponent of the median against N: {:.2} (N = 5 … 60), {:.2} (N = 15 … 60)",
-        exponent(&points),
-        exponent(&points[2..])
-    );
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
     let dir = target.join("criterion");
     if std::fs::create_dir_all(&dir).is_ok() {
         let _ = std::fs::write(dir.join("qp-growth.csv"), csv);
-        let _ = growth_figure(&dir.join("qp-growth.svg"), &points);
+        let _ = growth_figure(&dir.join("qp-growth.svg"), &curves);
     }
 }
 
-/// The growth figure: log₁₀ of the median against log₁₀ N, with the least-squares line.
+/// The growth figure: one panel per control period, log₁₀ of each back-end's median against
+/// log₁₀ N, each labelled with its exponent from N = 15 to 120.
 fn growth_figure(
     path: &std::path::Path,
-    points: &[(f64, f64)],
+    curves: &[Growth],
 ) -> Result<usize, geokeep_experiments::plot::PlotError> {
     use geokeep_experiments::plot::{padded_range, render, Curve, Panel, Style};
-    let logs: Vec<(f64, f64)> = points
-        .iter()
-        .map(|&(x, y)| (x.log10(), y.log10()))
-        .collect();
-    let p = exponent(points);
-    let n = logs.len() as f64;
-    let (mx, my) = (
-        logs.iter().map(|q| q.0).sum::<f64>() / n,
-        logs.iter().map(|q| q.1).sum::<f64>() / n,
+    let mut panels = Vec::new();
+    for period in GROWTH_PERIODS {
+        let mut panel = Panel::new(
+            &format!("Solve time against the horizon, {period} s period"),
+            "log10 N (horizon, steps)",
+            "log10 median solve time (µs)",
+            padded_range(GROWTH_HORIZONS.iter().map(|&n| (n as f64).log10())),
+        );
+        for (colour, g) in curves.iter().filter(|g| g.period == period).enumerate() {
+            let pts: Vec<(f64, f64)> = g.points.iter().map(|p| (p.0, p.1)).collect();
+            let from15: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 >= 15.0).collect();
+            let logs = pts.iter().map(|&(x, y)| (x.log10(), y.log10())).collect();
+            panel.curves.push(
+                Curve::new(
+                    format!("{} (N^{:.2} from N = 15)", g.label, exponent(&from15)),
+                    colour,
+                    logs,
+                )
+                .styled(Style::LineAndPoints),
+            );
+        }
+        panels.push(panel);
+    }
+    render(
+        path,
+        "QP growth (closed-loop MPC QPs, every back-end)",
+        &panels,
+        2,
+        420,
+    )
+}
+
+/// The dense kernels of the Riccati recursion at the paper's sizes (n_x = 21, n_u = 8) and of
+/// the condensing (Γᵀ Q̄ Γ at N = 15 and 60), nalgebra against faer.
+fn riccati_kernels(c: &mut Criterion) {
+    use faer::linalg::matmul::matmul;
+    use faer::{Accum, Mat, Par};
+    use nalgebra::{DMatrix, SMatrix};
+    let stage = closed_loop_stage_at(&QpMpcConfig::default(), 3600.0);
+    let (nx, nu) = (stage.nx(), stage.nu());
+    let a = stage.a.clone();
+    let b = stage.b.clone();
+    let p = &stage.q[stage.horizon() - 1];
+    let mut group = c.benchmark_group("qp/riccati_kernels");
+    // P A and Aᵀ (P A).
+    group.bench_function("at_p_a_nalgebra_dynamic", |bch| {
+        bch.iter(|| black_box(a.transpose() * (black_box(p) * &a)))
+    });
+    let (as_, ps) = (
+        SMatrix::<f64, 21, 21>::from_column_slice(a.as_slice()),
+        SMatrix::<f64, 21, 21>::from_column_slice(p.as_slice()),
     );
-    let fit: Vec<(f64, f64)> = logs.iter().map(|&(x, _)| (x, my + p * (x - mx))).collect();
-    let mut panel = Panel::new(
-        "Warm solve time against the horizon (active set, hard first)",
-        "log10 N (horizon, steps)",
-        "log10 median solve time (µs)",
-        padded_range(logs.iter().map(|q| q.0)),
-    );
-    panel
-        .curves
-        .push(Curve::new("measured median", 0, logs).styled(Style::LineAndPoints));
-    panel
-        .curves
-        .push(Curve::new(format!("fit: time ∝ N^{p:.2}"), 1, fit).styled(Style::Line));
-    render(path, "QP growth (closed-loop MPC QPs)", &[panel], 1, 420)
+    group.bench_function("at_p_a_nalgebra_static", |bch| {
+        bch.iter(|| black_box(as_.tr_mul(&(black_box(ps) * as_))))
+    });
+    let af = Mat::<f64>::from_fn(nx, nx, |i, j| a[(i, j)]);
+    let pf = Mat::<f64>::from_fn(nx, nx, |i, j| p[(i, j)]);
+    let bf = Mat::<f64>::from_fn(nx, nu, |i, j| b[(i, j)]);
+    let (mut pa, mut out) = (Mat::<f64>::zeros(nx, nx), Mat::<f64>::zeros(nx, nx));
+    group.bench_function("at_p_a_faer", |bch| {
+        bch.iter(|| {
+            matmul(&mut pa, Accum::Replace, black_box(&pf), &af, 1.0, Par::Seq);
+            matmul(&mut out, Accum::Replace, af.transpose(), &pa, 1.0, Par::Seq);
+            black_box(&out);
+        })
+    });
+    // P B and Bᵀ (P B).
+    group.bench_function("bt_p_b_nalgebra_dynamic", |bch| {
+        bch.iter(|| black_box(b.transpose() * (black_box(p) * &b)))
+    });
+    let (mut pb, mut ruu) = (Mat::<f64>::zeros(nx, nu), Mat::<f64>::zeros(nu, nu));
+    group.bench_function("bt_p_b_faer", |bch| {
+        bch.iter(|| {
+            matmul(&mut pb, Accum::Replace, black_box(&pf), &bf, 1.0, Par::Seq);
+            matmul(&mut ruu, Accum::Replace, bf.transpose(), &pb, 1.0, Par::Seq);
+            black_box(&ruu);
+        })
+    });
+    // The condensed Hessian's product Γᵀ (Q̄ Γ).
+    for n in [15, 60] {
+        let config = QpMpcConfig {
+            horizon: n,
+            ..QpMpcConfig::default()
+        };
+        let st = closed_loop_stage_at(&config, 3600.0);
+        let gamma = st.prediction_matrix();
+        let qg = {
+            let mut m = DMatrix::<f64>::zeros(nx * n, nu * n);
+            for k in 0..n {
+                m.rows_mut(nx * k, nx)
+                    .copy_from(&(&st.q[k] * gamma.rows(nx * k, nx)));
+            }
+            m
+        };
+        group.bench_function(format!("condensing_n{n}_nalgebra"), |bch| {
+            bch.iter(|| black_box(gamma.transpose() * black_box(&qg)))
+        });
+        let gf = Mat::<f64>::from_fn(gamma.nrows(), gamma.ncols(), |i, j| gamma[(i, j)]);
+        let qgf = Mat::<f64>::from_fn(qg.nrows(), qg.ncols(), |i, j| qg[(i, j)]);
+        let mut h = Mat::<f64>::zeros(nu * n, nu * n);
+        group.bench_function(format!("condensing_n{n}_faer"), |bch| {
+            bch.iter(|| {
+                matmul(
+                    &mut h,
+                    Accum::Replace,
+                    gf.transpose(),
+                    black_box(&qgf),
+                    1.0,
+                    Par::Seq,
+                );
+                black_box(&h);
+            })
+        });
+    }
+    // The DARE of the terminal weight, once per run (nalgebra).
+    let q = &stage.q[0];
+    group.bench_function("dare_nalgebra", |bch| {
+        bch.iter(|| {
+            black_box(
+                geokeep_controllers::riccati::dare_with(
+                    &a,
+                    &b,
+                    black_box(q),
+                    &stage.r,
+                    &Default::default(),
+                )
+                .ok(),
+            )
+        })
+    });
+    group.finish();
 }
 
 fn qp_backends(c: &mut Criterion) {
@@ -289,6 +474,18 @@ fn qp_backends(c: &mut Criterion) {
         &mut Runner::new(setup_cl(), &problems, Mode::Warm),
     );
     per_solve_stats("highs", &mut Runner::new(setup_hi(), &problems, Mode::Warm));
+    // The stage-wise back-end needs the MPC's stage-wise form (the default sequence only).
+    let stage = shift
+        .is_some()
+        .then(|| closed_loop_stage(&QpMpcConfig::default()));
+    let setup_ric = || {
+        stage
+            .as_ref()
+            .map(|s| RiccatiSolver::new(s, Default::default()).expect("riccati setup"))
+    };
+    if let Some(r) = setup_ric() {
+        per_solve_stats("riccati", &mut Runner::new(r, &problems, Mode::Warm));
+    }
 
     let mut group = c.benchmark_group(format!("qp/mpc_n{n}_m{m}"));
     let mut hf = Runner::new(setup_hf(), &problems, Mode::Warm);
@@ -307,6 +504,11 @@ fn qp_backends(c: &mut Criterion) {
     group.bench_function("clarabel", |b| b.iter(|| black_box(cl.step())));
     let mut hi = Runner::new(setup_hi(), &problems, Mode::Warm);
     group.bench_function("highs", |b| b.iter(|| black_box(hi.step())));
+    if let Some(r) = setup_ric() {
+        let mut ric = Runner::new(r, &problems, Mode::Warm);
+        group.bench_function("riccati", |b| b.iter(|| black_box(ric.step())));
+        group.bench_function("riccati_setup", |b| b.iter(|| black_box(setup_ric())));
+    }
     group.bench_function("active_set_setup", |b| b.iter(|| black_box(setup_as())));
     group.bench_function("hard_first_setup", |b| b.iter(|| black_box(setup_hf())));
     group.finish();
@@ -315,6 +517,6 @@ fn qp_backends(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = common::criterion();
-    targets = qp_backends, qp_growth
+    targets = qp_backends, qp_growth, riccati_kernels
 }
 criterion_main!(benches);

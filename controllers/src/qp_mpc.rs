@@ -462,6 +462,15 @@ pub mod testing {
     /// The paper's truth model over `span` seconds from 2017-01-01, its linear model at
     /// Δt = 1 h and the paper's MPC on it (default weights, paper windows, `config`).
     fn paper_mpc(span: f64, config: &QpMpcConfig) -> (TruthModel, Arc<LinearModel>, QpMpc) {
+        paper_mpc_at(span, config, 3600.0)
+    }
+
+    /// As [`paper_mpc`] with the control period `dt` (s).
+    fn paper_mpc_at(
+        span: f64,
+        config: &QpMpcConfig,
+        dt: f64,
+    ) -> (TruthModel, Arc<LinearModel>, QpMpc) {
         let truth = TruthModel::at_epoch(
             "2017-01-01T00:00:00Z",
             span,
@@ -470,7 +479,7 @@ pub mod testing {
             &IntegratorConfig::default(),
         )
         .expect("valid epoch");
-        let lin = Arc::new(LinearModel::new(&truth, 3600.0).expect("paper linear model"));
+        let lin = Arc::new(LinearModel::new(&truth, dt).expect("paper linear model"));
         let weights = MpcWeights::default();
         let mpc = QpMpc::new(
             lin.clone(),
@@ -491,7 +500,12 @@ pub mod testing {
     /// The stage-wise form of the QP that [`record_closed_loop`] records (its condensed twin
     /// has the recorded QPs' H and A).
     pub fn closed_loop_stage(config: &QpMpcConfig) -> geokeep_qp::StageQp {
-        paper_mpc(86_400.0 * 3.0, config)
+        closed_loop_stage_at(config, 3600.0)
+    }
+
+    /// As [`closed_loop_stage`] for the control period `dt` (s) of [`record_closed_loop_at`].
+    pub fn closed_loop_stage_at(config: &QpMpcConfig, dt: f64) -> geokeep_qp::StageQp {
+        paper_mpc_at(86_400.0 * 3.0, config, dt)
             .2
             .qp
             .stage
@@ -503,10 +517,14 @@ pub mod testing {
     /// 2017-01-01, Δt = 1 h) with the forecast forcing, starting at the J2-equilibrium radius
     /// offset δr_h1 = r̄((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1). All share H and A.
     pub fn record_closed_loop(steps: usize, config: &QpMpcConfig) -> Vec<QpProblem> {
+        record_closed_loop_at(steps, config, 3600.0)
+    }
+
+    /// As [`record_closed_loop`] with the control period `dt` (s).
+    pub fn record_closed_loop_at(steps: usize, config: &QpMpcConfig, dt: f64) -> Vec<QpProblem> {
         const DAY: f64 = 86_400.0;
-        let dt = 3600.0;
         let span = steps as f64 * dt + (config.horizon as f64 + 48.0) * dt + DAY;
-        let (truth, lin, mut mpc) = paper_mpc(span, config);
+        let (truth, lin, mut mpc) = paper_mpc_at(span, config, dt);
         let mut x = StateVector::zeros();
         x[idx::DR] = geokeep_model::constants::j2_equilibrium_offset(lin.r_bar);
         let mut out = Vec::with_capacity(steps);

@@ -30,6 +30,116 @@ pub struct SampledQp {
     pub iterations: usize,
     /// The back-end's status.
     pub status: String,
+    /// The same QP in its stage-wise form (states as variables, the dynamics as equalities).
+    pub stagewise: StagewiseQp,
+}
+
+/// A sampled QP in its stage-wise form ([`geokeep_qp::riccati`]):
+///
+/// ```text
+/// min  Σ_{k=1}^{N} ½ x_kᵀ Q_k x_k + Σ_{k=0}^{N−1} ½ u_kᵀ R u_k + fᵀ z + Σ ½ q_s s²
+/// s.t. x_{k+1} = A x_k + B u_k + c_k (x_0 given),  lb ≤ z ≤ ub,
+///      y_{k,j} − s_{k,j} ≤ bu[2 r],  y_{k,j} + s_{k,j} ≥ bl[2 r + 1]  (r = n_y (k−1) + j,
+///      y_{k,j} = x_k[state_j] / half_width_j),  bl ≤ D u_k ≤ bu (the rows after the 2 n_y N)
+/// ```
+///
+/// with `z = (u_0 … u_{N−1}, s_1 … s_N)` in the order of the dense form's variables. Its
+/// objective at the dense form's `x_opt` is `objective + objective_offset`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StagewiseQp {
+    /// A (n_x × n_x), rows.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// B (n_x × n_u), rows.
+    #[serde(rename = "B")]
+    pub b: Vec<Vec<f64>>,
+    /// Q_1 … Q_N (the ½ xᵀQx convention), each as rows.
+    #[serde(rename = "Q")]
+    pub q: Vec<Vec<Vec<f64>>>,
+    /// R (½ uᵀRu), rows.
+    #[serde(rename = "R")]
+    pub r: Vec<Vec<f64>>,
+    /// The bounded outputs of every step: `{state, half_width}`.
+    pub outputs: Vec<StagewiseOutput>,
+    /// q_s of every slack (½ q_s s²).
+    pub slack_hessian: f64,
+    /// D (n_d × n_u), the rows on the inputs of every stage (empty without gimbal limits).
+    #[serde(rename = "D")]
+    pub d: Vec<Vec<f64>>,
+    /// x_0.
+    pub x0: Vec<f64>,
+    /// c_0 … c_{N−1} (the forecast forcing), each n_x.
+    pub forcing: Vec<Vec<f64>>,
+    /// Linear term of z (the fuel price on the inputs, ρ on the slacks).
+    pub f: Vec<f64>,
+    /// Bounds of z (±1e30: no bound).
+    pub lb: Vec<f64>,
+    pub ub: Vec<f64>,
+    /// Bounds of the rows: the soft rows (±1 on the outputs), then D's.
+    pub bl: Vec<f64>,
+    pub bu: Vec<f64>,
+    /// The cost of the free response: the stage-wise objective is the dense one plus this.
+    pub objective_offset: f64,
+}
+
+/// One bounded output of [`StagewiseQp`]: `y = x[state] / half_width`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct StagewiseOutput {
+    pub state: usize,
+    pub half_width: f64,
+}
+
+impl StagewiseQp {
+    /// From the MPC's stage-wise form, its natural data and the free response's cost.
+    pub fn new(
+        stage: &geokeep_qp::StageQp,
+        data: &geokeep_qp::StageData,
+        objective_offset: f64,
+    ) -> Self {
+        let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+            (0..m.nrows())
+                .map(|i| m.row(i).iter().copied().collect())
+                .collect()
+        };
+        let vec = |v: &nalgebra::DVector<f64>| -> Vec<f64> {
+            v.iter()
+                .map(|&x| {
+                    if x.is_infinite() {
+                        x.signum() * geokeep_qp::INFINITY
+                    } else {
+                        x
+                    }
+                })
+                .collect()
+        };
+        let nx = stage.nx();
+        StagewiseQp {
+            a: rows(&stage.a),
+            b: rows(&stage.b),
+            q: stage.q.iter().map(rows).collect(),
+            r: rows(&stage.r),
+            outputs: stage
+                .outputs
+                .iter()
+                .map(|&(state, half_width)| StagewiseOutput { state, half_width })
+                .collect(),
+            slack_hessian: stage.slack_hessian,
+            d: rows(&stage.input_rows),
+            x0: vec(&data.x0),
+            forcing: data
+                .forcing
+                .as_slice()
+                .chunks(nx)
+                .map(|c| c.to_vec())
+                .collect(),
+            f: vec(&data.qp.f),
+            lb: vec(&data.qp.lb),
+            ub: vec(&data.qp.ub),
+            bl: vec(&data.qp.bl),
+            bu: vec(&data.qp.bu),
+            objective_offset,
+        }
+    }
 }
 
 /// The sampling start: the J2-equilibrium radius, 90 % of the way to the longitude and
@@ -68,9 +178,14 @@ pub fn sample_qps(
     let x = start_near_bounds(&bounds, lin.r_bar);
     run_on_linear_model(&mut mpc, &lin, &sc.truth, x, count, |k, mpc, _, _| {
         let sol = mpc.last_solution().expect("a step solves");
+        let (stage, data) = mpc
+            .last_stage_problem()
+            .expect("the QP MPC has a stage-wise form");
+        let stagewise = StagewiseQp::new(stage, &data, mpc.free_cost());
         each(
             k,
             SampledQp {
+                stagewise,
                 problem: mpc.last_problem().clone(),
                 x_opt: sol.x.iter().copied().collect(),
                 objective: sol.objective,

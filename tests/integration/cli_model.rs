@@ -14,6 +14,59 @@ fn matrix(v: &serde_json::Value) -> Vec<Vec<f64>> {
     serde_json::from_value(v.clone()).unwrap()
 }
 
+/// The stage-wise form of a sampled QP, simulated from its own fields at the dense `x_opt`:
+/// its objective is the dense one plus `objective_offset`, and its soft rows hold.
+fn check_stagewise(v: &serde_json::Value) {
+    use nalgebra::{DMatrix, DVector};
+    let sw = &v["stagewise"];
+    let mat = |key: &serde_json::Value| -> DMatrix<f64> {
+        let rows = matrix(key);
+        let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
+        DMatrix::from_fn(r, c, |i, j| rows[i][j])
+    };
+    let vecf =
+        |key: &serde_json::Value| -> Vec<f64> { serde_json::from_value(key.clone()).unwrap() };
+    let (a, b, r) = (mat(&sw["A"]), mat(&sw["B"]), mat(&sw["R"]));
+    let qs: Vec<DMatrix<f64>> = sw["Q"].as_array().unwrap().iter().map(mat).collect();
+    let n = qs.len();
+    let (nx, nu) = (a.nrows(), b.ncols());
+    assert_eq!((n, nx, nu), (15, 21, 8));
+    let z = DVector::from_vec(vecf(&v["x_opt"]));
+    let f = DVector::from_vec(vecf(&sw["f"]));
+    let forcing: Vec<Vec<f64>> = matrix(&sw["forcing"]);
+    let outputs = sw["outputs"].as_array().unwrap();
+    let ny = outputs.len();
+    let (bl, bu) = (vecf(&sw["bl"]), vecf(&sw["bu"]));
+    let qsl = sw["slack_hessian"].as_f64().unwrap();
+    let mut x = DVector::from_vec(vecf(&sw["x0"]));
+    let mut obj = f.dot(&z);
+    for k in 0..n {
+        let u = z.rows(nu * k, nu).into_owned();
+        obj += 0.5 * u.dot(&(&r * &u));
+        x = &a * &x + &b * &u + DVector::from_column_slice(&forcing[k]);
+        obj += 0.5 * x.dot(&(&qs[k] * &x));
+        for (j, o) in outputs.iter().enumerate() {
+            let (si, w) = (
+                o["state"].as_u64().unwrap() as usize,
+                o["half_width"].as_f64().unwrap(),
+            );
+            let s = z[nu * n + ny * k + j];
+            let y = x[si] / w;
+            let row = ny * k + j;
+            assert!(y - s <= bu[2 * row] + 1e-6, "soft row {row}: {y} − {s}");
+            assert!(y + s >= bl[2 * row + 1] - 1e-6, "soft row {row}: {y} + {s}");
+        }
+    }
+    for s in z.rows(nu * n, ny * n).iter() {
+        obj += 0.5 * qsl * s * s;
+    }
+    let want = v["objective"].as_f64().unwrap() + sw["objective_offset"].as_f64().unwrap();
+    assert!(
+        (obj - want).abs() <= 1e-9 * want.abs().max(1.0),
+        "stage-wise objective {obj} vs {want}"
+    );
+}
+
 #[test]
 fn model_export_writes_every_matrix() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,7 +161,15 @@ fn qp_sample_writes_checkable_qps() {
             assert!(v.get(key).is_some(), "qp_{k:04} lacks {key}");
         }
         let mut only_qp = v.clone();
-        for extra in ["x_opt", "objective", "solve_us", "iterations", "status"] {
+        check_stagewise(&v);
+        for extra in [
+            "x_opt",
+            "objective",
+            "solve_us",
+            "iterations",
+            "status",
+            "stagewise",
+        ] {
             only_qp.as_object_mut().unwrap().remove(extra);
         }
         let qp: QpProblem = serde_json::from_value(only_qp).unwrap();
