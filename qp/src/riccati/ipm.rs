@@ -33,6 +33,9 @@
 //! `tol_feas` relative to the gradients and the gap `tᵀλ` below `tol |objective|`
 //! ([`RiccatiSettings`]).
 //!
+//! At the end every input and slack whose bound is active (λ > t) is put on it exactly
+//! (an interior point stops a distance μ/λ inside: a thruster held at 1e-11 N instead of 0).
+//!
 //! Fixed inputs (`lb = ub`) are held at their value and input rows on fixed inputs only are
 //! checked once (a violated one makes the QP [`QpStatus::Infeasible`]) and left out.
 //! Interior points cannot use a warm start: every solve starts from the same point.
@@ -917,7 +920,33 @@ impl RiccatiSolver {
                 side.step(alpha);
             }
         }
+        if status.is_solved() {
+            self.snap_to_bounds(x0, forcing);
+        }
         Ok(self.solution(data, q_lin, status, iterations, start))
+    }
+
+    /// Puts every input and slack whose bound is active at the interior point (its multiplier
+    /// above its slack t) exactly on that bound, and re-simulates the states. An interior point
+    /// ends a distance of about μ/λ inside its active bounds: 1e-11 N of a thruster that the
+    /// active set holds at exactly 0, which a quantizer would fire for picoseconds.
+    fn snap_to_bounds(&mut self, x0: &[f64], forcing: &[f64]) {
+        for i in 0..self.u.len() {
+            if self.fixed[i] {
+                continue;
+            }
+            if self.ulo.on[i] && self.ulo.l[i] > self.ulo.t[i] {
+                self.u[i] = self.ulo.h[i];
+            } else if self.uhi.on[i] && self.uhi.l[i] > self.uhi.t[i] {
+                self.u[i] = self.uhi.h[i];
+            }
+        }
+        for j in 0..self.s.len() {
+            if self.slo.on[j] && self.slo.l[j] > self.slo.t[j] {
+                self.s[j] = self.slo.h[j];
+            }
+        }
+        self.simulate(x0, forcing);
     }
 
     fn solution(
