@@ -14,6 +14,8 @@ pub(super) struct SolveData {
     pub(super) sf: Vec<f64>,
     /// Normalised constraint values at the current multipliers.
     pub(super) c: Vec<f64>,
+    /// Those of the rows outside W, in the order of the outside set (the iterations' values).
+    pub(super) c_out: Vec<f64>,
     /// Normalised bounds (±∞ for none).
     pub(super) lo: Vec<f64>,
     pub(super) hi: Vec<f64>,
@@ -32,6 +34,7 @@ impl SolveData {
             c0: vec![0.0; nc],
             sf: vec![0.0; n],
             c: vec![0.0; nc],
+            c_out: vec![0.0; nc],
             lo: vec![0.0; nc],
             hi: vec![0.0; nc],
             tol: vec![0.0; nc],

@@ -1,6 +1,7 @@
 //! The working set W and the LDLᵀ factors of its Gram block Ĝ_WW, updated by one row when a
 //! constraint enters and by the rank-one downdate of Gill, Golub, Murray & Saunders (1974)
-//! when one leaves; never refactorised during a solve.
+//! when one leaves; never refactorised during a solve. Beside them, the rows of Ĝ_{W·} restricted
+//! to the columns outside W, the only values an iteration needs (see [`Factors::gw`]).
 
 use super::setup::Setup;
 use crate::kernels::{backward_unit_lower_t, forward_unit_lower, Arith};
@@ -11,8 +12,19 @@ use crate::kernels::{backward_unit_lower_t, forward_unit_lower, Arith};
 pub(super) struct Factors {
     /// Constraint `j` is in W.
     pub(super) active: Vec<bool>,
-    /// +∞ for rows in W and all-zero rows, 0 otherwise (masks the violation search).
-    pub(super) skip: Vec<f64>,
+    /// The constraints outside W that may enter it (all but W and the all-zero rows), in no
+    /// particular order, and the position of each in it.
+    pub(super) out: Vec<usize>,
+    out_pos: Vec<usize>,
+    /// Ĝ[w, out[q]] for each row w of W at `gw[slot·nc + q]`: the rows of Ĝ_{W·} on the columns
+    /// outside W, kept compact so that the constraint values of an iteration read |W|·|out|
+    /// entries instead of |W|·(n + m). A constraint entering W takes its column out (the
+    /// last column moves into its place) and brings its row; one leaving W appends its column.
+    pub(super) gw: Vec<f64>,
+    /// The slot in `gw` of each position of W, and the free slots.
+    pub(super) slot: Vec<usize>,
+    free: Vec<usize>,
+    nc: usize,
     /// The active side of each constraint (meaningful for rows in W).
     pub(super) upper: Vec<bool>,
     /// Constraint indices in W, in factorisation order.
@@ -42,11 +54,12 @@ impl Factors {
         let ld = n + 1;
         Factors {
             active: vec![false; nc],
-            skip: setup
-                .zero_row
-                .iter()
-                .map(|&z| if z { f64::INFINITY } else { 0.0 })
-                .collect(),
+            out: (0..nc).filter(|&j| !setup.zero_row[j]).collect(),
+            out_pos: outside_positions(setup),
+            gw: vec![0.0; ld * nc],
+            slot: Vec::with_capacity(ld),
+            free: (0..ld).rev().collect(),
+            nc,
             upper: vec![false; nc],
             ws: Vec::with_capacity(ld),
             lam: vec![0.0; ld],
@@ -89,10 +102,10 @@ impl Factors {
             *li = yi / di;
             dk -= yi * *li;
         }
+        self.enter(setup, j);
         self.ws.push(j);
         self.lam[k] = lam0;
         self.active[j] = true;
-        self.skip[j] = f64::INFINITY;
         self.upper[j] = upper;
         if dk.is_nan() || dk < sing_tol || k >= setup.n {
             self.d[k] = 0.0;
@@ -103,11 +116,50 @@ impl Factors {
         }
     }
 
+    /// Constraint `j` (outside W) enters it at the next position: its column leaves the
+    /// outside set and its row of Ĝ on the outside columns takes a free slot.
+    #[inline(always)]
+    fn enter(&mut self, setup: &Setup, j: usize) {
+        let nc = self.nc;
+        let p = self.out_pos[j];
+        let last = self.out.len() - 1;
+        if p != last {
+            for &s in &self.slot {
+                self.gw[s * nc + p] = self.gw[s * nc + last];
+            }
+            let moved = self.out[last];
+            self.out[p] = moved;
+            self.out_pos[moved] = p;
+        }
+        self.out.pop();
+        let s = self.free.pop().expect("a free slot for every row of W");
+        self.slot.push(s);
+        let row = setup.gram_row(j);
+        for (g, &o) in self.gw[s * nc..s * nc + last].iter_mut().zip(&self.out) {
+            *g = row[o];
+        }
+    }
+
+    /// Constraint `j`, just taken out of W (with its slot), joins the outside set: its column
+    /// of Ĝ on the rows of W is appended.
+    #[inline(always)]
+    fn leave(&mut self, setup: &Setup, j: usize, slot: usize) {
+        let nc = self.nc;
+        self.free.push(slot);
+        let q = self.out.len();
+        self.out.push(j);
+        self.out_pos[j] = q;
+        for (&w, &s) in self.ws.iter().zip(&self.slot) {
+            self.gw[s * nc + q] = setup.gram[w * nc + j];
+        }
+    }
+
     /// Drops the last row of W without touching the other factors.
-    pub(super) fn pop_last(&mut self) {
+    pub(super) fn pop_last(&mut self, setup: &Setup) {
         if let Some(j) = self.ws.pop() {
             self.active[j] = false;
-            self.skip[j] = 0.0;
+            let s = self.slot.pop().expect("a slot per row of W");
+            self.leave(setup, j, s);
             let k = self.ws.len();
             self.fwd_valid = self.fwd_valid.min(k);
             self.sing = None;
@@ -118,8 +170,12 @@ impl Factors {
     pub(super) fn clear(&mut self) {
         for &j in &self.ws {
             self.active[j] = false;
-            self.skip[j] = 0.0;
         }
+        for &j in &self.ws {
+            self.out_pos[j] = self.out.len();
+            self.out.push(j);
+        }
+        self.free.append(&mut self.slot);
         self.ws.clear();
         self.sing = None;
         self.fwd_valid = 0;
@@ -134,16 +190,16 @@ impl Factors {
             debug_assert!(r < s);
             let js = self.ws[s];
             let (lam_s, up_s) = (self.lam[s], self.upper[js]);
-            self.pop_last();
-            self.remove_regular(r);
+            self.pop_last(setup);
+            self.remove_regular(setup, r);
             self.add::<K>(setup, sing_tol, js, up_s, lam_s);
         } else {
-            self.remove_regular(r);
+            self.remove_regular(setup, r);
         }
     }
 
     #[inline(always)]
-    fn remove_regular(&mut self, r: usize) {
+    fn remove_regular(&mut self, setup: &Setup, r: usize) {
         let k = self.ws.len();
         let ld = self.ld;
         let q = k - r - 1;
@@ -173,7 +229,8 @@ impl Factors {
         }
         let j = self.ws.remove(r);
         self.active[j] = false;
-        self.skip[j] = 0.0;
+        let s = self.slot.remove(r);
+        self.leave(setup, j, s);
         self.lam.copy_within(r + 1..k, r);
         self.fwd_valid = self.fwd_valid.min(r);
     }
@@ -193,4 +250,17 @@ impl Factors {
         }
         backward_unit_lower_t::<K>(&self.l, self.ld, k, v);
     }
+}
+
+/// The position of each constraint in the first outside set (every row but the all-zero ones).
+fn outside_positions(setup: &Setup) -> Vec<usize> {
+    let mut pos = vec![0; setup.nc];
+    let mut q = 0;
+    for (j, p) in pos.iter_mut().enumerate() {
+        if !setup.zero_row[j] {
+            *p = q;
+            q += 1;
+        }
+    }
+    pos
 }

@@ -159,25 +159,74 @@ impl ActiveSetSolver {
         }
     }
 
-    /// Most violated constraint outside W (normalised units), with its side.
+    /// The constraint values outside W, `ĉ_out = ĉ₀_out − Ĝ_{out,W} λ`, in the order of the
+    /// outside set (into `c_out`): the only values the search for the most violated constraint
+    /// reads. The rows of W are taken four at a time in their order, as in
+    /// [`Self::update_values`], over the compact rows of [`super::factor::Factors::gw`].
     #[inline(always)]
-    fn most_violated(&self) -> Option<(usize, bool)> {
-        // Branch-free scan: rows in W (and all-zero rows) are masked by skip = +∞.
-        let mut best = 0.0;
-        let mut arg = usize::MAX;
-        let nc = self.setup.nc;
-        let d = &self.data;
-        let (c, lo, hi) = (&d.c[..nc], &d.lo[..nc], &d.hi[..nc]);
-        let (skip, tol) = (&self.work.skip[..nc], &d.tol[..nc]);
-        for j in 0..nc {
-            let v = (c[j] - hi[j]).max(lo[j] - c[j]) - skip[j];
-            let v = if v > tol[j] { v } else { 0.0 };
-            if v > best {
-                best = v;
-                arg = j;
+    fn update_outside<K: Arith>(&mut self) {
+        let w = &self.work;
+        let (nc, nout) = (self.setup.nc, w.out.len());
+        let c = &mut self.data.c_out[..nout];
+        for (ci, &j) in c.iter_mut().zip(&w.out) {
+            *ci = self.data.c0[j];
+        }
+        let row = |s: usize| &w.gw[s * nc..s * nc + nout];
+        let mut group = [0usize; 4];
+        let mut coef = [0.0f64; 4];
+        let mut g = 0;
+        for (&s, &l) in w.slot.iter().zip(&w.lam) {
+            if l == 0.0 {
+                continue;
+            }
+            group[g] = s;
+            coef[g] = -l;
+            g += 1;
+            if g == 4 {
+                let x = [row(group[0]), row(group[1]), row(group[2]), row(group[3])];
+                axpy4::<K>(coef, x, c);
+                g = 0;
             }
         }
-        (arg != usize::MAX).then(|| (arg, c[arg] - hi[arg] > lo[arg] - c[arg]))
+        for r in 0..g {
+            axpy::<K>(coef[r], row(group[r]), c);
+        }
+    }
+
+    /// The constraint values of all rows once λ = λ* is optimal: those outside W from
+    /// [`Self::update_outside`], those of W on their active bounds (where λ* puts them).
+    #[inline(always)]
+    fn finish_values(&mut self) {
+        let d = &mut self.data;
+        d.c.copy_from_slice(&d.c0);
+        for (&j, &v) in self.work.out.iter().zip(&d.c_out) {
+            d.c[j] = v;
+        }
+        for &j in &self.work.ws {
+            d.c[j] = d.bound(j, self.work.upper[j]);
+        }
+    }
+
+    /// Most violated constraint outside W (normalised units), with its side; of equally
+    /// violated ones the first in index order.
+    #[inline(always)]
+    fn most_violated(&self) -> Option<(usize, bool)> {
+        let mut best = 0.0;
+        let mut arg = usize::MAX;
+        let mut up = false;
+        let d = &self.data;
+        let w = &self.work;
+        for (&j, &c) in w.out.iter().zip(&d.c_out) {
+            let (over, under) = (c - d.hi[j], d.lo[j] - c);
+            let v = over.max(under);
+            let v = if v > d.tol[j] { v } else { 0.0 };
+            if v > best || (v == best && v > 0.0 && j < arg) {
+                best = v;
+                arg = j;
+                up = over > under;
+            }
+        }
+        (arg != usize::MAX).then_some((arg, up))
     }
 
     /// Adapts the previous optimal working set to new bounds (see module docs).
@@ -225,7 +274,7 @@ impl ActiveSetSolver {
             if self.data.is_eq[j] && !self.setup.zero_row[j] && self.data.hi[j].is_finite() {
                 self.add::<K>(j, true, 0.0);
                 if self.work.sing.is_some() {
-                    self.work.pop_last();
+                    self.work.pop_last(&self.setup);
                 }
             }
         }
@@ -276,7 +325,7 @@ impl ActiveSetSolver {
             }
         }
         while self.work.ws.len() > keep {
-            self.work.pop_last();
+            self.work.pop_last(&self.setup);
         }
         let mut pos = 0;
         for e in &start.entries {
@@ -291,7 +340,7 @@ impl ActiveSetSolver {
             }
             self.add::<K>(j, up, lam);
             if self.work.sing.is_some() {
-                self.work.pop_last();
+                self.work.pop_last(&self.setup);
             }
         }
         self.work.fwd_valid = 0;
@@ -343,9 +392,12 @@ impl ActiveSetSolver {
                     return (QpStatus::Cutoff, iter);
                 }
             }
-            self.update_values::<K>();
+            self.update_outside::<K>();
             match self.most_violated() {
-                None => return (QpStatus::Optimal, iter),
+                None => {
+                    self.finish_values();
+                    return (QpStatus::Optimal, iter);
+                }
                 Some((j, up)) => self.add::<K>(j, up, 0.0),
             }
         }

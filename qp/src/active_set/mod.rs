@@ -29,7 +29,10 @@
 //! then costs one product `ĉ₀ = −D⁻¹[I; A]H⁻¹ f = −Ĝ[·, ..n] (σ ⊙ f)` (the normalised
 //! constraint values of the unconstrained minimiser) plus the iterations. With multipliers λ
 //! on the working set W the constraint values are `ĉ = ĉ₀ − Ĝ_{·W} λ` and x is read off the
-//! bound rows (`x_i = σ_i ĉ_i`), so u itself is never formed.
+//! bound rows (`x_i = σ_i ĉ_i`), so u itself is never formed. The rows of W sit on their bounds
+//! at λ = λ*, so an iteration computes the values of the other rows only, from a compact copy
+//! of Ĝ_{W·} on the columns outside W that is kept up to date as constraints enter and leave
+//! (O(|W|) per change).
 //!
 //! Each iteration solves the equality-constrained subproblem on W, `Ĝ_WW λ* = ĉ₀_W − b_W`
 //! (b the active side of each row), with an LDLᵀ factorisation of Ĝ_WW that is updated by one
@@ -112,9 +115,10 @@
 
 //! # Cost
 //!
-//! Setup is O((n+m)² n) time and (n+m)² + (n+1)² doubles of memory (Ĝ and the LDLᵀ factor;
-//! 1.3 MB for n = 195, m = 150; H and A are kept as well). A solve is O((n+m) n) for ĉ₀ plus
-//! O((n+m)|W| + |W|²) per iteration, and O(n² + (n+|W|) n + |W|²) per refinement step;
+//! Setup is O((n+m)² n) time and (n+m)² + (n+1)(n+m) + (n+1)² doubles of memory (Ĝ, its
+//! compact rows of W and the LDLᵀ factor; 2.1 MB for n = 195, m = 150; H and A are kept as
+//! well). A solve is O((n+m) n) for ĉ₀ plus
+//! O((n+m−|W|)|W| + |W|²) per iteration, and O(n² + (n+|W|) n + |W|²) per refinement step;
 //! `solve` allocates nothing except the returned [`QpSolution`].
 //!
 //! # Layout
