@@ -373,19 +373,22 @@ impl QpSolver for SoftBoundSolver {
                 data,
                 &mut self.hard_data,
             );
+            // The hard data are valid: they are the validated soft data with each pair's
+            // sides merged, and data_fits checked that the merged sides do not cross.
             let sol = match (&self.shift, &self.last_good) {
                 (Some(shift), _) if self.warm_start && self.hard_warm => {
                     let start = self.hard.working_set().mapped(|j| shift[j]);
-                    self.hard.solve_from(&self.hard_data, &start)?
+                    self.hard.solve_valid(&self.hard_data, Some(&start))
                 }
                 (_, Some(start)) if self.warm_start && !self.hard_warm => {
-                    self.hard.solve_from(&self.hard_data, start)?
+                    self.hard.solve_valid(&self.hard_data, Some(start))
                 }
-                _ => self.hard.solve(&self.hard_data)?,
+                _ => self.hard.solve_valid(&self.hard_data, None),
             };
             self.hard_warm = sol.status == QpStatus::Optimal;
             if self.hard_warm && self.warm_start {
-                self.last_good = Some(self.hard.working_set());
+                let good = self.last_good.get_or_insert_with(WorkingSet::new);
+                self.hard.working_set_into(good);
             }
             hard_iterations = sol.iterations;
             if let Some(mut lifted) = self.lift(data, &sol) {

@@ -219,6 +219,41 @@ impl ActiveSetSolver {
         }
     }
 
+    /// [`Self::working_set`] written into `out`, reusing its storage.
+    pub(crate) fn working_set_into(&self, out: &mut WorkingSet) {
+        let w = &self.work;
+        let k = w.sing.unwrap_or(w.ws.len());
+        out.entries.clear();
+        out.entries
+            .extend(
+                w.ws[..k]
+                    .iter()
+                    .zip(&w.lam)
+                    .map(|(&j, &lam)| working_set::WorkingEntry {
+                        index: j,
+                        upper: w.upper[j],
+                        lam,
+                    }),
+            );
+    }
+
+    /// A solve of data already known to be valid for this solver (a caller that derives them
+    /// from validated data), from the previous working set or from `start`, whose entries must
+    /// be valid constraint indices named once.
+    pub(crate) fn solve_valid(&mut self, data: &QpData, start: Option<&WorkingSet>) -> QpSolution {
+        let t0 = Instant::now();
+        self.last_status = None;
+        debug_assert!(data.validate(self.setup.n, self.setup.m).is_ok());
+        let start = match start {
+            Some(ws) => {
+                debug_assert!(self.check_working_set(ws).is_ok());
+                Start::From(ws)
+            }
+            None => Start::Previous,
+        };
+        self.solve_inner(data, start, t0)
+    }
+
     /// The settings in use.
     pub fn settings(&self) -> &ActiveSetSettings {
         &self.settings
