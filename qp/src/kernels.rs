@@ -116,6 +116,21 @@ pub(crate) fn axpy4<K: Arith>(alpha: [f64; 4], x: [&[f64]; 4], y: &mut [f64]) {
     }
 }
 
+/// y += Σ_r α_r x_r over eight rows of length `y.len()` (one pass over y). Each entry takes
+/// the rows in order, one fused step each, so the result is bitwise that of two [`axpy4`].
+#[inline(always)]
+pub(crate) fn axpy8<K: Arith>(alpha: [f64; 8], x: [&[f64]; 8], y: &mut [f64]) {
+    let n = y.len();
+    let x: [&[f64]; 8] = std::array::from_fn(|r| &x[r][..n]);
+    for k in 0..n {
+        let mut v = y[k];
+        for r in 0..8 {
+            v = K::madd(alpha[r], x[r][k], v);
+        }
+        y[k] = v;
+    }
+}
+
 /// Forward substitution with a unit lower-triangular L (row i holds L[i, 0..i] at `l[i·ld..]`):
 /// for i in `from..to`, `y[i] −= Σ_{t<i} L[i, t] y[t]`, with `y[..from]` already final.
 /// Rows are taken four at a time so that the prefix of y is read once per block.
@@ -212,6 +227,22 @@ mod tests {
             for k in 0..n {
                 assert!((y[k] - (b[k] + 1.5 * a[k] - 2.0 * b[k])).abs() < 1e-12);
             }
+            let coef = [1.0, -2.0, 0.5, 0.0, 0.25, 3.0, -1.0, 0.125];
+            let rows = [&a[..], &b, &a, &b, &b, &a, &b, &a];
+            let mut y8 = b.clone();
+            axpy8::<Fused>(coef, rows, &mut y8);
+            let mut y4 = b.clone();
+            axpy4::<Fused>(
+                [coef[0], coef[1], coef[2], coef[3]],
+                [&a, &b, &a, &b],
+                &mut y4,
+            );
+            axpy4::<Fused>(
+                [coef[4], coef[5], coef[6], coef[7]],
+                [&b, &a, &b, &a],
+                &mut y4,
+            );
+            assert_eq!(y8, y4);
         }
     }
 

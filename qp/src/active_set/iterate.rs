@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use super::working_set::{WorkingEntry, WorkingSet};
 use super::ActiveSetSolver;
-use crate::kernels::{axpy, axpy4, forward_unit_lower, Arith};
+use crate::kernels::{axpy, axpy4, axpy8, forward_unit_lower, Arith};
 use crate::QpStatus;
 
 impl ActiveSetSolver {
@@ -161,8 +161,9 @@ impl ActiveSetSolver {
 
     /// The constraint values outside W, `ĉ_out = ĉ₀_out − Ĝ_{out,W} λ`, in the order of the
     /// outside set (into `c_out`): the only values the search for the most violated constraint
-    /// reads. The rows of W are taken four at a time in their order, as in
-    /// [`Self::update_values`], over the compact rows of [`super::factor::Factors::gw`].
+    /// reads. The rows of W are taken eight at a time in their order over the compact rows of
+    /// [`super::factor::Factors::gw`] (each value gets the same sequence of fused steps as in
+    /// [`Self::update_values`], which takes four at a time).
     #[inline(always)]
     fn update_outside<K: Arith>(&mut self) {
         let w = &self.work;
@@ -172,8 +173,8 @@ impl ActiveSetSolver {
             *ci = self.data.c0[j];
         }
         let row = |s: usize| &w.gw[s * nc..s * nc + nout];
-        let mut group = [0usize; 4];
-        let mut coef = [0.0f64; 4];
+        let mut group = [0usize; 8];
+        let mut coef = [0.0f64; 8];
         let mut g = 0;
         for (&s, &l) in w.slot.iter().zip(&w.lam) {
             if l == 0.0 {
@@ -182,13 +183,18 @@ impl ActiveSetSolver {
             group[g] = s;
             coef[g] = -l;
             g += 1;
-            if g == 4 {
-                let x = [row(group[0]), row(group[1]), row(group[2]), row(group[3])];
-                axpy4::<K>(coef, x, c);
+            if g == 8 {
+                axpy8::<K>(coef, std::array::from_fn(|r| row(group[r])), c);
                 g = 0;
             }
         }
-        for r in 0..g {
+        let mut r = 0;
+        if g >= 4 {
+            let x = [row(group[0]), row(group[1]), row(group[2]), row(group[3])];
+            axpy4::<K>([coef[0], coef[1], coef[2], coef[3]], x, c);
+            r = 4;
+        }
+        for r in r..g {
             axpy::<K>(coef[r], row(group[r]), c);
         }
     }
