@@ -107,6 +107,34 @@ pub(super) struct AttitudeContext {
     gg: f64,
 }
 
+impl AttitudeContext {
+    /// The same context with the desired attitude turned on by the angle of `(sin, cos)`
+    /// about `d3`, the torque inputs kept.
+    #[inline(always)]
+    pub(super) fn turned(&self, (sb, cb): (f64, f64)) -> Self {
+        let (sa, ca) = self.dg_sin_cos;
+        Self {
+            dg_sin_cos: (sa * cb + ca * sb, ca * cb - sa * sb),
+            ..*self
+        }
+    }
+
+    /// `C_dg = C3(φ) E` (`E` the Earth of date, or I) as row-major arrays.
+    #[inline(always)]
+    pub(super) fn c_dg_rows(&self) -> [[f64; 3]; 3] {
+        let (s, c) = self.dg_sin_cos;
+        let c3 = [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]];
+        match &self.of_date {
+            None => c3,
+            Some(e) => std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    c3[i][0] * e[(0, j)] + c3[i][1] * e[(1, j)] + c3[i][2] * e[(2, j)]
+                })
+            }),
+        }
+    }
+}
+
 impl TruthModel {
     /// The time-only part of the vector field at `t`.
     #[inline]
@@ -261,7 +289,7 @@ impl TruthModel {
     /// Rates of the attitude part `q, ω, γ̇, x̂_d` (eq. 1b–1d with the inner loop closed) with
     /// `C_pg = c` (from `y`'s quaternion).
     #[inline(always)]
-    fn attitude_rates(
+    pub(super) fn attitude_rates(
         &self,
         ac: &AttitudeContext,
         c: &[[f64; 3]; 3],

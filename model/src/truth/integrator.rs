@@ -2,6 +2,8 @@
 //! attitude, wheels and observer with short sub-steps inside each), always stopping exactly at
 //! every thruster switch time.
 
+use super::config::AttitudeMethod;
+use super::exponential::{LoopExponential, StepMatrices};
 use super::field::{AttitudeContext, Drive, ThrustInput, TimeContext};
 use super::knowledge::{AttitudeKnowledge, Belief};
 use super::state::{as_array_mut, att, att_quat, idx, StateVec, TruthState, ATT_DIM, TRUTH_DIM};
@@ -283,7 +285,7 @@ impl TruthModel {
         a: f64,
         b: f64,
         u: &Drive,
-        buffer: &mut Vec<[f64; ATT_DIM]>,
+        buffer: &mut Vec<Sample>,
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
         #[cfg(target_arch = "x86_64")]
@@ -306,7 +308,7 @@ impl TruthModel {
         a: f64,
         b: f64,
         u: &Drive,
-        buffer: &mut Vec<[f64; ATT_DIM]>,
+        buffer: &mut Vec<Sample>,
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
         self.segment_body(x, a, b, u, buffer, observe)
@@ -319,7 +321,7 @@ impl TruthModel {
         a: f64,
         b: f64,
         u: &Drive,
-        buffer: &mut Vec<[f64; ATT_DIM]>,
+        buffer: &mut Vec<Sample>,
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
         if self.single_rate {
@@ -368,8 +370,41 @@ impl TruthModel {
         }
     }
 
+    /// RK4 on the attitude part over `[t0 + ta, t0 + tb]` in steps of at most
+    /// [`EXPONENTIAL_FALLBACK_STEP_S`], the position from `predict` (of the time since `t0`):
+    /// the exponential integrator's fallback.
+    #[allow(clippy::too_many_arguments)]
+    fn attitude_rk4_span(
+        &self,
+        t0: f64,
+        (ta, tb): (f64, f64),
+        predict: &impl Fn(f64) -> Vector3<f64>,
+        y: &mut [f64; ATT_DIM],
+        u: &Drive,
+    ) {
+        let n = ((tb - ta) / EXPONENTIAL_FALLBACK_STEP_S - 1e-9)
+            .ceil()
+            .max(1.0) as usize;
+        let h = (tb - ta) / n as f64;
+        let ctx = |tau: f64| {
+            let (s, c) = self.nominal.angle(t0 + tau).sin_cos();
+            // C3(θ + π): both sine and cosine change sign.
+            self.attitude_context_at(t0 + tau, (-s, -c), &predict(tau))
+        };
+        let mut ac0 = ctx(ta);
+        for k in 0..n {
+            let t = ta + k as f64 * h;
+            let te = if k + 1 == n { tb } else { t + h };
+            let acm = ctx(0.5 * (t + te));
+            let ace = ctx(te);
+            self.attitude_rk4([&ac0, &acm, &ace], y, te - t, u);
+            ac0 = ace;
+        }
+    }
+
     /// Multi-rate RK4 over `[a, b]` (no switch inside): orbit steps of at most `orbit_step`,
-    /// each split into an even number of attitude sub-steps of at most `step`.
+    /// each split into an even number of attitude sub-steps of at most `step`, taken by RK4 or
+    /// by the exponential integrator ([`TruthModel::attitude_method`]).
     #[inline(always)]
     fn multirate_segment(
         &self,
@@ -377,7 +412,7 @@ impl TruthModel {
         a: f64,
         b: f64,
         u: &Drive,
-        buffer: &mut Vec<[f64; ATT_DIM]>,
+        buffer: &mut Vec<Sample>,
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
         let (n_orbit, big) = self.orbit_steps(b - a);
@@ -388,7 +423,14 @@ impl TruthModel {
         let rot: Vec<(f64, f64)> = (0..=2 * m)
             .map(|j| (0.5 * j as f64 * h * self.nominal.rate).sin_cos())
             .collect();
-        buffer.resize(m, [0.0; ATT_DIM]);
+        // The exponential integrator's matrices, once for the segment's step length.
+        let stepper = match (self.attitude_method, self.loop_modes()) {
+            (AttitudeMethod::Rk4, _) => AttitudeStepper::Rk4,
+            (AttitudeMethod::Exponential, Some(modes)) => {
+                AttitudeStepper::Exponential(modes, Box::new(modes.step(h)))
+            }
+            (AttitudeMethod::Exponential, None) => AttitudeStepper::Fallback,
+        };
         let mut tc0 = self.time_context(a);
         for k in 0..n_orbit {
             let t0 = tc0.t;
@@ -412,15 +454,48 @@ impl TruthModel {
             // Attitude sub-steps; the quaternion at the orbit step's midpoint and end.
             let mut ac0 = self.attitude_context(tc0.dg_sin_cos, tc0.terms.of_date, &r0, &f0);
             let mut q_mid = [0.0; 4];
-            for (j, slot) in buffer.iter_mut().enumerate() {
+            buffer.clear();
+            for j in 0..m {
                 let tm = (j as f64 + 0.5) * hs;
                 let te = if j + 1 == m { hb } else { (j + 1) as f64 * hs };
-                let dg_m = rotate(tc0.dg_sin_cos, rot[2 * j + 1]);
                 let dg_e = rotate(tc0.dg_sin_cos, rot[2 * j + 2]);
-                let acm = self.attitude_context_at(t0 + tm, dg_m, &predict(tm));
                 let ace = self.attitude_context_at(t0 + te, dg_e, &predict(te));
-                self.attitude_rk4([&ac0, &acm, &ace], &mut y, hs, u);
-                *slot = y;
+                let done = match &stepper {
+                    AttitudeStepper::Rk4 => {
+                        let dg_m = rotate(tc0.dg_sin_cos, rot[2 * j + 1]);
+                        let acm = self.attitude_context_at(t0 + tm, dg_m, &predict(tm));
+                        self.attitude_rk4([&ac0, &acm, &ace], &mut y, hs, u);
+                        true
+                    }
+                    AttitudeStepper::Exponential(modes, mats) => {
+                        let ts = j as f64 * hs;
+                        self.attitude_exponential(
+                            modes,
+                            mats,
+                            self.dense_steps(),
+                            [&ac0, &ace],
+                            &mut y,
+                            u,
+                            |tau, yt| {
+                                buffer.push(Sample {
+                                    t: t0 + ts + tau,
+                                    s: (ts + tau) / hb,
+                                    y: yt,
+                                })
+                            },
+                        )
+                    }
+                    AttitudeStepper::Fallback => false,
+                };
+                if !done {
+                    let ts = j as f64 * hs;
+                    self.attitude_rk4_span(t0, (ts, te), &predict, &mut y, u);
+                }
+                buffer.push(Sample {
+                    t: t0 + (j + 1) as f64 * hs,
+                    s: (j + 1) as f64 / m as f64,
+                    y,
+                });
                 if 2 * (j + 1) == m {
                     q_mid = att_quat(&y);
                 }
@@ -435,25 +510,52 @@ impl TruthModel {
             let (r1, v1) =
                 self.orbit_rk4_end([&tch, &tc1], (&r0, &v0, &a0), hb, [&c_mid, &c_end], u);
 
-            // Observe every sub-step: position and velocity from the cubic Hermite
-            // interpolant of the orbit step's end points, exact at its end.
-            for (j, slot) in buffer.iter().enumerate() {
-                let (t, r, v) = if j + 1 == m {
+            // Observe every sample: position and velocity from the cubic Hermite interpolant
+            // of the orbit step's end points, exact at its end.
+            let last = buffer.len() - 1;
+            for (j, smp) in buffer.iter().enumerate() {
+                let (t, r, v) = if j == last {
                     (t1, r1, v1)
                 } else {
-                    let s = (j + 1) as f64 / m as f64;
-                    let (r, v) = hermite(&r0, &v0, &r1, &v1, hb, s);
-                    (t0 + (j + 1) as f64 * hs, r, v)
+                    let (r, v) = hermite(&r0, &v0, &r1, &v1, hb, smp.s);
+                    (smp.t, r, v)
                 };
                 let xs = as_array_mut(&mut x.0);
                 xs[idx::R..idx::V].copy_from_slice(r.as_slice());
                 xs[idx::V..idx::Q].copy_from_slice(v.as_slice());
-                xs[idx::Q..].copy_from_slice(slot);
+                xs[idx::Q..].copy_from_slice(&smp.y);
                 observe(t, x);
             }
             tc0 = tc1;
         }
     }
+}
+
+/// The RK4 step (s) that the exponential integrator falls back on for a step it cannot take
+/// (a saturated wheel, an attitude beyond 120° from the desired one, or a loop whose linear
+/// part has repeated eigenvalues): the default RK4 step.
+pub const EXPONENTIAL_FALLBACK_STEP_S: f64 = 5.0;
+
+/// An attitude state of the multi-rate scheme to observe: its time, its fraction of the
+/// orbit step and the attitude part.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Sample {
+    /// Time (s).
+    t: f64,
+    /// Fraction of the orbit step.
+    s: f64,
+    /// The attitude part.
+    y: [f64; ATT_DIM],
+}
+
+/// How a segment's attitude sub-steps are taken.
+enum AttitudeStepper<'a> {
+    /// RK4 at the sub-step.
+    Rk4,
+    /// The exponential integrator with the segment's step matrices.
+    Exponential(&'a LoopExponential, Box<StepMatrices>),
+    /// RK4 at [`EXPONENTIAL_FALLBACK_STEP_S`] within each sub-step.
+    Fallback,
 }
 
 /// `(sin(α + β), cos(α + β))` from `(sin α, cos α)` and `(sin β, cos β)`.
@@ -497,6 +599,9 @@ mod tests {
         for single_rate in [false, true] {
             let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
             m.single_rate = single_rate;
+            if single_rate {
+                m.step = 5.0;
+            }
             let init = InitialStateConfig {
                 attitude_error_deg: [0.1, -0.1, 0.2],
                 ..Default::default()
@@ -524,6 +629,9 @@ mod tests {
             for single_rate in [false, true] {
                 let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
                 m.single_rate = single_rate;
+                if single_rate {
+                    m.step = 5.0;
+                }
                 let init = InitialStateConfig {
                     j2_equilibrium: false,
                     attitude_error_deg: [0.1, -0.1, 0.2],
@@ -600,6 +708,9 @@ mod tests {
         for single_rate in [false, true] {
             let mut m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
             m.single_rate = single_rate;
+            if single_rate {
+                m.step = 5.0;
+            }
             let init = InitialStateConfig {
                 attitude_error_deg: [0.1, -0.1, 0.2],
                 rate_error_rad_s: [1e-4, -2e-4, 5e-5],
@@ -656,15 +767,16 @@ mod tests {
         // the axis of the desired rate, nothing else enters (about p1 and p2 the believed
         // C_p̂d also resolves ω_d into a spurious rate e × ω_d, which adds an offset of
         // 0.5 % of e; see the rate-error test).
-        let m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
         let e = 1e-4;
         let k = AttitudeKnowledge {
             angle_error: Vector3::new(0.0, 0.0, e),
             ..Default::default()
         };
-        for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
-            assert!((d.z + e).abs() < 1e-4 * e, "hour {h}: {d}");
-            assert!(d.x.abs().max(d.y.abs()) < 1e-4 * e, "hour {h}: {d}");
+        for m in both_methods() {
+            for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
+                assert!((d.z + e).abs() < 1e-4 * e, "hour {h}: {d}");
+                assert!(d.x.abs().max(d.y.abs()) < 1e-4 * e, "hour {h}: {d}");
+            }
         }
     }
 
@@ -676,31 +788,43 @@ mod tests {
         // u_d = r + K1 S, gives S = −(c + Kν + J K1) r / ((c + Kν) K1 + Kp): the true attitude
         // settles opposite the rate error, by 42 s (p3) to 75 s (p1, p2) times it with the
         // paper's gains.
-        let m = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
-        let l = &m.inner;
-        let a = l.a_d.fixed_view::<2, 2>(0, 0).into_owned();
-        let b = l.b_d.fixed_view::<2, 1>(0, 0).into_owned();
-        let c = -(a.try_inverse().unwrap() * b)[0];
-        for axis in [2, 0] {
-            let r = 1e-6;
-            let mut k = AttitudeKnowledge::default();
-            k.rate_error[axis] = r;
-            let j = m.inertia[(axis, axis)];
-            let expected = -(c + l.k_nu + j * l.k1) * r / ((c + l.k_nu) * l.k1 + l.kp);
-            assert!(expected < -40.0 * r && expected > -80.0 * r, "{expected}");
-            for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
-                assert!(
-                    (d[axis] - expected).abs() < 1e-3 * expected.abs(),
-                    "hour {h}: {d}"
-                );
-                // Off-axis: the gyroscopic residual and the slightly rotated disturbance
-                // torques, small and slow.
-                let off = (0..3)
-                    .filter(|&i| i != axis)
-                    .map(|i| d[i].abs())
-                    .fold(0.0, f64::max);
-                assert!(off < 0.02 * expected.abs(), "hour {h}: {d}");
+        for m in both_methods() {
+            let l = &m.inner;
+            let a = l.a_d.fixed_view::<2, 2>(0, 0).into_owned();
+            let b = l.b_d.fixed_view::<2, 1>(0, 0).into_owned();
+            let c = -(a.try_inverse().unwrap() * b)[0];
+            for axis in [2, 0] {
+                let r = 1e-6;
+                let mut k = AttitudeKnowledge::default();
+                k.rate_error[axis] = r;
+                let j = m.inertia[(axis, axis)];
+                let expected = -(c + l.k_nu + j * l.k1) * r / ((c + l.k_nu) * l.k1 + l.kp);
+                assert!(expected < -40.0 * r && expected > -80.0 * r, "{expected}");
+                for (h, d) in attitude_offsets(&m, &k, 12).iter().enumerate().skip(1) {
+                    assert!(
+                        (d[axis] - expected).abs() < 1e-3 * expected.abs(),
+                        "hour {h}: {d}"
+                    );
+                    // Off-axis: the gyroscopic residual and the slightly rotated disturbance
+                    // torques, small and slow.
+                    let off = (0..3)
+                        .filter(|&i| i != axis)
+                        .map(|i| d[i].abs())
+                        .fold(0.0, f64::max);
+                    assert!(off < 0.02 * expected.abs(), "hour {h}: {d}");
+                }
             }
         }
+    }
+
+    /// The default model with RK4 at 5 s and with the exponential integrator at 30 s.
+    fn both_methods() -> [TruthModel; 2] {
+        let mut rk4 = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+        rk4.attitude_method = AttitudeMethod::Rk4;
+        rk4.step = 5.0;
+        let mut exp = model(PerturbationConfig::default(), AttitudeLoopConfig::default());
+        exp.attitude_method = AttitudeMethod::Exponential;
+        exp.step = 30.0;
+        [rk4, exp]
     }
 }

@@ -8,18 +8,20 @@
 //!
 //! The parts: `config` (integration settings, initial deviation), `nominal` (the nominal orbit
 //! and desired attitude), `state` (the state and its layout), `knowledge` (the inner loop's
-//! attitude knowledge when it is not exact), `field` (the vector field) and `integrator` (RK4
-//! through the switch times); this module assembles the model and exports the public items of
+//! attitude knowledge when it is not exact), `field` (the vector field), `integrator` (RK4
+//! through the switch times) and `exponential` (the exponential integrator of the attitude
+//! part); this module assembles the model and exports the public items of
 //! all of them.
 
 mod config;
+mod exponential;
 mod field;
 mod integrator;
 mod knowledge;
 mod nominal;
 mod state;
 
-pub use self::config::{InitialStateConfig, IntegratorConfig};
+pub use self::config::{AttitudeMethod, InitialStateConfig, IntegratorConfig};
 pub use self::field::{ThrustInput, TimeContext};
 pub use self::knowledge::AttitudeKnowledge;
 pub use self::nominal::NominalOrbit;
@@ -73,6 +75,14 @@ pub struct TruthModel {
     pub orbit_step: f64,
     /// Integrate everything with `step` instead of the multi-rate scheme.
     pub single_rate: bool,
+    /// How the multi-rate scheme steps the attitude part.
+    pub attitude_method: AttitudeMethod,
+    /// The inner loop's linear part for [`AttitudeMethod::Exponential`] (`None` when its
+    /// eigenvalues are repeated; that method then steps by RK4 at 5 s).
+    loop_modes: Option<Arc<exponential::LoopExponential>>,
+    /// The continuous extension's points within an exponential step (every
+    /// `integrator.observe_step_s`).
+    dense_steps: Arc<Vec<exponential::DenseStep>>,
     /// A fixed rotation (body frame) of each thruster's force direction that the truth
     /// applies and the controller's geometry does not know (absent: none). The torque is
     /// `r_p^{q_i c ×}` of the rotated force.
@@ -118,6 +128,14 @@ impl TruthModel {
         });
         let mut nominal = NominalOrbit::geostationary(gmst0 + station_longitude);
         nominal.of_date = of_date.clone();
+        let inner = InnerLoop::new(att)
+            .with_wheel_max_torque(sc.wheel_max_torque_nm.unwrap_or(f64::INFINITY));
+        let loop_modes =
+            exponential::LoopExponential::new(&inner, sc.inertia_kg_m2, sc.wheel_axial_inertia())
+                .map(Arc::new);
+        let dense_steps = Arc::new(loop_modes.as_ref().map_or_else(Vec::new, |m| {
+            m.dense_steps(integ.observe_step_s, integ.step_s, nominal.rate)
+        }));
         Self {
             geometry: Geometry::new(sc),
             inertia,
@@ -134,8 +152,7 @@ impl TruthModel {
                 of_date,
             },
             ephemeris,
-            inner: InnerLoop::new(att)
-                .with_wheel_max_torque(sc.wheel_max_torque_nm.unwrap_or(f64::INFINITY)),
+            inner,
             nominal,
             centre_of_pressure: Vector3::from(sc.srp.centre_of_pressure_m)
                 * sc.srp
@@ -144,6 +161,9 @@ impl TruthModel {
             step: integ.step_s,
             orbit_step: integ.orbit_step_s,
             single_rate: integ.single_rate,
+            attitude_method: integ.attitude_method,
+            loop_modes,
+            dense_steps,
             thruster_misalignment: None,
         }
     }

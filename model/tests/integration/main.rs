@@ -6,6 +6,7 @@ mod common;
 mod attitude_loop;
 mod earth_of_date;
 mod ephemeris;
+mod exponential_integrator;
 mod geometry;
 mod integrator_accuracy;
 mod j2;
