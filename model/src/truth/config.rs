@@ -12,9 +12,11 @@ use serde::{Deserialize, Serialize};
 /// sees the attitude (thrust direction) at its stage times from the sub-steps, exactly.
 /// `single_rate = true` integrates the whole state with RK4 at `step_s` instead.
 ///
-/// `attitude_method` is how the attitude sub-steps are taken: RK4, or the exponential
-/// integrator of [`AttitudeMethod::Exponential`], which integrates the closed inner loop's
-/// linear part exactly and so takes steps that its gain `k1` would not allow RK4.
+/// `attitude_method` is how the attitude sub-steps are taken: the exponential integrator of
+/// [`AttitudeMethod::Exponential`] (the default, at 30 s), which integrates the closed inner
+/// loop's linear part exactly and so takes steps that its gain `k1` would not allow RK4, or
+/// RK4 (at 5 s: `attitude_method = "rk4"` with `step_s = 5`). The default's 425-day figures
+/// are those of RK4 at 5 s to 0.2 % (docs/validation.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegratorConfig {
@@ -41,8 +43,8 @@ pub struct IntegratorConfig {
 impl Default for IntegratorConfig {
     fn default() -> Self {
         Self {
-            step_s: 5.0,
-            attitude_method: AttitudeMethod::Rk4,
+            step_s: 30.0,
+            attitude_method: AttitudeMethod::Exponential,
             observe_step_s: 5.0,
             orbit_step_s: 60.0,
             single_rate: false,

@@ -134,7 +134,9 @@ impl TruthModel {
             exponential::LoopExponential::new(&inner, sc.inertia_kg_m2, sc.wheel_axial_inertia())
                 .map(Arc::new);
         let dense_steps = Arc::new(loop_modes.as_ref().map_or_else(Vec::new, |m| {
-            m.dense_steps(integ.observe_step_s, integ.step_s, nominal.rate)
+            // Up to the longest exponential step the configuration allows, so that a model
+            // whose step is changed after construction keeps its continuous extension.
+            m.dense_steps(integ.observe_step_s, integ.step_s.max(300.0), nominal.rate)
         }));
         Self {
             geometry: Geometry::new(sc),
