@@ -35,7 +35,7 @@ fn jobs(c: &mut Criterion) {
             .unwrap();
         g.bench_function(format!("eight_cells_10_days_jobs_{threads}"), |b| {
             b.iter_batched(
-                || tempfile::tempdir().unwrap(),
+                || geokeep_experiments::scratch::tempdir().unwrap(),
                 |dir| {
                     let ran = pool
                         .install(|| run_grid(&grid, dir.path(), Shard::All, &|_| {}))

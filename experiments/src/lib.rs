@@ -19,6 +19,8 @@ pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod scenario;
+#[doc(hidden)]
+pub mod scratch;
 pub mod simulate;
 pub mod summary;
 pub mod timeseries;

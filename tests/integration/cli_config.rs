@@ -35,7 +35,7 @@ fn config_show_prints_the_resolved_scenarios() {
 
 #[test]
 fn a_user_file_overrides_any_field() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let f = dir.path().join("c.toml");
     std::fs::write(
         &f,
@@ -218,7 +218,7 @@ const BAD: &[(&str, &str, &[&str])] = &[
 
 #[test]
 fn every_bad_config_is_rejected_naming_field_and_value_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     for (name, body, needles) in BAD {
         let cfg = dir.path().join(format!("{name}.toml"));
         std::fs::write(&cfg, body).unwrap();
@@ -257,7 +257,7 @@ fn every_bad_config_is_rejected_naming_field_and_value_and_writes_nothing() {
 
 #[test]
 fn bad_command_line_values_are_rejected() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("x/p.csv");
     for (args, needle) in [
         (vec!["--days", "0"], "--days"),

@@ -99,7 +99,7 @@ scored_days = 1
 
 #[test]
 fn the_spec_of_the_design_runs_and_its_table_has_the_named_columns() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let spec = write_spec(dir.path(), "spec.toml", ISSUE_SPEC);
     let out = dir.path().join("out");
     let o = grid_run(&spec, &out, &["--jobs", "2"]);
@@ -235,7 +235,7 @@ fn the_spec_of_the_design_runs_and_its_table_has_the_named_columns() {
 
 #[test]
 fn bad_specs_exit_non_zero_name_the_problem_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let head = "name = \"bad\"\ndays = 1\n";
     let cases: &[(&str, &str, &[&str], &[&str])] = &[
         (
@@ -336,7 +336,7 @@ days = 1
 
 #[test]
 fn failing_and_panicking_cells_are_recorded_and_the_others_finish() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let spec = write_spec(dir.path(), "faults.toml", FAULTY_SPEC);
     let out = dir.path().join("out");
     let o = grid_run(&spec, &out, &["--jobs", "2"]);
@@ -410,7 +410,7 @@ fn finished_files(out: &Path) -> BTreeMap<PathBuf, (u64, std::time::SystemTime)>
 
 #[test]
 fn a_killed_run_resumes_without_rewriting_finished_cells() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let spec = write_spec(dir.path(), "eight.toml", EIGHT_CELLS);
     let out = dir.path().join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_geokeep"))
@@ -505,7 +505,7 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn one_thread_two_threads_and_three_shards_give_the_same_table() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let spec = write_spec(
         dir.path(),
         "six.toml",
@@ -570,7 +570,7 @@ fn one_thread_two_threads_and_three_shards_give_the_same_table() {
 
 #[test]
 fn a_changed_spec_runs_its_new_cells_and_reports_the_old_ones() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let text = |r: &str| {
         format!(
             "name = \"change\"\ndays = 1\n[axes]\n\"controller.weights.r_torque\" = [0.0, {r}]\n"

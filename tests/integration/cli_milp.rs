@@ -37,7 +37,7 @@ fn firings(dir: &std::path::Path) -> Vec<(usize, f64, f64)> {
 
 #[test]
 fn on_the_truth_one_thruster_fires_at_a_time_and_the_limit_path_is_counted() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("milp");
     let o = run(&[
         "run",
@@ -114,7 +114,7 @@ fn on_the_truth_one_thruster_fires_at_a_time_and_the_limit_path_is_counted() {
 
 #[test]
 fn exported_miqps_match_an_outside_enumeration() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let cfg = dir.path().join("nb2.toml");
     // A proof of optimality (gap 0), so that the exported optimum is the enumeration's.
     std::fs::write(

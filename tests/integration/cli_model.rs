@@ -69,7 +69,7 @@ fn check_stagewise(v: &serde_json::Value) {
 
 #[test]
 fn model_export_writes_every_matrix() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("model.json");
     let o = run(&[
         "model",
@@ -130,7 +130,7 @@ fn model_export_writes_every_matrix() {
 
 #[test]
 fn qp_sample_writes_checkable_qps() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("qps");
     let o = run(&[
         "qp-sample",

@@ -4,7 +4,7 @@ use std::process::Command;
 
 #[test]
 fn propagate_writes_the_documented_csv() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("sub/paper.csv");
     let o = Command::new(env!("CARGO_BIN_EXE_geokeep"))
         .args([
@@ -56,7 +56,7 @@ fn propagate_writes_the_documented_csv() {
 
 #[test]
 fn propagate_epoch_override_changes_the_sun() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let run = |epoch: &str| {
         let out = dir.path().join(format!("{epoch}.csv").replace(':', "-"));
         let o = Command::new(env!("CARGO_BIN_EXE_geokeep"))

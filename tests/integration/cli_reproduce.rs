@@ -12,7 +12,7 @@ fn geokeep(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn reproduce_writes_every_case_and_the_report() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("rep");
     let o = geokeep(&[
         "reproduce",
@@ -116,7 +116,7 @@ fn reproduce_writes_every_case_and_the_report() {
 
 #[test]
 fn bad_reproduce_options_are_rejected_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("never");
     for (args, needle) in [
         (vec!["--cases", "continuous,bang-bang"], "bang-bang"),

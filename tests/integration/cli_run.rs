@@ -32,7 +32,7 @@ fn deterministic_part(path: &std::path::Path) -> serde_json::Value {
 
 #[test]
 fn short_runs_write_every_output_and_are_deterministic() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let short_run = |q: &str, out: &std::path::Path| {
         run(&[
             "run",
@@ -103,7 +103,7 @@ fn short_runs_write_every_output_and_are_deterministic() {
 
 #[test]
 fn a_short_run_scores_the_paper_fraction_by_default() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("short");
     let o = run(&["run", "--days", "3", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -188,7 +188,7 @@ fn a_short_run_scores_the_paper_fraction_by_default() {
 /// says so on stderr and in `summary.json`, and fails only when asked to.
 #[test]
 fn a_sick_run_warns_and_fails_only_on_request() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let cfg = dir.path().join("si.toml");
     std::fs::write(&cfg, "[controller.weights]\nposition_unit = \"m\"\n").unwrap();
     let go = |out: &std::path::Path, extra: &[&str]| {
@@ -235,7 +235,7 @@ fn a_sick_run_warns_and_fails_only_on_request() {
 
 #[test]
 fn an_output_path_that_is_a_file_is_one_clear_error() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let file = dir.path().join("taken");
     std::fs::write(&file, "keep me").unwrap();
     let o = run(&["run", "--days", "0.5", "--out", file.to_str().unwrap()]);
@@ -247,7 +247,7 @@ fn an_output_path_that_is_a_file_is_one_clear_error() {
 
 #[test]
 fn bad_run_options_are_rejected_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("never");
     for (args, needle) in [
         (vec!["--controller", "pid"], "pid"),
@@ -279,7 +279,7 @@ fn summary_of(stderr: &str) -> String {
 
 #[test]
 fn run_and_a_grid_cell_of_the_same_configuration_print_the_same_summary_line() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("one");
     let o = run(&[
         "run",

@@ -58,7 +58,7 @@ fn every_registered_name_is_accepted_by_the_parser() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let missing = dir.path().join("missing.toml");
     let out = dir.path().join("never");
     let mut kinds: Vec<(&str, &str)> = ControllerKind::ALL
@@ -89,7 +89,7 @@ fn every_registered_name_is_accepted_by_the_parser() {
 
 #[test]
 fn values_outside_the_registries_are_refused_naming_flag_value_and_the_known_names() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let out = dir.path().join("never");
     let out = out.to_str().unwrap();
     let controllers: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.as_str()).collect();

@@ -38,7 +38,7 @@ fn figure(labels: &[&str]) -> String {
             .curves
             .push(Curve::new(*label, n, vec![(0.0, n as f64), (1.0, 1.0)]));
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let path = dir.path().join("f.svg");
     plot::render(&path, "legend", &[panel], 1, PANEL_HEIGHT_PX).unwrap();
     std::fs::read_to_string(&path).unwrap()

@@ -153,7 +153,7 @@ fn every_registered_controller_and_quantizer_runs_under_its_name() {
 
 #[test]
 fn the_summary_reads_back_as_written_and_names_a_missing_key() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let cfg = Config::builtin("paper").unwrap().check().unwrap();
     let (summary, out) = run(&cfg, SHORT, |_| {}).unwrap();
     write_outputs(dir.path(), &cfg, &summary, &out).unwrap();

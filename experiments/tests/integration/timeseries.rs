@@ -36,8 +36,8 @@ fn written(periods: &[PeriodRecord]) -> String {
 }
 
 /// `text` as `timeseries.csv` in a fresh directory; the directory is returned to keep it alive.
-fn file(text: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
+fn file(text: &str) -> (geokeep_experiments::scratch::ScratchDir, PathBuf) {
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let path = dir.path().join("timeseries.csv");
     std::fs::write(&path, text).unwrap();
     (dir, path)

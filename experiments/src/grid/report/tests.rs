@@ -77,7 +77,7 @@ fn a_zipped_axis_carries_its_partners_along_its_lines() {
 fn the_cost_figure_states_the_power_law_of_each_line() {
     let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
     let ok: Vec<&Row> = rows.iter().collect();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::scratch::tempdir().unwrap();
     let path = dir.path().join("cost.svg");
     let fits = figures::cost_figure(&path, &factors, 1, 0, &ok).unwrap();
     assert_eq!(fits.len(), 2);
