@@ -33,8 +33,9 @@
 //! `tol_feas` relative to the gradients and the gap `tᵀλ` below `tol |objective|`
 //! ([`RiccatiSettings`]).
 //!
-//! At the end every input and slack whose bound is active (λ > t) is put on it exactly
-//! (an interior point stops a distance μ/λ inside: a thruster held at 1e-11 N instead of 0).
+//! At the end every input whose bound is active (λ > t) and within 1e-8 of its box of it is
+//! put on it exactly (an interior point stops a distance μ/λ inside: a thruster held at
+//! 1e-11 N instead of 0).
 //!
 //! Fixed inputs (`lb = ub`) are held at their value and input rows on fixed inputs only are
 //! checked once (a violated one makes the QP [`QpStatus::Infeasible`]) and left out.
@@ -926,24 +927,31 @@ impl RiccatiSolver {
         Ok(self.solution(data, q_lin, status, iterations, start))
     }
 
-    /// Puts every input and slack whose bound is active at the interior point (its multiplier
-    /// above its slack t) exactly on that bound, and re-simulates the states. An interior point
-    /// ends a distance of about μ/λ inside its active bounds: 1e-11 N of a thruster that the
-    /// active set holds at exactly 0, which a quantizer would fire for picoseconds.
+    /// Puts every input whose bound is active at the interior point (its multiplier above its
+    /// slack t) and within 1e-8 of its box's width of it exactly on that bound, and
+    /// re-simulates the states. An interior point ends a distance of about μ/λ inside its
+    /// active bounds: 1e-11 N of a thruster that the active set holds at exactly 0, which a
+    /// quantizer would fire for picoseconds. Slacks are left as they are: moving one would
+    /// break its soft row by as much.
     fn snap_to_bounds(&mut self, x0: &[f64], forcing: &[f64]) {
         for i in 0..self.u.len() {
             if self.fixed[i] {
                 continue;
             }
-            if self.ulo.on[i] && self.ulo.l[i] > self.ulo.t[i] {
+            let width = if self.ulo.on[i] && self.uhi.on[i] {
+                self.uhi.h[i] - self.ulo.h[i]
+            } else {
+                1.0
+            };
+            let near = 1e-8 * width;
+            if self.ulo.on[i] && self.ulo.l[i] > self.ulo.t[i] && self.u[i] - self.ulo.h[i] <= near
+            {
                 self.u[i] = self.ulo.h[i];
-            } else if self.uhi.on[i] && self.uhi.l[i] > self.uhi.t[i] {
+            } else if self.uhi.on[i]
+                && self.uhi.l[i] > self.uhi.t[i]
+                && self.uhi.h[i] - self.u[i] <= near
+            {
                 self.u[i] = self.uhi.h[i];
-            }
-        }
-        for j in 0..self.s.len() {
-            if self.slo.on[j] && self.slo.l[j] > self.slo.t[j] {
-                self.s[j] = self.slo.h[j];
             }
         }
         self.simulate(x0, forcing);
