@@ -314,7 +314,9 @@ pub struct RiccatiSolver {
     du: Vec<f64>,
     dx: Vec<f64>,
     ds: Vec<f64>,
-    /// Per output (n_y N): h_ys / h_ss and g_s / h_ss of the slack elimination.
+    /// Per output (n_y N): h_ss, h_ys / h_ss and g_s / h_ss of the slack elimination (the
+    /// first two set with the factorisation, the third with each right-hand side).
+    h_ss: Vec<f64>,
     ys_ratio: Vec<f64>,
     gs_ratio: Vec<f64>,
     dv_u: Vec<f64>,
@@ -368,6 +370,7 @@ impl RiccatiSolver {
             du: vec![0.0; nu * n],
             dx: vec![0.0; nx * n],
             ds: vec![0.0; ny * n],
+            h_ss: vec![0.0; ny * n],
             ys_ratio: vec![0.0; ny * n],
             gs_ratio: vec![0.0; ny * n],
             dv_u: vec![0.0; nu * n],
@@ -689,6 +692,7 @@ impl RiccatiSolver {
                 );
                 let h_ss = su + sl + ss + qs;
                 let h_ys = sl - su;
+                self.h_ss[idx] = h_ss;
                 self.ys_ratio[idx] = h_ys / h_ss;
                 let h_yy = su + sl - h_ys * h_ys / h_ss;
                 self.q_diag[nx * k + si] += h_yy / (w * w);
@@ -730,12 +734,7 @@ impl RiccatiSolver {
             }
             for (j, &(si, w)) in self.stage.outputs.iter().enumerate() {
                 let idx = ny * k + j;
-                let (su, sl, ss) = (
-                    self.yup.sigma(idx),
-                    self.ylo.sigma(idx),
-                    self.slo.sigma(idx),
-                );
-                let h_ss = su + sl + ss + qs;
+                let h_ss = self.h_ss[idx];
                 let g_y = -self.yup.wl[idx] + self.ylo.wl[idx];
                 let g_s = f[nu_all + idx]
                     + qs * self.s[idx]
