@@ -319,7 +319,6 @@ pub struct RiccatiSolver {
     h_ss: Vec<f64>,
     ys_ratio: Vec<f64>,
     gs_ratio: Vec<f64>,
-    dv_u: Vec<f64>,
     dv_d: Vec<f64>,
     dv_yup: Vec<f64>,
     dv_ylo: Vec<f64>,
@@ -373,7 +372,6 @@ impl RiccatiSolver {
             h_ss: vec![0.0; ny * n],
             ys_ratio: vec![0.0; ny * n],
             gs_ratio: vec![0.0; ny * n],
-            dv_u: vec![0.0; nu * n],
             dv_d: vec![0.0; nd * n],
             dv_yup: vec![0.0; ny * n],
             dv_ylo: vec![0.0; ny * n],
@@ -769,9 +767,8 @@ impl RiccatiSolver {
                 self.dv_d[nd * k + r] = v;
             }
         }
-        self.dv_u.copy_from_slice(&self.du);
-        self.ulo.recover(&self.dv_u, affine);
-        self.uhi.recover(&self.dv_u, affine);
+        self.ulo.recover(&self.du, affine);
+        self.uhi.recover(&self.du, affine);
         self.slo.recover(&self.ds, affine);
         self.yup.recover(&self.dv_yup, affine);
         self.ylo.recover(&self.dv_ylo, affine);
