@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::scenario::Scenario;
-use geokeep_experiments::simulate::{simulate, Protocol};
+use geokeep_sim::{simulate, Protocol};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;
@@ -36,11 +36,10 @@ fn one_day(c: &mut Criterion) {
                         geokeep_controllers::registry::build(cfg.controller(), &linear, bounds)
                             .unwrap();
                     let q = geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry).unwrap();
-                    (ctrl, q)
+                    (ctrl, q, sc.loop_setup(&linear, protocol))
                 },
-                |(mut ctrl, mut q)| {
-                    let out = simulate(&sc, &linear, ctrl.as_mut(), q.as_mut(), protocol, |_| {})
-                        .unwrap();
+                |(mut ctrl, mut q, setup)| {
+                    let out = simulate(setup, ctrl.as_mut(), q.as_mut(), |_| {}).unwrap();
                     black_box(out.final_state)
                 },
                 BatchSize::PerIteration,

@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use geokeep_estimators::attitude::{AttitudeFilter, AttitudeSensors};
 use geokeep_estimators::{build, BuildContext, NavigationConfig};
 use geokeep_experiments::config::Config;
-use geokeep_experiments::navigation::process_noise;
+use geokeep_sim::navigation::process_noise;
 use geokeep_experiments::scenario::Scenario;
 use geokeep_model::error::Checked;
 use geokeep_model::linear::{InputVector, StateVector};
@@ -18,7 +18,8 @@ use std::hint::black_box;
 fn bench(c: &mut Criterion) {
     let cfg = Config::builtin("realistic").unwrap().check().unwrap();
     let sc = Scenario::new(&cfg, 3.0 * 86_400.0);
-    let linear = sc.linear_model().unwrap();
+    let linear = std::sync::Arc::new(sc.linear_model().unwrap());
+    let setup = sc.loop_setup(&linear, geokeep_sim::Protocol::paper());
     let nav = NavigationConfig::realistic();
     let ctx = BuildContext {
         step: &linear,
@@ -26,7 +27,7 @@ fn bench(c: &mut Criterion) {
         steps_per_period: 1,
         steps_per_fix: 1,
         nav: Checked::new_ref(&nav, "navigation").unwrap(),
-        process: process_noise(&cfg, &sc, &linear),
+        process: process_noise(&setup),
     };
     let mut kf = build(&ctx).unwrap();
     kf.init(&StateVector::zeros());

@@ -15,7 +15,7 @@
 
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run_with, write_outputs, Parts};
-use geokeep_experiments::simulate::Protocol;
+use geokeep_sim::Protocol;
 use geokeep_experiments::summary::Summary;
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};

@@ -4,13 +4,14 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
-use crate::faults::FaultConfig;
-use crate::uncertainty::UncertaintyConfig;
+use geokeep_sim::faults::FaultConfig;
+pub use geokeep_sim::windows::WindowConfig;
+use geokeep_sim::uncertainty::UncertaintyConfig;
 use geokeep_controllers::mpc::StateBounds;
 pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
 use geokeep_estimators::NavigationConfig;
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
+use geokeep_model::error::{require_finite, Checked, ConfigError, Validate};
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::operations::{EclipseRule, OperationsConfig};
 use geokeep_model::spacecraft::SpacecraftConfig;
@@ -63,53 +64,6 @@ impl Default for ScenarioConfig {
     }
 }
 
-/// The station-keeping and pointing windows (paper §III-D), used by the controllers' state
-/// bounds and by the metrics.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WindowConfig {
-    /// Half-width of the longitude window λ1 (deg).
-    pub longitude_deg: f64,
-    /// Half-width of the latitude window λ2 (deg).
-    pub latitude_deg: f64,
-    /// Half-width of the attitude-error window about p1, p2, p3 (deg).
-    pub attitude_deg: [f64; 3],
-}
-
-impl Default for WindowConfig {
-    fn default() -> Self {
-        Self {
-            longitude_deg: 0.01,
-            latitude_deg: 0.01,
-            attitude_deg: [0.02; 3],
-        }
-    }
-}
-
-impl Validate for WindowConfig {
-    /// Checks every field.
-    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
-        require_positive(&format!("{prefix}.longitude_deg"), self.longitude_deg)?;
-        require_positive(&format!("{prefix}.latitude_deg"), self.latitude_deg)?;
-        for (i, a) in self.attitude_deg.iter().enumerate() {
-            require_positive(&format!("{prefix}.attitude_deg[{i}]"), *a)?;
-        }
-        for (name, v) in [
-            ("longitude_deg", self.longitude_deg),
-            ("latitude_deg", self.latitude_deg),
-        ] {
-            if v >= 10.0 {
-                return Err(ConfigError::invalid(
-                    format!("{prefix}.{name}"),
-                    v,
-                    "must be < 10°",
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
 /// The whole configuration. `Default` is the paper's scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -132,10 +86,10 @@ pub struct Config {
     pub controller: ControllerConfig,
     /// The thrust quantizer.
     pub quantizer: QuantizerConfig,
-    /// Injected faults, a testing aid (off by default; [`crate::faults`]).
+    /// Injected faults, a testing aid (off by default; [`geokeep_sim::faults`]).
     pub faults: FaultConfig,
     /// Thruster, measurement and SRP uncertainty for Monte Carlo runs (off by default;
-    /// [`crate::uncertainty`]).
+    /// [`geokeep_sim::uncertainty`]).
     pub uncertainty: UncertaintyConfig,
     /// The thrusters' operating rules: eclipses, dwell times, ignitions, outages (none by
     /// default: the idealised thruster; [`geokeep_model::operations`]).

@@ -1,17 +1,13 @@
 //! # geokeep-experiments
 //!
-//! Scenarios and configuration, the closed-loop simulator, metrics, experiment grids, results
-//! and reports.
+//! Scenarios and configuration, runs (a configuration's closed loop, `geokeep-sim`, and its
+//! outputs), `reproduce`, experiment grids, results and reports.
 
 pub mod atomic;
 pub mod config;
 pub mod export;
-pub mod faults;
 pub mod grid;
 pub mod ideal;
-pub mod metrics;
-pub mod navigation;
-pub mod operations;
 pub mod plot;
 pub mod propagate;
 pub mod qp_sample;
@@ -21,7 +17,4 @@ pub mod run;
 pub mod scenario;
 #[doc(hidden)]
 pub mod scratch;
-pub mod simulate;
 pub mod summary;
-pub mod timeseries;
-pub mod uncertainty;

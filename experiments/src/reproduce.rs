@@ -34,7 +34,7 @@ use crate::report::{
     read_runs, write_report_with_runs, CaseRun, PaperFigure, PaperMetric, ReportCase, ReportError,
 };
 use crate::run::{run, write_outputs, RunError, Summary};
-use crate::simulate::Protocol;
+use geokeep_sim::Protocol;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_quantizers::QuantizerKind;
 use rayon::prelude::*;

@@ -8,7 +8,10 @@
 use crate::atomic::write;
 use crate::config::{CheckedConfig, Config};
 use crate::scenario::Scenario;
-use crate::simulate::{simulate_with, Protocol, RunOutput, SimulationError};
+use geokeep_controllers::mpc::StateBounds;
+use geokeep_model::linear::LinearModel;
+use geokeep_sim::navigation::Navigation;
+use geokeep_sim::{Clock, ClosedLoop, Protocol, Role, RunOutput, SimulationError};
 use geokeep_controllers::controller::{Controller, ControllerError};
 use geokeep_controllers::registry::BuildContext;
 use geokeep_model::constants::DAY_S;
@@ -110,6 +113,38 @@ pub fn run_with(
     progress: impl FnMut(f64),
 ) -> Result<(Summary, RunOutput), RunError> {
     let start = Instant::now();
+    let built = build_loop(cfg, protocol, parts)?;
+    let names = built.names();
+    let out = built.closed_loop.run(progress)?;
+    let summary = summarize(cfg, protocol, &built.scenario, names, &out, start.elapsed());
+    Ok((summary, out))
+}
+
+/// A configuration's closed loop, ready to step, and the scenario it was built on.
+pub struct BuiltLoop<'a> {
+    /// The loop.
+    pub closed_loop: ClosedLoop<'a>,
+    /// The scenario of the configuration.
+    pub scenario: Scenario,
+}
+
+impl BuiltLoop<'_> {
+    /// The names of the loop's controller and quantizer, for [`summarize`].
+    pub fn names(&self) -> (String, String) {
+        let l = &self.closed_loop;
+        (l.controller().name().into(), l.quantizer().name().into())
+    }
+}
+
+/// Builds the closed loop of `cfg` for `protocol`: the scenario, the linear model, the
+/// navigation, the state bounds (tightened by the estimator's σ), the controller (behind the
+/// faults of `[faults]`) and the quantizer, each from the registries unless `parts` supplies
+/// it. [`run_with`] steps it to the end; a caller can step several side by side.
+pub fn build_loop<'a>(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    parts: Parts<'a>,
+) -> Result<BuiltLoop<'a>, RunError> {
     // The forecast, and with it the ephemeris span, covers the configured controller's
     // horizon; a supplied controller must not ask for more.
     let horizon = cfg.controller.horizon();
@@ -124,22 +159,9 @@ pub fn run_with(
         _ => Scenario::new(cfg, span),
     };
     let linear = Arc::new(sc.linear_model()?);
-    let navigation = crate::navigation::Navigation::new(cfg, &sc, &linear)
-        .map_err(crate::simulate::SimulationError::from)?;
-    let mut bounds = sc.state_bounds(&linear, span);
-    // Bounds that know the uncertainty: the station bounds less k σ of the estimator's
-    // steady-state position uncertainty (`navigation.bound_margin_sigma`).
-    let k = cfg.navigation.bound_margin_sigma;
-    if let Some(sigma) = navigation
-        .as_ref()
-        .and_then(|n| n.steady_position_sigma())
-        .filter(|_| k > 0.0)
-    {
-        bounds.along_track_m =
-            (bounds.along_track_m - k * sigma[1]).max(0.1 * bounds.along_track_m);
-        bounds.cross_track_m =
-            (bounds.cross_track_m - k * sigma[2]).max(0.1 * bounds.cross_track_m);
-    }
+    let setup = sc.loop_setup(&linear, protocol);
+    let navigation = Navigation::new(&setup).map_err(SimulationError::from)?;
+    let bounds = tightened_bounds(cfg, &sc, &linear, span, navigation.as_ref());
     let controller = match parts.controller {
         Some(make) => {
             let ctx = BuildContext {
@@ -158,20 +180,57 @@ pub fn run_with(
             configured: horizon,
         });
     }
-    let mut controller = crate::faults::wrap(controller, &cfg.faults);
-    let mut quantizer = match parts.quantizer {
+    let controller = geokeep_sim::faults::wrap(controller, &cfg.faults);
+    let quantizer = match parts.quantizer {
         Some(make) => make(&sc.truth.geometry)?,
         None => geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry)?,
     };
-    let out = simulate_with(
-        &sc,
-        &linear,
-        controller.as_mut(),
-        quantizer.as_mut(),
-        protocol,
+    let closed_loop = ClosedLoop::with_navigation(
+        setup,
+        Role::Owned(controller),
+        Role::Owned(quantizer),
         navigation,
-        progress,
-    )?;
+    );
+    Ok(BuiltLoop {
+        closed_loop,
+        scenario: sc,
+    })
+}
+
+/// The MPC's state bounds for a run of `span` seconds, the station bounds less k σ of the
+/// estimator's steady-state position uncertainty (`navigation.bound_margin_sigma`).
+fn tightened_bounds(
+    cfg: &CheckedConfig,
+    sc: &Scenario,
+    linear: &LinearModel,
+    span: f64,
+    navigation: Option<&Navigation>,
+) -> StateBounds {
+    let mut bounds = sc.state_bounds(linear, span);
+    let k = cfg.navigation.bound_margin_sigma;
+    if let Some(sigma) = navigation
+        .and_then(|n| n.steady_position_sigma())
+        .filter(|_| k > 0.0)
+    {
+        bounds.along_track_m =
+            (bounds.along_track_m - k * sigma[1]).max(0.1 * bounds.along_track_m);
+        bounds.cross_track_m =
+            (bounds.cross_track_m - k * sigma[2]).max(0.1 * bounds.cross_track_m);
+    }
+    bounds
+}
+
+/// The summary of a finished run of `cfg` (`summary.json`): the metrics, the Δv split against
+/// the free inclination drift of the scored span, the operations and navigation figures and the
+/// health warnings. `names` are the controller's and the quantizer's.
+pub fn summarize(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    sc: &Scenario,
+    names: (String, String),
+    out: &RunOutput,
+    wall_time: std::time::Duration,
+) -> Summary {
     let metrics = out.metrics.summary();
     let warnings = crate::summary::warnings(
         &metrics,
@@ -187,20 +246,19 @@ pub fn run_with(
         .map(|i| g.nssk_factor(i))
         .sum::<f64>()
         / g.gamma_nominal.len() as f64;
-    // The scored span as the simulator sets it: whole periods, the last `scored_days`.
-    let t_end = (protocol.days * DAY_S / cfg.controller.dt_s).round() * cfg.controller.dt_s;
-    let t_score = (t_end - protocol.scored_days * DAY_S).max(0.0);
-    let drift = crate::ideal::free_drift(&sc, t_score, t_end);
+    // The scored span as the loop's clock sets it: whole periods, the last `scored_days`.
+    let clock = Clock::new(cfg.controller.dt_s, protocol);
+    let drift = crate::ideal::free_drift(sc, clock.t_score, clock.t_end);
     let delta_v_split = crate::summary::DeltaVSplit::new(
         metrics.delta_v_m_s.total_per_year,
         crate::summary::per_year(metrics.delta_v_m_s.hill_net[2], days_scored),
         nssk_factor,
         drift,
     );
-    let summary = Summary {
+    Summary {
         schema_version: crate::summary::SCHEMA_VERSION,
-        controller: controller.name().into(),
-        quantizer: quantizer.name().into(),
+        controller: names.0,
+        quantizer: names.1,
         scenario: cfg.scenario.name.clone(),
         epoch_utc: cfg.scenario.epoch_utc.clone(),
         config_hash: config_hash(cfg),
@@ -211,9 +269,8 @@ pub fn run_with(
         operations: out.operations.clone(),
         navigation: out.navigation.clone(),
         warnings,
-        wall_time_s: start.elapsed().as_secs_f64(),
-    };
-    Ok((summary, out))
+        wall_time_s: wall_time.as_secs_f64(),
+    }
 }
 
 /// Writes a run's outputs into `dir` (created if needed); `summary.json` last.
@@ -228,22 +285,10 @@ pub fn write_outputs(
         w.write_all(cfg.to_toml().as_bytes())
     })?;
     write(&dir.join("timeseries.csv"), |w| {
-        crate::timeseries::write(w, &out.periods)
+        geokeep_sim::timeseries::write(w, &out.periods)
     })?;
     write(&dir.join("firings.csv"), |w| {
-        writeln!(w, "thruster,t_on_s,t_off_s,gamma_deg,thrust_N")?;
-        for f in &out.firings {
-            writeln!(
-                w,
-                "{},{},{},{:.9e},{}",
-                f.thruster + 1,
-                f.t_on,
-                f.t_off,
-                f.gamma.to_degrees(),
-                f.thrust
-            )?;
-        }
-        Ok(())
+        geokeep_sim::firings::write(w, &out.firings)
     })?;
     write(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, summary)?;

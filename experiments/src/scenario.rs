@@ -9,6 +9,7 @@ use geokeep_model::precession::j2000_to_mean_of_epoch;
 use geokeep_model::time::gmst_rad;
 use geokeep_model::truth::{TruthModel, TruthState};
 use hifitime::Epoch;
+use geokeep_sim::{LoopSetup, Protocol};
 use nalgebra::Matrix3;
 use std::sync::Arc;
 
@@ -25,7 +26,7 @@ pub struct Scenario {
     /// bounds and the metrics' geometry come from it.
     pub truth: Arc<TruthModel>,
     /// The truth the run integrates: [`Scenario::truth`] itself unless `[uncertainty]`
-    /// mis-models the SRP or misaligns the thrusters ([`crate::uncertainty::plant`]).
+    /// mis-models the SRP or misaligns the thrusters ([`geokeep_sim::uncertainty::plant`]).
     pub plant: Arc<TruthModel>,
 }
 
@@ -84,7 +85,7 @@ impl Scenario {
             config: config.clone(),
             epoch,
             frame,
-            plant: crate::uncertainty::plant(&truth, &config.uncertainty),
+            plant: geokeep_sim::uncertainty::plant(&truth, &config.uncertainty),
             truth,
         }
     }
@@ -126,6 +127,25 @@ impl Scenario {
     /// The configured initial truth state.
     pub fn initial_state(&self) -> TruthState {
         self.truth.initial_state(&self.config.initial)
+    }
+
+    /// What a closed loop of this scenario on the control model `linear` needs for a run of
+    /// `protocol`: the models, the initial state and the configuration's tables that act in
+    /// the loop.
+    pub fn loop_setup(&self, linear: &Arc<LinearModel>, protocol: Protocol) -> LoopSetup {
+        let c = &self.config;
+        LoopSetup {
+            truth: Arc::clone(&self.truth),
+            plant: Arc::clone(&self.plant),
+            linear: Arc::clone(linear),
+            initial: self.initial_state(),
+            protocol,
+            windows: c.windows.clone(),
+            operations: c.operations.clone(),
+            uncertainty: c.uncertainty.clone(),
+            faults: c.faults.clone(),
+            navigation: c.navigation().cloned(),
+        }
     }
 }
 

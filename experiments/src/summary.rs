@@ -5,8 +5,8 @@
 //! Readers (the report, the grid) go through [`Summary::read`], so a renamed or missing key is a
 //! compile error here and a clear error message there, never a silent default.
 
-use crate::metrics::MetricsSummary;
-use crate::operations::OperationsSummary;
+use geokeep_sim::metrics::MetricsSummary;
+use geokeep_sim::operations::OperationsSummary;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -96,10 +96,10 @@ pub struct Summary {
     pub metrics: MetricsSummary,
     /// The paper's split of the Δv ([`DeltaVSplit`]).
     pub delta_v_split: DeltaVSplit,
-    /// What operators count, per thruster ([`crate::operations`]).
+    /// What operators count, per thruster ([`geokeep_sim::operations`]).
     pub operations: OperationsSummary,
-    /// How well the spacecraft knew its state ([`crate::navigation`]).
-    pub navigation: crate::navigation::NavigationSummary,
+    /// How well the spacecraft knew its state ([`geokeep_sim::navigation`]).
+    pub navigation: geokeep_sim::navigation::NavigationSummary,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).
@@ -240,7 +240,7 @@ impl Default for WarningThresholds {
 pub fn warnings(
     m: &MetricsSummary,
     ops: &OperationsSummary,
-    nav: &crate::navigation::NavigationSummary,
+    nav: &geokeep_sim::navigation::NavigationSummary,
     wheel_limit_rad_s: f64,
     th: WarningThresholds,
 ) -> Vec<String> {

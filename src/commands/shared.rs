@@ -7,7 +7,7 @@ use crate::values;
 use anyhow::{bail, Result};
 use clap::Args;
 use geokeep_experiments::config::{CheckedConfig, Config};
-use geokeep_experiments::metrics::MetricsSummary;
+use geokeep_sim::metrics::MetricsSummary;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
@@ -55,8 +55,8 @@ pub struct ProtocolArgs {
 
 impl ProtocolArgs {
     /// The protocol, with the scored span defaulted as the help text says.
-    pub fn protocol(self) -> Result<geokeep_experiments::simulate::Protocol> {
-        use geokeep_experiments::simulate::Protocol;
+    pub fn protocol(self) -> Result<geokeep_sim::Protocol> {
+        use geokeep_sim::Protocol;
         let Some(scored_days) = self.scored_days else {
             return Ok(Protocol::scored_by_default(self.days));
         };

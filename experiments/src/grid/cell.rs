@@ -17,7 +17,7 @@ use super::GridError;
 use crate::atomic::write;
 use crate::config::{CheckedConfig, Config, LoadError};
 use crate::run::{config_hash, run_with, write_outputs, Parts, RunError};
-use crate::simulate::Protocol;
+use geokeep_sim::Protocol;
 use crate::summary::Summary;
 use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::error::ConfigError;

@@ -13,7 +13,7 @@ use super::cell::{cell_state, cells_dir, display_value, CellState};
 use super::report::write_grid_report;
 use super::spec::{Factor, Grid};
 use super::GridError;
-use crate::simulate::Protocol;
+use geokeep_sim::Protocol;
 use crate::summary::{per_year, Summary, SCHEMA_VERSION};
 use serde::{Deserialize, Serialize};
 use std::io::Write as _;

@@ -21,7 +21,7 @@
 use super::cell::{Cell, ConfigBuilder};
 use super::GridError;
 use crate::config::Config;
-use crate::simulate::Protocol;
+use geokeep_sim::Protocol;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

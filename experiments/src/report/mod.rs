@@ -2,7 +2,7 @@
 //! `report.md` with SVG figures under `figures/`.
 //!
 //! - [`read`]: typed reading of a run directory (`summary.json` through
-//!   [`crate::summary::Summary`], `timeseries.csv` through [`crate::timeseries::TimeSeries`],
+//!   [`crate::summary::Summary`], `timeseries.csv` through [`geokeep_sim::timeseries::TimeSeries`],
 //!   `config.toml` through [`crate::config::Config`]);
 //! - [`tables`]: the Markdown tables;
 //! - [`figures`]: the figures, numbered as the paper's (Fig. 2–5), then the extra ones;
@@ -18,7 +18,7 @@ pub mod tables;
 
 use crate::plot::PlotError;
 use crate::summary::SummaryError;
-use crate::timeseries::TimeSeriesError;
+use geokeep_sim::timeseries::TimeSeriesError;
 use figures::FigureEntry;
 pub use read::CaseRun;
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 use super::ReportError;
 use crate::config::Config;
 use crate::summary::Summary;
-use crate::timeseries::TimeSeries;
+use geokeep_sim::timeseries::TimeSeries;
 use geokeep_model::constants::DAY_S;
 use std::path::Path;
 

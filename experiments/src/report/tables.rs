@@ -227,7 +227,7 @@ pub fn resources_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String
     md
 }
 
-/// The table of thruster operations per case ([`crate::operations::OperationsSummary`]), each
+/// The table of thruster operations per case ([`geokeep_sim::operations::OperationsSummary`]), each
 /// figure per thruster 1 / 2 / 3 / 4 over the scored window.
 pub fn operations_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
     const HEADER: [&str; 9] = [

@@ -9,7 +9,7 @@ use geokeep_controllers::mpc::StateBounds;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::scenario::Scenario;
-use geokeep_experiments::simulate::RunOutput;
+use geokeep_sim::RunOutput;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;

@@ -6,7 +6,7 @@ use geokeep_experiments::config::Config;
 use geokeep_experiments::ideal::{orbital_speed, propagate_free_drift};
 use geokeep_experiments::run::{run, Summary};
 use geokeep_experiments::scenario::Scenario;
-use geokeep_experiments::simulate::Protocol;
+use geokeep_sim::Protocol;
 use geokeep_model::constants::{AU, DAY_S, MU_MOON, MU_SUN, OMEGA_EARTH};
 use geokeep_model::time::{parse_utc, tt_centuries_j2000};
 use geokeep_quantizers::QuantizerKind;

@@ -3,7 +3,7 @@
 
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::run;
-use geokeep_experiments::simulate::Protocol;
+use geokeep_sim::Protocol;
 
 fn one_day(faults: &str) -> Result<geokeep_experiments::summary::Summary, String> {
     let cfg = Config::from_toml_str(

@@ -4,6 +4,7 @@
 mod common;
 
 mod closed_loop;
+mod lock_step;
 mod earth_of_date;
 mod efficiency;
 mod faults;

@@ -6,7 +6,7 @@ use crate::common;
 
 use common::run_days;
 use geokeep_experiments::config::Config;
-use geokeep_experiments::operations::burns_per_thruster;
+use geokeep_sim::operations::burns_per_thruster;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::operations::{EclipseRule, Outage};
 use geokeep_quantizers::QuantizerKind;

@@ -7,7 +7,7 @@ use geokeep_experiments::report::{
     write_report, PaperFigure, PaperMetric, ReportCase, ReportError,
 };
 use geokeep_experiments::run;
-use geokeep_experiments::simulate::Protocol;
+use geokeep_sim::Protocol;
 use geokeep_experiments::summary::SummaryError;
 use geokeep_quantizers::QuantizerKind;
 use std::path::{Path, PathBuf};

@@ -1,8 +1,8 @@
 //! `timeseries.csv`: the exact text the writer produces, and what the reader accepts.
 
 use geokeep_controllers::controller::SolveStatus;
-use geokeep_experiments::metrics::{PeriodEnvelope, PeriodRecord};
-use geokeep_experiments::timeseries::{self, TimeSeries, TimeSeriesError};
+use geokeep_sim::metrics::{PeriodEnvelope, PeriodRecord};
+use geokeep_sim::timeseries::{self, TimeSeries, TimeSeriesError};
 use std::path::{Path, PathBuf};
 
 /// A period whose every value tells its column apart.

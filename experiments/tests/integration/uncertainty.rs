@@ -5,8 +5,8 @@
 use geokeep_experiments::config::{CheckedConfig, Config};
 use geokeep_experiments::run::{run, span_s};
 use geokeep_experiments::scenario::Scenario;
-use geokeep_experiments::simulate::{Protocol, RunOutput};
-use geokeep_experiments::uncertainty::{RunDraws, Uncertainty, UncertaintyConfig};
+use geokeep_sim::{Protocol, RunOutput};
+use geokeep_sim::uncertainty::{RunDraws, Uncertainty, UncertaintyConfig};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::firing::{Firing, FiringSchedule};
 use geokeep_model::linear::LinearModel;

@@ -2,7 +2,7 @@
 
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run, Summary};
-use geokeep_experiments::simulate::{Protocol, RunOutput};
+use geokeep_sim::{Protocol, RunOutput};
 
 /// Runs `cfg` for `days`, scoring the last `scored` of them.
 pub fn run_days(cfg: &Config, days: f64, scored: f64) -> (Summary, RunOutput) {

@@ -12,7 +12,7 @@
 //!   that simulated hour.
 //! - `error_at_hour`: the simulation stops there with [`SimulationError::InjectedFault`].
 
-use crate::simulate::SimulationError;
+use crate::error::SimulationError;
 use geokeep_controllers::controller::StepContext;
 use geokeep_controllers::controller::{Command, Controller, ControllerError, SolveStatus};
 use geokeep_model::error::{require_non_negative, ConfigError};

@@ -24,6 +24,7 @@
 //!   window. A burn is counted in the window when it starts in it; `firings.csv` holds every
 //!   delivered firing, so the count can be redone from it.
 
+use crate::observer::{Observer, PeriodStart};
 use geokeep_model::constants::{DAY_S, JULIAN_YEAR_S};
 use geokeep_model::forces::sunlit_fraction;
 use geokeep_model::operations::{
@@ -32,6 +33,7 @@ use geokeep_model::operations::{
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::{Firing, TruthModel, TruthState};
 use nalgebra::Vector3;
+use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 /// A time interval `[start, end]` (s).
@@ -421,6 +423,8 @@ pub struct OperationsSummary {
 /// shadow on-time (measured on the truth's integration steps), and the burns at the end.
 #[derive(Debug, Clone)]
 pub struct OperationsCounter {
+    /// The truth model integrated (its Sun and shadow), for the shadow meter.
+    plant: Option<Arc<TruthModel>>,
     t_score: f64,
     t_end: f64,
     threshold: f64,
@@ -436,9 +440,11 @@ pub struct OperationsCounter {
 }
 
 impl OperationsCounter {
-    /// A counter over the scored window `[t_score, t_end]`.
+    /// A counter over the scored window `[t_score, t_end]`; it meters no shadow until it is
+    /// given the truth model ([`OperationsCounter::metering_shadow_of`]).
     pub fn new(config: &OperationsConfig, t_score: f64, t_end: f64) -> Self {
         Self {
+            plant: None,
             t_score,
             t_end,
             threshold: config.eclipse_max_obscured,
@@ -452,43 +458,42 @@ impl OperationsCounter {
         }
     }
 
+    /// The counter metering the on-time in shadow of the truth `plant`.
+    pub fn metering_shadow_of(mut self, plant: Arc<TruthModel>) -> Self {
+        self.plant = Some(plant);
+        self
+    }
+
     /// Starts a period: its planned and dropped impulse (counted when scored) and, when the
-    /// forecast finds shadow near it (`near`) and something fires, the shadow meter over its
-    /// truth steps, from the state `x` at `t`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn begin_period(
-        &mut self,
-        plant: &TruthModel,
-        t: f64,
-        x: &TruthState,
-        scored: bool,
-        planned: &[Firing],
-        dropped: &[f64; N_THRUSTERS],
-        delivered: &[Firing],
-        near: bool,
-    ) {
-        if scored {
-            self.planned += planned
+    /// forecast finds shadow near it and something fires, the shadow meter over its truth
+    /// steps, from the period's first state.
+    fn begin(&mut self, p: &PeriodStart<'_>) {
+        if p.scored {
+            self.planned += p
+                .planned
                 .iter()
                 .map(|f| f.thrust * (f.t_off - f.t_on))
                 .sum::<f64>();
-            for (total, d) in self.dropped.iter_mut().zip(dropped) {
+            for (total, d) in self.dropped.iter_mut().zip(p.dropped) {
                 *total += d;
             }
         }
         self.metering.clear();
         self.last = None;
-        if scored && near && !delivered.is_empty() {
-            self.metering.extend_from_slice(delivered);
-            self.last = Some((t, obscured(plant, t, &x.r())));
+        let Some(plant) = &self.plant else {
+            return;
+        };
+        if p.scored && p.near_shadow && !p.delivered.is_empty() {
+            self.metering.extend_from_slice(p.delivered);
+            self.last = Some((p.t, obscured(plant, p.t, &p.state.r())));
         }
     }
 
     /// One truth integration step (after it, at `t`): the on-time of each thruster while the
     /// obscured fraction, linear between steps, exceeds the threshold.
     #[inline]
-    pub fn observe_step(&mut self, plant: &TruthModel, t: f64, x: &TruthState) {
-        let Some((t0, o0)) = self.last else {
+    fn observe(&mut self, t: f64, x: &TruthState) {
+        let (Some((t0, o0)), Some(plant)) = (self.last, &self.plant) else {
             return;
         };
         let o1 = obscured(plant, t, &x.r());
@@ -570,6 +575,17 @@ impl OperationsCounter {
             }
         }
         s
+    }
+}
+
+impl Observer for OperationsCounter {
+    fn begin_period(&mut self, start: &PeriodStart<'_>) {
+        self.begin(start);
+    }
+
+    #[inline]
+    fn step(&mut self, t: f64, state: &TruthState) {
+        self.observe(t, state);
     }
 }
 

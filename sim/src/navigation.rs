@@ -12,8 +12,7 @@
 //! With `navigation.estimator = "perfect"` none of this runs ([`Navigation::new`] gives
 //! `None`) and the simulator is exactly as without navigation.
 
-use crate::config::CheckedConfig;
-use crate::scenario::Scenario;
+use crate::setup::LoopSetup;
 use crate::uncertainty::sensor_streams;
 use geokeep_estimators::attitude::{AttitudeFilter, AttitudeSensors};
 use geokeep_estimators::nees::{interval_of, nees};
@@ -123,17 +122,15 @@ struct NavigationCounter {
 }
 
 impl Navigation {
-    /// The navigation of `cfg` on the run's control model `linear` (`None` for `perfect`).
-    pub fn new(
-        cfg: &CheckedConfig,
-        scenario: &Scenario,
-        linear: &Arc<LinearModel>,
-    ) -> Result<Option<Self>, EstimatorError> {
-        let nav = cfg.navigation();
+    /// The navigation of `setup.navigation` on the loop's control model (`None` for
+    /// `perfect`).
+    pub fn new(setup: &LoopSetup) -> Result<Option<Self>, EstimatorError> {
+        let nav = setup.navigation.as_ref();
         if !nav.is_on() {
             return Ok(None);
         }
-        let dt = cfg.controller.dt_s;
+        let linear = &setup.linear;
+        let dt = linear.dt;
         let (fixes_per_period, periods_per_fix) = nav
             .fix_cadence("navigation", dt)
             .map_err(|e| build_error(e.to_string()))?;
@@ -143,7 +140,7 @@ impl Navigation {
             Arc::clone(linear)
         } else {
             Arc::new(
-                LinearModel::new(&scenario.truth, h)
+                LinearModel::new(&setup.truth, h)
                     .map_err(|e| build_error(e.to_string()))?
                     .with_torque_forecast(linear.torque_forecast),
             )
@@ -155,10 +152,10 @@ impl Navigation {
             steps_per_period,
             steps_per_fix: periods_per_fix,
             nav,
-            process: process_noise(cfg, scenario, linear),
+            process: process_noise(setup),
         };
         let estimator = geokeep_estimators::build(&ctx)?;
-        let (fix_rng, attitude_rng) = sensor_streams(cfg.uncertainty.seed);
+        let (fix_rng, attitude_rng) = sensor_streams(setup.uncertainty.seed);
         let sensors = AttitudeSensors {
             star_tracker_sigma_rad: nav.attitude_sigma_deg.map(f64::to_radians),
             period_s: nav.attitude_period_s,
@@ -422,26 +419,22 @@ pub fn substep_inputs(firings: &[Firing], t0: f64, h: f64, m: usize) -> Vec<Inpu
 
 /// The process noise the filter is told, from `[uncertainty]`'s thruster and SRP budget and
 /// the station box ([`geokeep_estimators::process`]).
-pub fn process_noise(
-    cfg: &CheckedConfig,
-    scenario: &Scenario,
-    linear: &LinearModel,
-) -> ProcessNoise {
-    let u = &cfg.uncertainty;
+pub fn process_noise(setup: &LoopSetup) -> ProcessNoise {
+    let (u, linear) = (&setup.uncertainty, &setup.linear);
     let rad = f64::to_radians;
     let r = geo_radius();
     let n = linear.n;
-    let srp = u.srp_coefficient_sigma * scenario.truth.perturbations.srp.force_at_1au
-        / scenario.truth.mass;
+    let srp = u.srp_coefficient_sigma * setup.truth.perturbations.srp.force_at_1au
+        / setup.truth.mass;
     // The RMS offset within the box (uniform over ± the half-widths), and there: the central
     // field's second-order term, and the perturbations' gradients the forecast (evaluated on
     // the nominal orbit) leaves out, each at its largest eigenvalue: J2's 6 J2 μ R²/r⁵ (for
     // |∇a| of the zonal term at the equator), and the Moon's and the Sun's tides 2 μ/d³.
-    let along = r * cfg.windows.longitude_deg.to_radians().tan();
-    let cross = r * cfg.windows.latitude_deg.to_radians().tan();
+    let along = r * setup.windows.longitude_deg.to_radians().tan();
+    let cross = r * setup.windows.latitude_deg.to_radians().tan();
     let dr = ((along * along + cross * cross) / 3.0).sqrt();
     let nonlinear = 3.0 * n * n * dr * dr / r;
-    let p = &scenario.truth.perturbations.config;
+    let p = &setup.truth.perturbations.config;
     let mut gradient = 0.0;
     if p.j2 {
         gradient += 6.0 * J2 * MU_EARTH * R_EARTH * R_EARTH / r.powi(5);
