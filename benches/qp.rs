@@ -144,7 +144,7 @@ fn per_solve_stats<S: QpSolver>(label: &str, runner: &mut Runner<'_, S>) -> (Dur
 
 /// The observed exponent of y ∝ x^p (least squares on the logs).
 fn exponent(points: &[(f64, f64)]) -> f64 {
-    geokeep_experiments::plot::power_law_exponent(points).unwrap_or(f64::NAN)
+    geokeep_report::plot::power_law_exponent(points).unwrap_or(f64::NAN)
 }
 
 /// Horizons of the growth pass.
@@ -281,8 +281,8 @@ fn qp_growth(c: &mut Criterion) {
 fn growth_figure(
     path: &std::path::Path,
     curves: &[Growth],
-) -> Result<usize, geokeep_experiments::plot::PlotError> {
-    use geokeep_experiments::plot::{padded_range, render, Curve, Panel, Style};
+) -> Result<usize, geokeep_report::plot::PlotError> {
+    use geokeep_report::plot::{padded_range, render, Curve, Panel, Style};
     let mut panels = Vec::new();
     for period in GROWTH_PERIODS {
         let mut panel = Panel::new(

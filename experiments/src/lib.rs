@@ -4,14 +4,13 @@
 //! outputs), `reproduce`, experiment grids, results and reports.
 
 pub mod atomic;
+pub mod cases;
 pub mod config;
 pub mod export;
 pub mod grid;
 pub mod ideal;
-pub mod plot;
 pub mod propagate;
 pub mod qp_sample;
-pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod scenario;

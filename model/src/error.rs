@@ -141,3 +141,25 @@ impl<T> std::ops::Deref for Checked<T> {
         &self.0
     }
 }
+
+/// A file or directory that could not be read or written: the one I/O error of every geokeep
+/// reader and writer, naming the path.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", .path.display())]
+pub struct FileError {
+    /// The file or directory.
+    pub path: std::path::PathBuf,
+    /// The cause.
+    #[source]
+    pub source: std::io::Error,
+}
+
+impl FileError {
+    /// The error of `source` on `path`.
+    pub fn new(path: impl Into<std::path::PathBuf>, source: std::io::Error) -> Self {
+        Self {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -427,6 +427,17 @@ impl TimeSeries {
         Ok(series)
     }
 
+    /// The time series of records kept in memory, through the same row as the file (so the
+    /// same columns and conversions; the values at full precision, where the file holds ten
+    /// significant digits).
+    pub fn from_records(periods: &[PeriodRecord]) -> Self {
+        let mut series = Self::default();
+        for r in periods {
+            series.push(&Row::from(r));
+        }
+        series
+    }
+
     /// Appends one row, degrees converted to radians.
     fn push(&mut self, r: &Row) {
         let rad = f64::to_radians;

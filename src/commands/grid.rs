@@ -128,11 +128,13 @@ fn grid_run(args: GridRunArgs) -> Result<()> {
     match shard {
         Shard::All => {
             let merged = geokeep_experiments::grid::merge(&args.out)?;
+            let report =
+                geokeep_report::grid::write_grid_report(&args.out, &merged.status, &merged.rows)?;
             print_leftovers(&merged.status);
             eprintln!(
                 "wrote {} and {}",
                 merged.csv.display(),
-                merged.report.display()
+                report.display()
             );
         }
         Shard::Part { .. } => eprintln!(
@@ -152,12 +154,13 @@ fn grid_run(args: GridRunArgs) -> Result<()> {
 
 fn grid_merge(dir: &Path) -> Result<()> {
     let merged = geokeep_experiments::grid::merge(dir)?;
+    let report = geokeep_report::grid::write_grid_report(dir, &merged.status, &merged.rows)?;
     let status = &merged.status;
     print_leftovers(status);
     eprintln!(
         "wrote {} and {}",
         merged.csv.display(),
-        merged.report.display()
+        report.display()
     );
     let failed = status.failed();
     if failed > 0 {

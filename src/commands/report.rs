@@ -12,15 +12,18 @@ pub fn run(dir: &Path) -> Result<()> {
 
 /// Rewrites the report of a `grid`, `reproduce` or `run` directory from its files.
 fn regenerate_report(dir: &Path) -> Result<PathBuf> {
-    use geokeep_experiments::report::{write_run_report, ReportError};
+    use geokeep_report::ReportError;
     if geokeep_experiments::grid::Manifest::path(dir).exists() {
-        Ok(geokeep_experiments::grid::merge(dir)?.report)
-    } else if dir.join("reproduce.json").exists() {
-        Ok(geokeep_experiments::reproduce::write_reproduction_report(
+        let merged = geokeep_experiments::grid::merge(dir)?;
+        Ok(geokeep_report::grid::write_grid_report(
             dir,
+            &merged.status,
+            &merged.rows,
         )?)
+    } else if dir.join("reproduce.json").exists() {
+        Ok(geokeep_report::reproduction::rewrite_reproduction_report(dir)?)
     } else if dir.join("summary.json").exists() {
-        Ok(write_run_report(dir)?)
+        Ok(geokeep_report::run::rewrite_run_report(dir)?)
     } else {
         Err(ReportError::NotAResultDirectory(dir.to_path_buf()).into())
     }

@@ -56,6 +56,7 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     for pb in &bars {
         pb.finish_and_clear();
     }
+    let report = geokeep_report::reproduction::write_reproduction_report(&args.out, &rep)?;
     for o in &rep.cases {
         match (&o.summary, &o.error) {
             (Some(s), _) => eprintln!(
@@ -73,9 +74,9 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
             warned |= !s.warnings.is_empty();
         }
     }
-    eprintln!("wrote {} ({:.1} s)", rep.report.display(), rep.wall_time_s);
+    eprintln!("wrote {} ({:.1} s)", report.display(), rep.wall_time_s);
     if rep.cases.iter().any(|o| o.error.is_some()) {
-        bail!("some cases failed; see {}", rep.report.display());
+        bail!("some cases failed; see {}", report.display());
     }
     if warned && args.fail_on_warning {
         return Err(Finished(EXIT_WARNINGS).into());

@@ -10,7 +10,6 @@
 //! ran on one thread, on several, or in shards.
 
 use super::cell::{cell_state, cells_dir, display_value, CellState};
-use super::report::write_grid_report;
 use super::spec::{Factor, Grid};
 use super::GridError;
 use geokeep_sim::Protocol;
@@ -508,15 +507,16 @@ impl Row {
 pub struct Merged {
     /// `DIR/grid.csv`.
     pub csv: PathBuf,
-    /// `DIR/report.md`.
-    pub report: PathBuf,
+    /// One row per cell, in the spec's order: what `grid.csv` holds, for the report.
+    pub rows: Vec<Row>,
     /// The status it merged.
     pub status: GridStatus,
 }
 
 /// Checks that every cell of the grid in `dir` is finished or failed, then writes `grid.csv`
-/// and `report.md`. Missing cells are an error that lists them, and nothing is written; failed
-/// cells are rows with `status = failed` (the caller decides the exit status).
+/// and returns its rows (for the report, `geokeep_report::grid`). Missing cells are an error
+/// that lists them, and nothing is written; failed cells are rows with `status = failed` (the
+/// caller decides the exit status).
 pub fn merge(dir: &Path) -> Result<Merged, GridError> {
     let status = status(dir)?;
     let missing = status.ids(|s| matches!(s, CellState::Missing));
@@ -593,12 +593,7 @@ pub fn merge(dir: &Path) -> Result<Merged, GridError> {
         }
         Ok::<(), std::io::Error>(())
     })?;
-    let report = write_grid_report(dir, &status, &rows)?;
-    Ok(Merged {
-        csv,
-        report,
-        status,
-    })
+    Ok(Merged { csv, rows, status })
 }
 
 /// One CSV record, RFC 4180: fields with a comma, quote or line break are quoted.

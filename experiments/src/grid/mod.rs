@@ -21,9 +21,10 @@
 //! - [`cell`]: the cells: their configurations, ids, directories and state on disk, and how
 //!   one cell is run and recorded.
 //! - [`run`]: running the cells of a grid (or of one shard of it) in parallel.
-//! - [`merge`]: `grid.toml`, the status of a grid directory, `grid.csv`.
-//! - [`report`]: `report.md` with the table of cells, the Pareto figures and one figure per
-//!   numeric axis.
+//! - [`merge`]: `grid.toml`, the status of a grid directory, `grid.csv` and its rows.
+//!
+//! `report.md`, with the table of cells, the Pareto figures and one figure per numeric axis, is
+//! `geokeep-report`'s (`geokeep_report::grid`), drawn from the merged rows.
 //!
 //! A grid directory `DIR` holds `grid.toml` (the spec as resolved, with the cell list),
 //! `cells/<id>/` (each cell's `run` outputs, or its `error.txt`), and after a merge
@@ -33,7 +34,6 @@
 
 pub mod cell;
 pub mod merge;
-pub mod report;
 pub mod run;
 pub mod spec;
 
@@ -114,9 +114,6 @@ pub enum GridError {
         /// Their ids (the first few).
         list: String,
     },
-    /// The report could not be written.
-    #[error(transparent)]
-    Report(#[from] crate::report::ReportError),
 }
 
 impl GridError {

@@ -1,6 +1,6 @@
 //! Figure legends: a long name is wrapped, never cut, and a long legend makes its panel taller.
 
-use geokeep_experiments::plot::{self, Curve, Panel, PANEL_HEIGHT_PX, PANEL_WIDTH_PX};
+use geokeep_report::plot::{self, Curve, Panel, PANEL_HEIGHT_PX, PANEL_WIDTH_PX};
 
 /// A text element of an SVG: its position and its text.
 struct SvgText {

@@ -3,7 +3,7 @@
 
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
-use geokeep_experiments::report::{
+use geokeep_report::run::{
     write_report, PaperFigure, PaperMetric, ReportCase, ReportError,
 };
 use geokeep_experiments::run;

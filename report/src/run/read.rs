@@ -1,10 +1,12 @@
-//! Typed reading of a finished run directory: `summary.json` through [`Summary`],
+//! A finished run, from memory ([`CaseRun::from_output`]) or read from its directory
+//! ([`CaseRun::read`]). Typed reading of a finished run directory: `summary.json` through [`Summary`],
 //! `timeseries.csv` through [`TimeSeries`] and `config.toml` through [`Config`].
 
 use super::ReportError;
-use crate::config::Config;
-use crate::summary::Summary;
+use geokeep_experiments::config::Config;
+use geokeep_experiments::summary::Summary;
 use geokeep_sim::timeseries::TimeSeries;
+use geokeep_sim::RunOutput;
 use geokeep_model::constants::DAY_S;
 use std::path::Path;
 
@@ -32,6 +34,16 @@ impl CaseRun {
             series: TimeSeries::read(&dir.join("timeseries.csv"))?,
             config,
         })
+    }
+
+    /// A run kept in memory: its summary, its output and its configuration (the report of a
+    /// run just made, without reading back what it wrote).
+    pub fn from_output(summary: Summary, out: &RunOutput, config: Config) -> Self {
+        Self {
+            summary,
+            series: TimeSeries::from_records(&out.periods),
+            config,
+        }
     }
 
     /// Simulated span (s).

@@ -3,16 +3,15 @@
 //! numeric axis, the wall-time figure of each positive one, and the distribution over the
 //! seeds. Lines are named as [`super::axes`] says.
 
-use super::super::cell::display_value;
-use super::super::merge::Row;
-use super::super::spec::Factor;
-use super::super::GridError;
+use geokeep_experiments::grid::cell::display_value;
+use geokeep_experiments::grid::merge::Row;
+use geokeep_experiments::grid::spec::Factor;
+use crate::ReportError;
 use super::axes::{
     all_paths, alongside, axis_x, column_index, is_seed, level_of, lines_without, short_name, Line,
 };
 use super::pareto::{front_2d, objectives, DISTRIBUTED};
 use crate::plot::{self, Curve, Panel, Style};
-use crate::report::ReportError;
 use std::path::Path;
 
 /// The dashed curve through the non-dominated points of `pts` (indices into `ok`), its legend
@@ -64,7 +63,7 @@ pub(super) fn pareto_figure(
     fig_dir: &Path,
     factors: &[Factor],
     ok: &[&Row],
-) -> Result<String, GridError> {
+) -> Result<String, ReportError> {
     let file = "pareto.svg";
     let objs: Vec<[f64; 3]> = ok
         .iter()
@@ -142,7 +141,7 @@ pub(super) fn tradeoff_figure(
     fi: usize,
     j: usize,
     ok: &[&Row],
-) -> Result<(), GridError> {
+) -> Result<(), ReportError> {
     let col = column_index(factors, fi, j);
     let point = |r: &Row| -> Option<(f64, f64)> {
         Some((
@@ -205,7 +204,7 @@ pub(super) fn cost_figure(
     fi: usize,
     j: usize,
     ok: &[&Row],
-) -> Result<Vec<(String, f64)>, GridError> {
+) -> Result<Vec<(String, f64)>, ReportError> {
     let axis = &factors[fi].paths[j];
     let col = column_index(factors, fi, j);
     let x_of = |r: &Row| axis_x(&r.values[col]);
@@ -288,7 +287,7 @@ pub(super) fn axis_figure(
     fi: usize,
     j: usize,
     ok: &[&Row],
-) -> Result<(), GridError> {
+) -> Result<(), ReportError> {
     let axis = &factors[fi].paths[j];
     let col = column_index(factors, fi, j);
     let lines = lines_without(factors, fi, j, ok);
@@ -367,7 +366,7 @@ pub(super) fn seeds_figure(
     factors: &[Factor],
     fi: usize,
     lines: &[Line<'_>],
-) -> Result<String, GridError> {
+) -> Result<String, ReportError> {
     let file = "seeds.svg";
     let axis = &factors[fi].paths[0];
     let alone = factors.len() == 1;

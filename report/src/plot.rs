@@ -33,7 +33,7 @@ pub enum PlotError {
     },
     /// Writing the file failed.
     #[error(transparent)]
-    Write(#[from] crate::atomic::WriteError),
+    Write(#[from] geokeep_experiments::atomic::WriteError),
 }
 
 /// Width of one panel, its legend column included (px).
@@ -362,7 +362,7 @@ pub fn render(
         }
         root.present().map_err(|e| plot_err(&e))?;
     }
-    crate::atomic::write_bytes(path, svg.as_bytes())?;
+    geokeep_experiments::atomic::write_bytes(path, svg.as_bytes())?;
     Ok(svg.len())
 }
 

@@ -10,9 +10,9 @@
 //! `controller.kind` and `quantizer.kind` when both are axes (their last segment alone would
 //! read `kind=…, kind=…`). The Markdown text names axes by their full path.
 
-use super::super::cell::display_value;
-use super::super::merge::Row;
-use super::super::spec::Factor;
+use geokeep_experiments::grid::cell::display_value;
+use geokeep_experiments::grid::merge::Row;
+use geokeep_experiments::grid::spec::Factor;
 
 /// Position of axis column `(fi, j)` among all the columns (in a row's `values`).
 pub(super) fn column_index(factors: &[Factor], fi: usize, j: usize) -> usize {

@@ -1,9 +1,9 @@
-//! The report generator: reads finished run directories (see [`crate::run`]) and writes
-//! `report.md` with SVG figures under `figures/`.
+//! The report of runs: `report.md` with SVG figures under `figures/`, from runs kept in
+//! memory or read from their directories (`geokeep_experiments::run` writes them).
 //!
 //! - [`read`]: typed reading of a run directory (`summary.json` through
-//!   [`crate::summary::Summary`], `timeseries.csv` through [`geokeep_sim::timeseries::TimeSeries`],
-//!   `config.toml` through [`crate::config::Config`]);
+//!   [`geokeep_experiments::summary::Summary`], `timeseries.csv` through [`geokeep_sim::timeseries::TimeSeries`],
+//!   `config.toml` through [`geokeep_experiments::config::Config`]);
 //! - [`tables`]: the Markdown tables;
 //! - [`figures`]: the figures, numbered as the paper's (Fig. 2–5), then the extra ones;
 //! - this module: assembling and writing the report ([`write_report`], [`write_run_report`]).
@@ -16,136 +16,13 @@ pub mod figures;
 pub mod read;
 pub mod tables;
 
-use crate::plot::PlotError;
-use crate::summary::SummaryError;
-use geokeep_sim::timeseries::TimeSeriesError;
+use crate::ReportError;
+use geokeep_model::error::FileError;
 use figures::FigureEntry;
+pub use geokeep_experiments::cases::{PaperFigure, PaperMetric, ReportCase};
 pub use read::CaseRun;
-use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use thiserror::Error;
-
-/// One case of a report: a run directory and what the paper says of it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReportCase {
-    /// Name of the case, e.g. `"continuous"`; its run directory is `<report dir>/<name>/`
-    /// unless `path` says otherwise.
-    pub name: String,
-    /// One line for the tables, e.g. `"QP MPC, ideal throttle"`.
-    pub description: String,
-    /// The paper's figure this case is compared with, if any.
-    pub paper: Option<PaperFigure>,
-    /// `Some(reason)` when the run did not finish: the case is listed, not read or plotted.
-    pub failed: Option<String>,
-    /// The run directory relative to the report directory, when it is not `name`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub path: Option<PathBuf>,
-}
-
-impl ReportCase {
-    /// The run directory of the case inside the report directory `dir`.
-    pub fn run_dir(&self, dir: &Path) -> PathBuf {
-        match &self.path {
-            Some(p) => dir.join(p),
-            None => dir.join(&self.name),
-        }
-    }
-}
-
-/// A figure the paper reports, and how close geokeep must come to it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PaperFigure {
-    /// What the figure is, e.g. `"annual Δv"` or `"out-of-plane Δv"`.
-    pub label: String,
-    /// Which geokeep number it is compared with.
-    pub metric: PaperMetric,
-    /// The paper's value (m/s per year), e.g. 84.3.
-    pub value_m_s_per_year: f64,
-    /// Relative half-width of the acceptance band, e.g. `Some(0.20)` for "within ±20 %".
-    pub band_fraction: Option<f64>,
-}
-
-impl PaperFigure {
-    /// Whether `value_m_s_per_year` lies within the band around the paper's value
-    /// (`|value / paper − 1| ≤ band`); `None` without a band or when either value is not a
-    /// finite number or the paper's value is zero.
-    pub fn within_band(&self, value_m_s_per_year: f64) -> Option<bool> {
-        let band = self.band_fraction?;
-        let ratio = tables::ratio(value_m_s_per_year, self.value_m_s_per_year)?;
-        Some((ratio - 1.0).abs() <= band)
-    }
-}
-
-/// The geokeep number a [`PaperFigure`] is compared with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PaperMetric {
-    /// Total Δv of all thrusters per Julian year over the scored window
-    /// (`delta_v_m_s.total_per_year`).
-    TotalDeltaV,
-    /// Net cross-track (out-of-plane) Δv, `delta_v_m_s.hill_net[2]`, scaled to a Julian year
-    /// by the scored days.
-    OutOfPlaneDeltaV,
-}
-
-impl PaperMetric {
-    /// A short description for the tables.
-    pub fn description(self) -> &'static str {
-        match self {
-            PaperMetric::TotalDeltaV => "total Δv per year",
-            PaperMetric::OutOfPlaneDeltaV => "out-of-plane Δv per year",
-        }
-    }
-}
-
-/// Why a report could not be written.
-#[derive(Debug, Error)]
-pub enum ReportError {
-    /// A file or directory could not be read or written.
-    #[error("{}: {source}", .path.display())]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A file could not be written.
-    #[error(transparent)]
-    Write(#[from] crate::atomic::WriteError),
-    /// A `summary.json` could not be read.
-    #[error(transparent)]
-    Summary(#[from] SummaryError),
-    /// A `timeseries.csv` could not be read.
-    #[error(transparent)]
-    TimeSeries(#[from] TimeSeriesError),
-    /// A `config.toml` could not be read.
-    #[error("{}: {message}", .path.display())]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// Another JSON file of the directory is malformed.
-    #[error("{}: {message}", .path.display())]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A figure could not be drawn.
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    /// A case name is not a plain directory name.
-    #[error("case name {0:?} is not a plain directory name")]
-    BadCaseName(String),
-    /// The directory holds no finished run.
-    #[error("{}: not a run directory (no summary.json), a reproduction (no reproduce.json) or a grid (no grid.toml)", .0.display())]
-    NotAResultDirectory(PathBuf),
-}
 
 /// Reads the runs of `cases` that did not fail.
 pub fn read_runs(dir: &Path, cases: &[ReportCase]) -> Result<Vec<Option<CaseRun>>, ReportError> {
@@ -181,10 +58,7 @@ fn draw_figures(
         return Ok(Vec::new());
     };
     let fig_dir = dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
-        path: fig_dir.clone(),
-        source,
-    })?;
+    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::File(FileError::new(fig_dir.clone(), source)))?;
     let mut out = vec![
         figures::overview(&fig_dir, Some(2), main_case, main_run)?,
         figures::thrust_and_gimbal(&fig_dir, main_case, main_run)?,
@@ -325,13 +199,18 @@ pub fn write_report_with_runs(
         md.push('\n');
     }
     let path = dir.join("report.md");
-    crate::atomic::write_bytes(&path, md.as_bytes())?;
+    geokeep_experiments::atomic::write_bytes(&path, md.as_bytes())?;
     Ok(path)
 }
 
-/// Writes `report.md` of a single run directory (`geokeep report DIR` on a `run`'s output).
-pub fn write_run_report(dir: &Path) -> Result<PathBuf, ReportError> {
-    let run = CaseRun::read(dir)?;
+/// Writes `report.md` of a single run directory (`geokeep report DIR` on a `run`'s output),
+/// from its files ([`CaseRun::read`]).
+pub fn rewrite_run_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    write_run_report(dir, CaseRun::read(dir)?)
+}
+
+/// Writes `dir/report.md` of one run, kept in memory ([`CaseRun::from_output`]) or read.
+pub fn write_run_report(dir: &Path, run: CaseRun) -> Result<PathBuf, ReportError> {
     let s = &run.summary;
     let case = ReportCase {
         name: format!("{}+{}", s.controller, s.quantizer),
@@ -356,31 +235,4 @@ pub fn write_run_report(dir: &Path) -> Result<PathBuf, ReportError> {
     );
     let title = format!("geokeep run: {} + {}", s.controller, s.quantizer);
     write_report_with_runs(dir, &title, &preamble, &[case], &[Some(run)], "")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn paper_metric_names_are_kebab_case() {
-        let json = serde_json::to_string(&PaperMetric::OutOfPlaneDeltaV).unwrap();
-        assert_eq!(json, "\"out-of-plane-delta-v\"");
-        let m: PaperMetric = serde_json::from_str("\"total-delta-v\"").unwrap();
-        assert_eq!(m, PaperMetric::TotalDeltaV);
-    }
-
-    #[test]
-    fn band_is_relative_to_the_paper_value() {
-        let f = PaperFigure {
-            label: "annual Δv".into(),
-            metric: PaperMetric::TotalDeltaV,
-            value_m_s_per_year: 100.0,
-            band_fraction: Some(0.2),
-        };
-        assert_eq!(f.within_band(119.0), Some(true));
-        assert_eq!(f.within_band(81.0), Some(true));
-        assert_eq!(f.within_band(121.0), Some(false));
-        assert_eq!(f.within_band(f64::NAN), None);
-    }
 }

@@ -1,7 +1,7 @@
 //! The statistics of a grid's report: the Pareto front of the cells (all objectives
 //! minimised) and the order statistics of a figure over the seeds.
 
-use super::super::merge::Row;
+use geokeep_experiments::grid::merge::Row;
 
 /// The three objectives of a finished row: Δv per year, time outside the station window,
 /// time outside the attitude window (fractions).

@@ -52,9 +52,7 @@ pub fn cell(text: &str) -> String {
 }
 
 /// `value / reference`, when both are finite and the reference is not zero.
-pub fn ratio(value: f64, reference: f64) -> Option<f64> {
-    (value.is_finite() && reference.is_finite() && reference != 0.0).then(|| value / reference)
-}
+pub use geokeep_experiments::cases::ratio;
 
 /// The number of a run compared with a paper figure (m/s per year).
 pub fn metric(run: &CaseRun, metric: PaperMetric) -> f64 {
@@ -118,7 +116,7 @@ pub fn paper_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
 }
 
 /// The paper's Δv split (north-south station keeping against the rest) per case, beside the
-/// paper's figures ([`crate::summary::DeltaVSplit`]).
+/// paper's figures ([`geokeep_experiments::summary::DeltaVSplit`]).
 pub fn split_table(cases: &[ReportCase], runs: &[Option<CaseRun>]) -> String {
     let mut md = String::from(
         "| Case | Δv (m/s/yr) | out-of-plane Δv | × factor | north-south | east-west + momentum | share of the rest | free inclination drift (deg) | ideal out-of-plane Δv | out-of-plane / ideal |\n\

@@ -39,9 +39,10 @@ mod tables;
 
 pub use pareto::{pareto_front, quantile, Distribution};
 
-use super::merge::{GridStatus, Row};
-use super::spec::Factor;
-use super::GridError;
+use geokeep_experiments::grid::merge::{GridStatus, Row};
+use geokeep_experiments::grid::spec::Factor;
+use crate::ReportError;
+use geokeep_model::error::FileError;
 use std::path::{Path, PathBuf};
 
 /// Writes `dir/report.md` and its figures; returns the path of `report.md`.
@@ -49,7 +50,7 @@ pub fn write_grid_report(
     dir: &Path,
     status: &GridStatus,
     rows: &[Row],
-) -> Result<PathBuf, GridError> {
+) -> Result<PathBuf, ReportError> {
     let factors = status.manifest.factors();
     let ok: Vec<&Row> = rows.iter().filter(|r| r.measured.is_ok()).collect();
     let failed: Vec<&Row> = rows.iter().filter(|r| r.measured.is_err()).collect();
@@ -70,7 +71,7 @@ pub fn write_grid_report(
         &on_front,
     ));
     let fig_dir = dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|e| GridError::io(&fig_dir, e))?;
+    std::fs::create_dir_all(&fig_dir).map_err(|e| ReportError::File(FileError::new(fig_dir.clone(), e)))?;
     md.push_str("\n## Figures\n");
     if ok.is_empty() {
         md.push_str("\nNo finished cell to plot.\n");
@@ -80,12 +81,12 @@ pub fn write_grid_report(
     md.push_str(&tables::failed_section(&failed));
     md.push_str(&tables::warnings_section(&ok));
     let path = dir.join("report.md");
-    crate::atomic::write_bytes(&path, md.as_bytes())?;
+    geokeep_experiments::atomic::write_bytes(&path, md.as_bytes())?;
     Ok(path)
 }
 
 /// Draws every figure of the finished rows `ok` into `fig_dir`; returns their sections.
-fn figures_section(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<String, GridError> {
+fn figures_section(fig_dir: &Path, factors: &[Factor], ok: &[&Row]) -> Result<String, ReportError> {
     let pareto = figures::pareto_figure(fig_dir, factors, ok)?;
     let mut md = tables::pareto_text(&pareto);
     if let Some(fi) = axes::seed_factor(factors) {

@@ -1,7 +1,7 @@
 //! Tests of the figures along an axis on small made-up grids.
 
-use super::super::merge::{Measure, Row, MEASURED};
-use super::super::spec::Factor;
+use geokeep_experiments::grid::merge::{Measure, Row, MEASURED};
+use geokeep_experiments::grid::spec::Factor;
 use super::{axes, figures};
 
 /// A finished row with every measured column 1 except the wall time.
@@ -77,7 +77,7 @@ fn a_zipped_axis_carries_its_partners_along_its_lines() {
 fn the_cost_figure_states_the_power_law_of_each_line() {
     let (factors, rows) = cells(&zip(&[(3600.0, 15), (1800.0, 30), (900.0, 60)]), 1.4);
     let ok: Vec<&Row> = rows.iter().collect();
-    let dir = crate::scratch::tempdir().unwrap();
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let path = dir.path().join("cost.svg");
     let fits = figures::cost_figure(&path, &factors, 1, 0, &ok).unwrap();
     assert_eq!(fits.len(), 2);
