@@ -34,10 +34,10 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::{
-    check_positive, cholesky_upper, no_lower, no_upper, QpData, QpError, QpProblem, QpSolution,
-    QpSolver, QpStatus, SocConstraint,
-};
+use crate::bounds::{no_lower, no_upper};
+use crate::checks::check_positive;
+use crate::cholesky::cholesky_upper;
+use crate::{QpData, QpError, QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint};
 
 /// Settings of [`ClarabelSolver`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

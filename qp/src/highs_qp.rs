@@ -12,7 +12,7 @@ use std::time::Instant;
 use highs::{HessianFormat, HighsModelStatus, HighsSolutionStatus, RowProblem, Sense};
 use nalgebra::{DMatrix, DVector};
 
-use super::{QpData, QpError, QpProblem, QpSolution, QpSolver, QpStatus, INFINITY};
+use crate::{QpData, QpError, QpProblem, QpSolution, QpSolver, QpStatus, INFINITY};
 
 /// HiGHS's QP solver on the problem's fixed H and A ([module docs](self)).
 #[derive(Debug, Clone)]

@@ -45,7 +45,8 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use super::active_set::{ActiveSetSettings, ActiveSetSolver, WorkingSet};
-use super::{no_lower, no_upper, QpData, QpError, QpProblem, QpSolution, QpSolver, QpStatus};
+use crate::bounds::{no_lower, no_upper};
+use crate::{QpData, QpError, QpProblem, QpSolution, QpSolver, QpStatus};
 
 /// One soft bound: a slack column and the two rows it relaxes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

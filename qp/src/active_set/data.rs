@@ -2,8 +2,9 @@
 //! the unconstrained minimiser (the only product with f).
 
 use super::setup::Setup;
+use crate::bounds::{no_lower, no_upper};
 use crate::kernels::{dot, dot4, Arith};
-use crate::{no_lower, no_upper, QpData};
+use crate::QpData;
 
 /// The data of the current solve, in the normalised units of the rows.
 #[derive(Debug, Clone)]

@@ -4,7 +4,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{check_positive, QpError};
+use crate::checks::check_positive;
+use crate::QpError;
 
 /// Settings of [`ActiveSetSolver`](super::ActiveSetSolver).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -3,8 +3,9 @@
 
 use nalgebra::DMatrix;
 
+use crate::cholesky::cholesky_upper;
 use crate::kernels::{axpy, dot, Arith};
-use crate::{cholesky_upper, QpError, QpProblem};
+use crate::{QpError, QpProblem};
 
 /// The part of the solver that depends only on H and A (see the
 /// [module documentation](super)): set up once, read by every solve.

@@ -52,7 +52,9 @@ use serde::{Deserialize, Serialize};
 
 use super::factor::{gemv, gemv_t, Riccati};
 use super::StageQp;
-use crate::{check_positive, no_lower, no_upper, QpData, QpError, QpSolution, QpSolver, QpStatus};
+use crate::bounds::{no_lower, no_upper};
+use crate::checks::{check_dim, check_positive, check_vector_finite};
+use crate::{QpData, QpError, QpSolution, QpSolver, QpStatus};
 
 /// Settings of [`RiccatiSolver`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -394,12 +396,12 @@ impl RiccatiSolver {
     /// returned is the stage-wise one (the condensed objective plus the free response's cost).
     pub fn solve_stagewise(&mut self, data: &StageData) -> Result<QpSolution, QpError> {
         let (nx, n) = (self.nx, self.n);
-        crate::check_dim("x0", "entries", nx, data.x0.len())?;
-        crate::check_dim("forcing", "entries", nx * n, data.forcing.len())?;
-        crate::check_dim("q_lin", "entries", nx * n, data.q_lin.len())?;
-        crate::check_vector_finite("x0", &data.x0)?;
-        crate::check_vector_finite("forcing", &data.forcing)?;
-        crate::check_vector_finite("q_lin", &data.q_lin)?;
+        check_dim("x0", "entries", nx, data.x0.len())?;
+        check_dim("forcing", "entries", nx * n, data.forcing.len())?;
+        check_dim("q_lin", "entries", nx * n, data.q_lin.len())?;
+        check_vector_finite("x0", &data.x0)?;
+        check_vector_finite("forcing", &data.forcing)?;
+        check_vector_finite("q_lin", &data.q_lin)?;
         self.run(
             &data.qp,
             data.x0.as_slice(),

@@ -103,7 +103,7 @@ impl StageQp {
     pub fn validate(&self) -> Result<(), QpError> {
         let (nx, nu, n) = (self.nx(), self.nu(), self.horizon());
         let dim = |field: &'static str, what: &'static str, expected: usize, found: usize| {
-            super::check_dim(field, what, expected, found)
+            crate::checks::check_dim(field, what, expected, found)
         };
         if n == 0 {
             return Err(QpError::DimensionMismatch {
@@ -118,14 +118,14 @@ impl StageQp {
         dim("R", "rows", nu, self.r.nrows())?;
         dim("R", "columns", nu, self.r.ncols())?;
         dim("input_rows", "columns", nu, self.input_rows.ncols())?;
-        super::check_matrix_finite("A", &self.a)?;
-        super::check_matrix_finite("B", &self.b)?;
-        super::check_matrix_finite("R", &self.r)?;
-        super::check_matrix_finite("input_rows", &self.input_rows)?;
+        crate::checks::check_matrix_finite("A", &self.a)?;
+        crate::checks::check_matrix_finite("B", &self.b)?;
+        crate::checks::check_matrix_finite("R", &self.r)?;
+        crate::checks::check_matrix_finite("input_rows", &self.input_rows)?;
         for q in &self.q {
             dim("Q", "rows", nx, q.nrows())?;
             dim("Q", "columns", nx, q.ncols())?;
-            super::check_matrix_finite("Q", q)?;
+            crate::checks::check_matrix_finite("Q", q)?;
         }
         for (j, &(i, w)) in self.outputs.iter().enumerate() {
             if i >= nx {
@@ -144,7 +144,7 @@ impl StageQp {
                 });
             }
         }
-        super::check_positive("slack_hessian", self.slack_hessian)
+        crate::checks::check_positive("slack_hessian", self.slack_hessian)
     }
 
     /// The prediction matrix Γ (n_x N × n_u N) of x_1 … x_N in terms of the inputs: block
