@@ -36,7 +36,7 @@ use geokeep_controllers::qp_mpc::QpMpcConfig;
 use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig};
 use geokeep_qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
-    RiccatiSolver, SoftBoundSolver,
+    SoftBoundSolver, StagewiseSolver,
 };
 
 /// Closed-loop periods recorded for the default sequence.
@@ -200,7 +200,7 @@ fn qp_growth(c: &mut Criterion) {
             let slow = &problems[..GROWTH_STEPS_SLOW];
             let mut stats = Vec::new();
             let hf = || SoftBoundSolver::new(first, Default::default()).expect("setup");
-            let ric = || RiccatiSolver::new(&stage, Default::default()).expect("setup");
+            let ric = || StagewiseSolver::new(&stage, Default::default()).expect("setup");
             let label = |b: &str| format!("N = {n:>3} {b}");
             stats.push(per_solve_stats(
                 &label("hard-first"),
@@ -481,7 +481,7 @@ fn qp_backends(c: &mut Criterion) {
     let setup_ric = || {
         stage
             .as_ref()
-            .map(|s| RiccatiSolver::new(s, Default::default()).expect("riccati setup"))
+            .map(|s| StagewiseSolver::new(s, Default::default()).expect("riccati setup"))
     };
     if let Some(r) = setup_ric() {
         per_solve_stats("riccati", &mut Runner::new(r, &problems, Mode::Warm));

@@ -33,7 +33,7 @@ use geokeep_model::error::{require_finite, require_positive, Checked, ConfigErro
 use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
 use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpProblem, QpSolution,
-    QpSolver, RiccatiSettings, RiccatiSolver, SoftBoundSolver, StageData, StageQp,
+    QpSolver, SoftBoundSolver, StageData, StageQp, StagewiseSettings, StagewiseSolver,
 };
 use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::{Deserialize, Serialize};
@@ -51,7 +51,7 @@ pub enum QpBackend {
     #[serde(rename = "clarabel")]
     Clarabel,
     /// The interior point on the stage-wise form with a Riccati factorisation
-    /// ([`geokeep_qp::riccati`]): an iteration costs O(N), for long horizons.
+    /// ([`geokeep_qp::stagewise`]): an iteration costs O(N), for long horizons.
     #[serde(rename = "riccati")]
     Riccati,
 }
@@ -236,7 +236,7 @@ impl QpMpc {
             }
             QpBackend::Riccati => {
                 let stage = qp.stage.as_ref().expect("the QP MPC has no extra rows");
-                Box::new(RiccatiSolver::new(stage, RiccatiSettings::default())?)
+                Box::new(StagewiseSolver::new(stage, StagewiseSettings::default())?)
             }
         };
         Ok(Self {
@@ -272,7 +272,7 @@ impl QpMpc {
     }
 
     /// The QP of the most recent step in its stage-wise form: the fixed part and the natural
-    /// data (x_0, the forecast forcing; [`geokeep_qp::riccati`]). Its objective is the
+    /// data (x_0, the forecast forcing; [`geokeep_qp::stagewise`]). Its objective is the
     /// condensed one plus [`Self::free_cost`].
     pub fn last_stage_problem(&self) -> Option<(&StageQp, StageData)> {
         let stage = self.qp.stage.as_ref()?;

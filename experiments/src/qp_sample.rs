@@ -34,7 +34,7 @@ pub struct SampledQp {
     pub stagewise: StagewiseQp,
 }
 
-/// A sampled QP in its stage-wise form ([`geokeep_qp::riccati`]):
+/// A sampled QP in its stage-wise form ([`geokeep_qp::stagewise`]):
 ///
 /// ```text
 /// min  Σ_{k=1}^{N} ½ x_kᵀ Q_k x_k + Σ_{k=0}^{N−1} ½ u_kᵀ R u_k + fᵀ z + Σ ½ q_s s²

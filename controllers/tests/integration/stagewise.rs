@@ -5,7 +5,7 @@
 use geokeep_controllers::qp_mpc::testing::{closed_loop_stage, record_closed_loop};
 use geokeep_controllers::qp_mpc::QpMpcConfig;
 use geokeep_qp::{
-    ActiveSetSettings, QpSolver, QpStatus, RiccatiSettings, RiccatiSolver, SoftBoundSolver,
+    ActiveSetSettings, QpSolver, QpStatus, SoftBoundSolver, StagewiseSettings, StagewiseSolver,
 };
 
 #[test]
@@ -38,7 +38,7 @@ fn the_riccati_back_end_finds_the_active_sets_optimum_at_every_horizon() {
         };
         let problems = record_closed_loop(count, &config);
         let stage = closed_loop_stage(&config);
-        let mut ipm = RiccatiSolver::new(&stage, RiccatiSettings::default()).unwrap();
+        let mut ipm = StagewiseSolver::new(&stage, StagewiseSettings::default()).unwrap();
         let mut dense = SoftBoundSolver::new(&problems[0], ActiveSetSettings::default()).unwrap();
         let mut worst: f64 = 0.0;
         let mut iterations = 0;

@@ -76,7 +76,7 @@ pub(crate) struct CondensedQp {
     /// Whether the input box `0 ≤ u ≤ f_max` is kept ([`CondenseOptions::input_bounds`]).
     pub input_bounds: bool,
     /// The same QP in its stage-wise form (states as variables, the dynamics as equalities;
-    /// [`geokeep_qp::riccati`]), whose condensed twin is `problem`; `None` with extra rows,
+    /// [`geokeep_qp::stagewise`]), whose condensed twin is `problem`; `None` with extra rows,
     /// which the stage-wise form does not hold.
     pub stage: Option<StageQp>,
 }

@@ -25,17 +25,17 @@
 //! the dense QP of [`StageQp::condensed`] in the variables `z`, with the general rows in the
 //! order *soft rows* (row `2(n_y(k−1) + j)` the upper one of output j at step k, the next the
 //! lower one) then *input rows* (row `2 n_y N + n_d k + r`). That is exactly the layout of the
-//! condensed MPC QP, so [`RiccatiSolver`] takes its place behind [`crate::QpSolver`]: given
+//! condensed MPC QP, so [`StagewiseSolver`] takes its place behind [`crate::QpSolver`]: given
 //! the dense [`crate::QpData`] it solves the stage-wise QP with `x_0 = 0`, `c_k = 0`,
 //! `q_k = 0`, whose condensed form has the same H, A, f and bounds (the free response is then
-//! in the row bounds and in f, where the condensed QP keeps it). [`RiccatiSolver::solve_stagewise`]
-//! solves the natural form (x_0, c_k, q_k) directly; its objective is the condensed one plus
-//! the cost of the free response.
+//! in the row bounds and in f, where the condensed QP keeps it).
+//! [`StagewiseSolver::solve_stagewise`] solves the natural form (x_0, c_k, q_k) directly; its
+//! objective is the condensed one plus the cost of the free response.
 
 mod factor;
 mod ipm;
 
-pub use ipm::{RiccatiSettings, RiccatiSolver, StageData};
+pub use ipm::{StageData, StagewiseSettings, StagewiseSolver};
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};

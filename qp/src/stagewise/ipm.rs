@@ -31,7 +31,7 @@
 //! The solve stops when the primal residual of every inequality is below `tol_feas (1 + |h_i|)`,
 //! the dual residual (∇f − Gᵀλ in the inputs and slacks, by the adjoint recursion) below
 //! `tol_feas` relative to the gradients and the gap `tᵀλ` below `tol |objective|`
-//! ([`RiccatiSettings`]).
+//! ([`StagewiseSettings`]).
 //!
 //! At the end every input whose bound is active (λ > t) and within 1e-8 of its box of it is
 //! put on it exactly (an interior point stops a distance μ/λ inside: a thruster held at
@@ -56,10 +56,10 @@ use crate::bounds::{no_lower, no_upper};
 use crate::checks::{check_dim, check_positive, check_vector_finite};
 use crate::{QpData, QpError, QpSolution, QpSolver, QpStatus};
 
-/// Settings of [`RiccatiSolver`].
+/// Settings of [`StagewiseSolver`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RiccatiSettings {
+pub struct StagewiseSettings {
     /// Relative tolerance of the gap `tᵀλ ≤ tol |objective|` (floored at 1e-14 absolute).
     /// Default 1e-10: the objective then agrees with the active set's to about 1e-10
     /// relative, also when it is small (the condensed objective leaves the free response's
@@ -74,9 +74,9 @@ pub struct RiccatiSettings {
     pub max_iter: usize,
 }
 
-impl Default for RiccatiSettings {
+impl Default for StagewiseSettings {
     fn default() -> Self {
-        RiccatiSettings {
+        StagewiseSettings {
             tol: 1e-10,
             tol_feas: 1e-9,
             max_iter: 60,
@@ -84,7 +84,7 @@ impl Default for RiccatiSettings {
     }
 }
 
-impl RiccatiSettings {
+impl StagewiseSettings {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), QpError> {
         check_positive("tol", self.tol)?;
@@ -274,9 +274,9 @@ impl Side {
 /// Riccati factorisation (module docs). Behind [`QpSolver`] it solves the condensed twin's
 /// data ([`super`]).
 #[derive(Debug, Clone)]
-pub struct RiccatiSolver {
+pub struct StagewiseSolver {
     stage: StageQp,
-    settings: RiccatiSettings,
+    settings: StagewiseSettings,
     nx: usize,
     nu: usize,
     ny: usize,
@@ -330,9 +330,9 @@ fn column_major(m: &nalgebra::DMatrix<f64>) -> Vec<f64> {
     m.as_slice().to_vec()
 }
 
-impl RiccatiSolver {
+impl StagewiseSolver {
     /// Sets the solver up for the stage-wise QP `stage`.
-    pub fn new(stage: &StageQp, settings: RiccatiSettings) -> Result<Self, QpError> {
+    pub fn new(stage: &StageQp, settings: StagewiseSettings) -> Result<Self, QpError> {
         stage.validate()?;
         settings.validate()?;
         let (nx, nu, ny, nd, n) = (
@@ -344,7 +344,7 @@ impl RiccatiSolver {
         );
         let a = column_major(&stage.a);
         let b = column_major(&stage.b);
-        Ok(RiccatiSolver {
+        Ok(StagewiseSolver {
             riccati: Riccati::new(a.clone(), b.clone(), nx, nu, n),
             a,
             b,
@@ -1010,7 +1010,7 @@ fn on_l(side: &Side, i: usize) -> f64 {
     }
 }
 
-impl QpSolver for RiccatiSolver {
+impl QpSolver for StagewiseSolver {
     /// Solves the condensed twin's data: the stage-wise QP with x_0 = 0, c_k = 0, q_k = 0
     /// (module docs of [`super`]).
     fn solve(&mut self, data: &QpData) -> Result<QpSolution, QpError> {
@@ -1022,6 +1022,8 @@ impl QpSolver for RiccatiSolver {
     /// Nothing to forget: every solve starts from the same point.
     fn reset_warm_start(&mut self) {}
 
+    /// `"riccati"`, the back-end's name in the MPC's configuration
+    /// (`controller.qp_mpc.backend`).
     fn name(&self) -> &'static str {
         "riccati"
     }

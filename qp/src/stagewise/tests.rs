@@ -74,7 +74,7 @@ fn the_interior_point_matches_the_dense_active_set_on_the_condensed_twin() {
         problem.data = data.clone();
         let reference = dense(&problem);
         assert_eq!(reference.status, QpStatus::Optimal, "seed {seed}");
-        let mut ipm = RiccatiSolver::new(&stage, RiccatiSettings::default()).unwrap();
+        let mut ipm = StagewiseSolver::new(&stage, StagewiseSettings::default()).unwrap();
         let sol = ipm.solve(&data).unwrap();
         assert_eq!(sol.status, QpStatus::Optimal, "seed {seed}: {sol:?}");
         let rel = (sol.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
@@ -156,7 +156,7 @@ fn the_natural_form_differs_from_the_condensed_one_by_the_free_response_cost() {
             condensed.bl[2 * r + 1] -= y;
         }
     }
-    let mut ipm = RiccatiSolver::new(&stage, RiccatiSettings::default()).unwrap();
+    let mut ipm = StagewiseSolver::new(&stage, StagewiseSettings::default()).unwrap();
     let a = ipm
         .solve_stagewise(&StageData {
             x0,
@@ -177,14 +177,14 @@ fn bad_layouts_and_settings_are_named() {
     let stage = random_stage(1, 3);
     let mut data = random_data(&stage, 2, 0);
     data.ub[stage.nu() * 3] = 5.0;
-    let mut ipm = RiccatiSolver::new(&stage, RiccatiSettings::default()).unwrap();
+    let mut ipm = StagewiseSolver::new(&stage, StagewiseSettings::default()).unwrap();
     let e = ipm.solve(&data).unwrap_err().to_string();
     assert!(e.contains("ub[9]") && e.contains("slack"), "{e}");
-    let e = RiccatiSolver::new(
+    let e = StagewiseSolver::new(
         &stage,
-        RiccatiSettings {
+        StagewiseSettings {
             tol: -1.0,
-            ..RiccatiSettings::default()
+            ..StagewiseSettings::default()
         },
     )
     .unwrap_err()
@@ -192,7 +192,7 @@ fn bad_layouts_and_settings_are_named() {
     assert!(e.contains("tol") && e.contains("-1"), "{e}");
     let mut bad = stage.clone();
     bad.outputs.push((17, 1.0));
-    assert!(RiccatiSolver::new(&bad, RiccatiSettings::default())
+    assert!(StagewiseSolver::new(&bad, StagewiseSettings::default())
         .unwrap_err()
         .to_string()
         .contains("outputs"));
@@ -208,6 +208,6 @@ fn a_violated_row_on_fixed_inputs_is_infeasible() {
         data.ub[i] = 1.0;
     }
     // Row 0 at stage 0: 1 − 0.5 + 0.25 = 0.75 > 0.6.
-    let mut ipm = RiccatiSolver::new(&stage, RiccatiSettings::default()).unwrap();
+    let mut ipm = StagewiseSolver::new(&stage, StagewiseSettings::default()).unwrap();
     assert_eq!(ipm.solve(&data).unwrap().status, QpStatus::Infeasible);
 }
