@@ -216,34 +216,9 @@ impl Riccati {
                     t[i * nx..(i + 1) * nx].iter_mut().for_each(|v| *v = 0.0);
                 }
             }
-            // Z = T L⁻ᵀ (Z Lᵀ = T, column by column) and Kᵀ = −Z L⁻¹ (Kᵀ L = −Z).
-            self.z.copy_from_slice(t);
-            for j in 0..nu {
-                for p in 0..j {
-                    let l = chol[p * nu + j];
-                    if l != 0.0 {
-                        let (done, rest) = self.z.split_at_mut(j * nx);
-                        axpy(-l, &done[p * nx..(p + 1) * nx], &mut rest[..nx]);
-                    }
-                }
-                let d = 1.0 / chol[j * nu + j];
-                self.z[j * nx..(j + 1) * nx]
-                    .iter_mut()
-                    .for_each(|v| *v *= d);
-            }
+            // Z = T L⁻ᵀ and Kᵀ = −Z L⁻¹.
             let kt = &mut self.kt[nux * k..nux * (k + 1)];
-            kt.iter_mut().zip(&self.z).for_each(|(o, v)| *o = -v);
-            for j in (0..nu).rev() {
-                for p in (j + 1)..nu {
-                    let l = chol[j * nu + p];
-                    if l != 0.0 {
-                        let (head, tail) = kt.split_at_mut(p * nx);
-                        axpy(-l, &tail[..nx], &mut head[j * nx..(j + 1) * nx]);
-                    }
-                }
-                let d = 1.0 / chol[j * nu + j];
-                kt[j * nx..(j + 1) * nx].iter_mut().for_each(|v| *v *= d);
-            }
+            gains(chol, t, nx, nu, &mut self.z, kt);
             // P_k = Q̃_k + Aᵀ (P A) − Z Zᵀ.
             matmul(
                 mat_mut(&mut self.pa, nx, nx),
@@ -336,6 +311,35 @@ impl Riccati {
             gemv(&self.b, nx, duk, next, true);
             self.xk.copy_from_slice(next);
         }
+    }
+}
+
+/// Z = T L⁻ᵀ (Z Lᵀ = T, column by column) and Kᵀ = −Z L⁻¹ (Kᵀ L = −Z) for the lower Cholesky
+/// factor L in `chol` (n_u × n_u) and T (n_x × n_u), all column-major.
+fn gains(chol: &[f64], t: &[f64], nx: usize, nu: usize, z: &mut [f64], kt: &mut [f64]) {
+    z.copy_from_slice(t);
+    for j in 0..nu {
+        for p in 0..j {
+            let l = chol[p * nu + j];
+            if l != 0.0 {
+                let (done, rest) = z.split_at_mut(j * nx);
+                axpy(-l, &done[p * nx..(p + 1) * nx], &mut rest[..nx]);
+            }
+        }
+        let d = 1.0 / chol[j * nu + j];
+        z[j * nx..(j + 1) * nx].iter_mut().for_each(|v| *v *= d);
+    }
+    kt.iter_mut().zip(z.iter()).for_each(|(o, v)| *o = -v);
+    for j in (0..nu).rev() {
+        for p in (j + 1)..nu {
+            let l = chol[j * nu + p];
+            if l != 0.0 {
+                let (head, tail) = kt.split_at_mut(p * nx);
+                axpy(-l, &tail[..nx], &mut head[j * nx..(j + 1) * nx]);
+            }
+        }
+        let d = 1.0 / chol[j * nu + j];
+        kt[j * nx..(j + 1) * nx].iter_mut().for_each(|v| *v *= d);
     }
 }
 

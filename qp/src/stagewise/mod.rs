@@ -32,229 +32,118 @@
 //! [`StagewiseSolver::solve_stagewise`] solves the natural form (x_0, c_k, q_k) directly; its
 //! objective is the condensed one plus the cost of the free response.
 
+//!
+//! # Layout
+//!
+//! The solver's state is grouped by how long it lives, as the active set's is:
+//! `problem::Problem` (fixed at setup: the stage-wise QP and its matrices in the kernels'
+//! layout), `factor::Riccati` (the factorisation of one Newton system), `iterate::Iterate`
+//! (the primal–dual point of a solve: inputs, slacks, states, and the inequalities of
+//! `side.rs` with their slacks t and multipliers λ), `residuals::Residuals` (the dual
+//! residual of the last evaluation) and, in `newton.rs`, the slack elimination and the
+//! workspace of the Newton system. The iterations are in `ipm.rs`, the QP itself in
+//! `stage.rs`, the settings in `settings.rs`.
+
 mod factor;
 mod ipm;
-
-pub use ipm::{StageData, StagewiseSettings, StagewiseSolver};
-
-use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
-
-use super::{QpData, QpError, QpProblem, INFINITY};
-
-/// The fixed part of a stage-wise QP (module docs): dynamics, weights, outputs and input rows,
-/// the same at every stage except the state weights.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageQp {
-    /// `A` (n_x × n_x).
-    pub a: DMatrix<f64>,
-    /// `B` (n_x × n_u).
-    pub b: DMatrix<f64>,
-    /// `Q_1 … Q_N` (n_x × n_x each, symmetric positive semidefinite; the ½ xᵀQx convention).
-    pub q: Vec<DMatrix<f64>>,
-    /// `R` of every stage (n_u × n_u, symmetric positive definite; ½ uᵀRu).
-    pub r: DMatrix<f64>,
-    /// The soft outputs of every step x_1 … x_N: `(state index i_j, half-width w_j)`, with
-    /// `y_j = x[i_j] / w_j` (so a bound of ±1 is the window).
-    pub outputs: Vec<(usize, f64)>,
-    /// `q_s` of every slack (½ q_s s²), > 0.
-    pub slack_hessian: f64,
-    /// `D` (n_d × n_u): rows on the inputs of every stage (n_d may be 0).
-    pub input_rows: DMatrix<f64>,
-}
-
-impl StageQp {
-    /// Horizon N.
-    pub fn horizon(&self) -> usize {
-        self.q.len()
-    }
-
-    /// n_x.
-    pub fn nx(&self) -> usize {
-        self.a.nrows()
-    }
-
-    /// n_u.
-    pub fn nu(&self) -> usize {
-        self.b.ncols()
-    }
-
-    /// Outputs per step.
-    pub fn ny(&self) -> usize {
-        self.outputs.len()
-    }
-
-    /// Input rows per stage.
-    pub fn nd(&self) -> usize {
-        self.input_rows.nrows()
-    }
-
-    /// Variables of the condensed twin: n_u N inputs and n_y N slacks.
-    pub fn n_variables(&self) -> usize {
-        (self.nu() + self.ny()) * self.horizon()
-    }
-
-    /// General rows of the condensed twin: 2 n_y N soft rows and n_d N input rows.
-    pub fn n_rows(&self) -> usize {
-        (2 * self.ny() + self.nd()) * self.horizon()
-    }
-
-    /// Checks dimensions, finiteness, the output indices and scales and the slack weight.
-    pub fn validate(&self) -> Result<(), QpError> {
-        let (nx, nu, n) = (self.nx(), self.nu(), self.horizon());
-        let dim = |field: &'static str, what: &'static str, expected: usize, found: usize| {
-            crate::checks::check_dim(field, what, expected, found)
-        };
-        if n == 0 {
-            return Err(QpError::DimensionMismatch {
-                field: "q",
-                what: "stage weights (the horizon)",
-                expected: 1,
-                found: 0,
-            });
-        }
-        dim("A", "columns", nx, self.a.ncols())?;
-        dim("B", "rows", nx, self.b.nrows())?;
-        dim("R", "rows", nu, self.r.nrows())?;
-        dim("R", "columns", nu, self.r.ncols())?;
-        dim("input_rows", "columns", nu, self.input_rows.ncols())?;
-        crate::checks::check_matrix_finite("A", &self.a)?;
-        crate::checks::check_matrix_finite("B", &self.b)?;
-        crate::checks::check_matrix_finite("R", &self.r)?;
-        crate::checks::check_matrix_finite("input_rows", &self.input_rows)?;
-        for q in &self.q {
-            dim("Q", "rows", nx, q.nrows())?;
-            dim("Q", "columns", nx, q.ncols())?;
-            crate::checks::check_matrix_finite("Q", q)?;
-        }
-        for (j, &(i, w)) in self.outputs.iter().enumerate() {
-            if i >= nx {
-                return Err(QpError::DimensionMismatch {
-                    field: "outputs",
-                    what: "as the state index of an output (one past the last state)",
-                    expected: nx,
-                    found: i,
-                });
-            }
-            if !(w.is_finite() && w > 0.0) {
-                return Err(QpError::NotFinite {
-                    field: "outputs (half-width)",
-                    entry: super::Entry::Vector(j),
-                    value: w,
-                });
-            }
-        }
-        crate::checks::check_positive("slack_hessian", self.slack_hessian)
-    }
-
-    /// The prediction matrix Γ (n_x N × n_u N) of x_1 … x_N in terms of the inputs: block
-    /// (k, j) = A^{k−j} B for j ≤ k.
-    pub fn prediction_matrix(&self) -> DMatrix<f64> {
-        let (nx, nu, n) = (self.nx(), self.nu(), self.horizon());
-        let mut gamma = DMatrix::<f64>::zeros(nx * n, nu * n);
-        let mut apow_b = self.b.clone();
-        for d in 0..n {
-            for j in 0..(n - d) {
-                let k = j + d;
-                gamma
-                    .view_mut((nx * k, nu * j), (nx, nu))
-                    .copy_from(&apow_b);
-            }
-            apow_b = &self.a * apow_b;
-        }
-        gamma
-    }
-
-    /// The condensed twin (module docs) with zero linear term and the bounds of `data` — for
-    /// checks and for the dense back-ends; the structured solver never forms it. With
-    /// `data = None`: inputs and rows unbounded, slacks ≥ 0.
-    pub fn condensed(&self, data: Option<QpData>) -> QpProblem {
-        let (nx, nu, ny, nd, n) = (self.nx(), self.nu(), self.ny(), self.nd(), self.horizon());
-        let gamma = self.prediction_matrix();
-        let nv = self.n_variables();
-        let nu_all = nu * n;
-        let mut h = DMatrix::<f64>::zeros(nv, nv);
-        let mut qbar_gamma = DMatrix::<f64>::zeros(nx * n, nu_all);
-        for k in 0..n {
-            let blk = &self.q[k] * gamma.rows(nx * k, nx);
-            qbar_gamma.rows_mut(nx * k, nx).copy_from(&blk);
-        }
-        let huu = gamma.transpose() * qbar_gamma;
-        h.view_mut((0, 0), (nu_all, nu_all)).copy_from(&huu);
-        for k in 0..n {
-            let mut blk = h.view_mut((nu * k, nu * k), (nu, nu));
-            blk += &self.r;
-        }
-        for i in nu_all..nv {
-            h[(i, i)] = self.slack_hessian;
-        }
-        let h = (&h + h.transpose()) * 0.5;
-        let m = self.n_rows();
-        let mut a = DMatrix::<f64>::zeros(m, nv);
-        for k in 0..n {
-            for (j, &(si, w)) in self.outputs.iter().enumerate() {
-                let row = gamma.row(nx * k + si) / w;
-                let up = 2 * (ny * k + j);
-                let s_col = nu_all + ny * k + j;
-                a.view_mut((up, 0), (1, nu_all)).copy_from(&row);
-                a.view_mut((up + 1, 0), (1, nu_all)).copy_from(&row);
-                a[(up, s_col)] = -1.0;
-                a[(up + 1, s_col)] = 1.0;
-            }
-            for r in 0..nd {
-                let row = 2 * ny * n + nd * k + r;
-                for i in 0..nu {
-                    a[(row, nu * k + i)] = self.input_rows[(r, i)];
-                }
-            }
-        }
-        let data = data.unwrap_or_else(|| {
-            let mut d = QpData::unbounded(DVector::zeros(nv), m);
-            for i in nu_all..nv {
-                d.lb[i] = 0.0;
-            }
-            d
-        });
-        QpProblem {
-            h,
-            a,
-            socs: Vec::new(),
-            data,
-        }
-    }
-
-    /// Checks that `data` has the layout of the condensed twin: sizes, slacks in `[lb, +∞)`,
-    /// soft rows one-sided (the upper row without a lower bound and the lower row without an
-    /// upper bound).
-    pub(crate) fn check_layout(&self, data: &QpData) -> Result<(), QpError> {
-        let (nu, ny, n) = (self.nu(), self.ny(), self.horizon());
-        data.validate(self.n_variables(), self.n_rows())?;
-        for i in (nu * n)..self.n_variables() {
-            if data.ub[i] < INFINITY {
-                return Err(QpError::Backend {
-                    backend: "riccati",
-                    message: format!(
-                        "ub[{i}] = {} bounds a slack from above; the stage-wise form needs +inf",
-                        data.ub[i]
-                    ),
-                });
-            }
-        }
-        for r in 0..(ny * n) {
-            let (up, lo) = (2 * r, 2 * r + 1);
-            if data.bl[up] > -INFINITY || data.bu[lo] < INFINITY {
-                return Err(QpError::Backend {
-                    backend: "riccati",
-                    message: format!(
-                        "soft rows {up} and {lo} must be one-sided (bl[{up}] = {}, bu[{lo}] = {})",
-                        data.bl[up], data.bu[lo]
-                    ),
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
+mod iterate;
+mod newton;
+mod problem;
+mod residuals;
+mod settings;
+mod side;
+mod stage;
 #[cfg(test)]
 mod tests;
+
+pub use settings::StagewiseSettings;
+pub use stage::{StageData, StageQp};
+
+use crate::checks::{check_dim, check_vector_finite};
+use crate::{QpData, QpError, QpSolution, QpSolver};
+use factor::Riccati;
+use iterate::Iterate;
+use newton::{SlackElimination, Workspace};
+use problem::Problem;
+use residuals::Residuals;
+
+/// The structure-exploiting back-end: Mehrotra's interior point on the stage-wise QP with a
+/// Riccati factorisation (`ipm.rs`). Behind [`QpSolver`] it solves the condensed twin's data
+/// (module docs).
+#[derive(Debug, Clone)]
+pub struct StagewiseSolver {
+    settings: StagewiseSettings,
+    /// Fixed at setup.
+    problem: Problem,
+    /// The factorisation of the current Newton system.
+    riccati: Riccati,
+    /// The primal–dual point of the current solve.
+    iterate: Iterate,
+    /// The dual residual of the last evaluation.
+    residuals: Residuals,
+    /// The slack elimination of the current Newton system.
+    elimination: SlackElimination,
+    /// Scratch of the Newton system and its direction.
+    work: Workspace,
+}
+
+impl StagewiseSolver {
+    /// Sets the solver up for the stage-wise QP `stage`.
+    pub fn new(stage: &StageQp, settings: StagewiseSettings) -> Result<Self, QpError> {
+        stage.validate()?;
+        settings.validate()?;
+        let problem = Problem::new(stage);
+        let (nx, nu, n) = (problem.nx, problem.nu, problem.n);
+        Ok(StagewiseSolver {
+            riccati: Riccati::new(problem.a.clone(), problem.b.clone(), nx, nu, n),
+            iterate: Iterate::new(&problem),
+            residuals: Residuals::new(&problem),
+            elimination: SlackElimination::new(&problem),
+            work: Workspace::new(&problem),
+            problem,
+            settings,
+        })
+    }
+
+    /// The stage-wise QP it was set up for.
+    pub fn stage(&self) -> &StageQp {
+        &self.problem.stage
+    }
+
+    /// Solves the natural stage-wise form (x_0, forcing, state linear terms). The objective
+    /// returned is the stage-wise one (the condensed objective plus the free response's cost).
+    pub fn solve_stagewise(&mut self, data: &StageData) -> Result<QpSolution, QpError> {
+        let (nx, n) = (self.problem.nx, self.problem.n);
+        check_dim("x0", "entries", nx, data.x0.len())?;
+        check_dim("forcing", "entries", nx * n, data.forcing.len())?;
+        check_dim("q_lin", "entries", nx * n, data.q_lin.len())?;
+        check_vector_finite("x0", &data.x0)?;
+        check_vector_finite("forcing", &data.forcing)?;
+        check_vector_finite("q_lin", &data.q_lin)?;
+        self.run(
+            &data.qp,
+            data.x0.as_slice(),
+            data.forcing.as_slice(),
+            data.q_lin.as_slice(),
+        )
+    }
+}
+
+impl QpSolver for StagewiseSolver {
+    /// Solves the condensed twin's data: the stage-wise QP with x_0 = 0, c_k = 0, q_k = 0
+    /// (module docs).
+    fn solve(&mut self, data: &QpData) -> Result<QpSolution, QpError> {
+        let zeros_x = vec![0.0; self.problem.nx];
+        let zeros = vec![0.0; self.problem.nx * self.problem.n];
+        self.run(data, &zeros_x, &zeros, &zeros)
+    }
+
+    /// Nothing to forget: every solve starts from the same point.
+    fn reset_warm_start(&mut self) {}
+
+    /// `"riccati"`, the back-end's name in the MPC's configuration
+    /// (`controller.qp_mpc.backend`).
+    fn name(&self) -> &'static str {
+        "riccati"
+    }
+}

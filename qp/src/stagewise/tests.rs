@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::testing::SplitMix64;
-use crate::{ActiveSetSettings, ActiveSetSolver, QpSolver, QpStatus};
+use crate::{ActiveSetSettings, ActiveSetSolver, QpProblem, QpStatus};
 use nalgebra::{DMatrix, DVector};
 
 /// A small random stable system with soft outputs, an input box and one input row.
