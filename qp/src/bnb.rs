@@ -216,15 +216,51 @@ struct Node {
 /// The incumbent: full cost, solution, committed assignment and rule cost.
 type Incumbent = (f64, DVector<f64>, Option<Vec<Choice>>, f64);
 
+/// A node QP's solution: its full cost (QP objective plus offset), its point and the working
+/// set it ended with.
+struct NodeSolution {
+    x: DVector<f64>,
+    cost: f64,
+    ws: WorkingSet,
+}
+
 enum NodeOutcome {
-    Solved {
-        x: DVector<f64>,
-        cost: f64,
-        ws: WorkingSet,
-    },
+    Solved(NodeSolution),
     Pruned,
     Failed,
     TimedOut,
+}
+
+/// The QPs a search has solved so far.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    /// Node QPs (the root included).
+    nodes: usize,
+    /// All QPs (the nodes and the incumbent's QP).
+    qps: usize,
+    /// Node QPs that ended without a solution or a proof.
+    failed: usize,
+}
+
+/// What every node of one search shares: the caller's data, the constant of the full cost,
+/// the rules on the assignment and the start time.
+struct Search<'a> {
+    base: &'a QpData,
+    offset: f64,
+    rules: Option<&'a dyn AssignmentRules>,
+    t0: Instant,
+}
+
+impl Search<'_> {
+    /// The rules' bound of an assignment: 0 without rules, None when it breaks one.
+    fn rule_bound(&self, c: &[Choice]) -> Option<f64> {
+        self.rules.map_or(Some(0.0), |r| r.bound(c))
+    }
+
+    /// The rules' cost of a complete assignment: 0 without rules, None when it breaks one.
+    fn rule_cost(&self, c: &[Choice]) -> Option<f64> {
+        self.rules.map_or(Some(0.0), |r| r.cost(c))
+    }
 }
 
 /// Branch and bound over [`ActiveSetSolver`] (see the [module documentation](self)).
@@ -304,12 +340,15 @@ impl BranchAndBound {
         rules: Option<&dyn AssignmentRules>,
         root: Option<&[Choice]>,
     ) -> Result<BnbResult, QpError> {
-        let t0 = Instant::now();
+        let search = Search {
+            base,
+            offset,
+            rules,
+            t0: Instant::now(),
+        };
         let nb = self.sets.len();
         let mut best: Option<Incumbent> = None;
-        let mut qps = 0;
-        let mut nodes = 0;
-        let mut failed = 0;
+        let mut tally = Tally::default();
         let root_start = if self.settings.warm_start {
             self.root_ws.clone()
         } else {
@@ -319,9 +358,6 @@ impl BranchAndBound {
             Some(r) => r.to_vec(),
             None => vec![Choice::Free; nb],
         };
-        // The rules' bound of an assignment: 0 without rules, None when it breaks one.
-        let rule_bound = |c: &[Choice]| rules.map_or(Some(0.0), |r| r.bound(c));
-        let rule_cost = |c: &[Choice]| rules.map_or(Some(0.0), |r| r.cost(c));
 
         let guess = guess.filter(|g| {
             g.len() == nb
@@ -330,22 +366,15 @@ impl BranchAndBound {
                     .all(|(c, r)| *r == Choice::Free || c == r)
         });
         if let Some(g) = guess {
-            if let Some(rc) = rule_cost(g) {
-                qps += 1;
-                match self.solve_node(base, g, &root_start, None, offset, t0)? {
-                    NodeOutcome::Solved { x, cost, .. } => {
-                        best = Some((cost + rc, x, rules.map(|_| g.to_vec()), rc))
+            if let Some(rc) = search.rule_cost(g) {
+                tally.qps += 1;
+                match self.solve_node(&search, g, &root_start, None)? {
+                    NodeOutcome::Solved(sol) => {
+                        best = Some((sol.cost + rc, sol.x, rules.map(|_| g.to_vec()), rc))
                     }
                     NodeOutcome::TimedOut => {
-                        return Ok(self.finish(
-                            best,
-                            offset,
-                            f64::NEG_INFINITY,
-                            BnbStatus::TimeLimit,
-                            nodes,
-                            qps,
-                            failed,
-                        ));
+                        let status = BnbStatus::TimeLimit;
+                        return Ok(self.finish(best, offset, f64::NEG_INFINITY, status, tally));
                     }
                     NodeOutcome::Pruned | NodeOutcome::Failed => {}
                 }
@@ -353,7 +382,7 @@ impl BranchAndBound {
         }
 
         let mut stack = Vec::new();
-        if let Some(rb) = rule_bound(&root_choices) {
+        if let Some(rb) = search.rule_bound(&root_choices) {
             stack.push(Node {
                 choices: root_choices,
                 start: root_start,
@@ -369,115 +398,26 @@ impl BranchAndBound {
             if threshold.is_some_and(|t| node.bound >= t) {
                 continue;
             }
-            if nodes >= self.settings.node_limit {
+            if tally.nodes >= self.settings.node_limit {
                 let bound = open_bound(&stack, node.bound);
-                return Ok(self.finish(
-                    best,
-                    offset,
-                    bound,
-                    BnbStatus::NodeLimit,
-                    nodes,
-                    qps,
-                    failed,
-                ));
+                return Ok(self.finish(best, offset, bound, BnbStatus::NodeLimit, tally));
             }
-            nodes += 1;
-            qps += 1;
-            let rb = node.rule_bound;
-            let outcome = self.solve_node(
-                base,
-                &node.choices,
-                &node.start,
-                threshold.map(|t| t - rb),
-                offset,
-                t0,
-            )?;
-            match outcome {
+            tally.nodes += 1;
+            tally.qps += 1;
+            let cutoff = threshold.map(|t| t - node.rule_bound);
+            match self.solve_node(&search, &node.choices, &node.start, cutoff)? {
                 NodeOutcome::TimedOut => {
                     let bound = open_bound(&stack, node.bound);
-                    return Ok(self.finish(
-                        best,
-                        offset,
-                        bound,
-                        BnbStatus::TimeLimit,
-                        nodes,
-                        qps,
-                        failed,
-                    ));
+                    return Ok(self.finish(best, offset, bound, BnbStatus::TimeLimit, tally));
                 }
                 NodeOutcome::Pruned => {}
-                NodeOutcome::Failed => failed += 1,
-                NodeOutcome::Solved { x, cost, ws } => {
+                NodeOutcome::Failed => tally.failed += 1,
+                NodeOutcome::Solved(sol) => {
                     if first {
-                        self.root_ws = ws.clone();
+                        self.root_ws = sol.ws.clone();
                     }
-                    let lower = cost + rb;
-                    let split = (0..nb)
-                        .find(|&k| node.choices[k] == Choice::Free && self.firing(&x, k).1 > 1);
-                    let branch_on = if threshold.is_some_and(|t| lower >= t) {
-                        // The cutoff did not trigger inside the solve, but the node cannot win.
-                        None
-                    } else if split.is_some() {
-                        split
-                    } else if let Some(rules) = rules {
-                        // One-at-a-time: the candidate takes the fixed choices and, in the free
-                        // sets, the active group or Off.
-                        let candidate: Vec<Choice> = (0..nb)
-                            .map(|k| match node.choices[k] {
-                                Choice::Free => self.firing(&x, k).0,
-                                c => c,
-                            })
-                            .collect();
-                        let rc = rules.cost(&candidate);
-                        if let Some(rc) = rc {
-                            if best.as_ref().is_none_or(|(c, ..)| cost + rc < *c) {
-                                best = Some((cost + rc, x.clone(), Some(candidate), rc));
-                            }
-                        }
-                        let closed = rc.is_some_and(|rc| rc <= rb + 1e-12 * rb.abs());
-                        if closed {
-                            None
-                        } else {
-                            // Branch on the first free set the candidate fires in, or the
-                            // first free set.
-                            let free = |k: &usize| node.choices[*k] == Choice::Free;
-                            (0..nb)
-                                .filter(free)
-                                .find(|&k| self.firing(&x, k).1 > 0)
-                                .or_else(|| (0..nb).find(free))
-                        }
-                    } else {
-                        best = Some((cost, x.clone(), None, 0.0));
-                        None
-                    };
-                    if let Some(k) = branch_on {
-                        let set = &self.sets[k];
-                        let mut order: Vec<(f64, Choice)> = (0..set.groups.len())
-                            .map(|i| (set.activity(i, &x), Choice::Only(i)))
-                            .collect();
-                        if rules.is_some() {
-                            // Off is a choice of its own with rules; tried after the groups
-                            // that are active, before the inactive ones.
-                            order.push((self.settings.on_tol, Choice::Off));
-                        }
-                        // Most active first after the pop: push in increasing activity.
-                        order.sort_by(|a, b| {
-                            a.0.total_cmp(&b.0)
-                                .then(choice_rank(b.1).cmp(&choice_rank(a.1)))
-                        });
-                        for &(_, c) in &order {
-                            let mut choices = node.choices.clone();
-                            choices[k] = c;
-                            let Some(child_rb) = rule_bound(&choices) else {
-                                continue;
-                            };
-                            stack.push(Node {
-                                choices,
-                                start: ws.clone(),
-                                bound: cost + child_rb,
-                                rule_bound: child_rb,
-                            });
-                        }
+                    if let Some(k) = self.branch_on(&search, &node, &sol, threshold, &mut best) {
+                        self.push_children(&search, &mut stack, &node, k, &sol);
                     }
                 }
             }
@@ -489,19 +429,108 @@ impl BranchAndBound {
         } else {
             BnbStatus::Infeasible
         };
-        Ok(self.finish(best, offset, bound, status, nodes, qps, failed))
+        Ok(self.finish(best, offset, bound, status, tally))
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The set to branch on after `node`'s QP solution `sol`, or `None` when the node is
+    /// closed: it cannot beat the incumbent (`threshold`), or it is one-at-a-time and its
+    /// candidate assignment (an incumbent if it is the best) meets the node's rule bound.
+    fn branch_on(
+        &self,
+        search: &Search,
+        node: &Node,
+        sol: &NodeSolution,
+        threshold: Option<f64>,
+        best: &mut Option<Incumbent>,
+    ) -> Option<usize> {
+        let nb = self.sets.len();
+        let (x, cost, rb) = (&sol.x, sol.cost, node.rule_bound);
+        let lower = cost + rb;
+        let split = (0..nb).find(|&k| node.choices[k] == Choice::Free && self.firing(x, k).1 > 1);
+        if threshold.is_some_and(|t| lower >= t) {
+            // The cutoff did not trigger inside the solve, but the node cannot win.
+            None
+        } else if split.is_some() {
+            split
+        } else if let Some(rules) = search.rules {
+            // One-at-a-time: the candidate takes the fixed choices and, in the free
+            // sets, the active group or Off.
+            let candidate: Vec<Choice> = (0..nb)
+                .map(|k| match node.choices[k] {
+                    Choice::Free => self.firing(x, k).0,
+                    c => c,
+                })
+                .collect();
+            let rc = rules.cost(&candidate);
+            if let Some(rc) = rc {
+                if best.as_ref().is_none_or(|(c, ..)| cost + rc < *c) {
+                    *best = Some((cost + rc, x.clone(), Some(candidate), rc));
+                }
+            }
+            let closed = rc.is_some_and(|rc| rc <= rb + 1e-12 * rb.abs());
+            if closed {
+                None
+            } else {
+                // Branch on the first free set the candidate fires in, or the
+                // first free set.
+                let free = |k: &usize| node.choices[*k] == Choice::Free;
+                (0..nb)
+                    .filter(free)
+                    .find(|&k| self.firing(x, k).1 > 0)
+                    .or_else(|| (0..nb).find(free))
+            }
+        } else {
+            *best = Some((cost, x.clone(), None, 0.0));
+            None
+        }
+    }
+
+    /// Pushes the children of `node` that branch set `k`, each starting from the working set
+    /// of `sol`, so that the most active group is popped first.
+    fn push_children(
+        &self,
+        search: &Search,
+        stack: &mut Vec<Node>,
+        node: &Node,
+        k: usize,
+        sol: &NodeSolution,
+    ) {
+        let set = &self.sets[k];
+        let mut order: Vec<(f64, Choice)> = (0..set.groups.len())
+            .map(|i| (set.activity(i, &sol.x), Choice::Only(i)))
+            .collect();
+        if search.rules.is_some() {
+            // Off is a choice of its own with rules; tried after the groups
+            // that are active, before the inactive ones.
+            order.push((self.settings.on_tol, Choice::Off));
+        }
+        // Most active first after the pop: push in increasing activity.
+        order.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(choice_rank(b.1).cmp(&choice_rank(a.1)))
+        });
+        for &(_, c) in &order {
+            let mut choices = node.choices.clone();
+            choices[k] = c;
+            let Some(child_rb) = search.rule_bound(&choices) else {
+                continue;
+            };
+            stack.push(Node {
+                choices,
+                start: sol.ws.clone(),
+                bound: sol.cost + child_rb,
+                rule_bound: child_rb,
+            });
+        }
+    }
+
     fn finish(
         &self,
         best: Option<Incumbent>,
         offset: f64,
         bound: f64,
         status: BnbStatus,
-        nodes: usize,
-        qps: usize,
-        failed_qps: usize,
+        tally: Tally,
     ) -> BnbResult {
         let (objective, x, choices, rule_cost, gap) = match best {
             Some((cost, x, committed, rc)) => {
@@ -524,25 +553,26 @@ impl BranchAndBound {
             choices,
             rule_cost,
             status,
-            nodes,
-            qps,
-            failed_qps,
+            nodes: tally.nodes,
+            qps: tally.qps,
+            failed_qps: tally.failed,
             bound: bound - offset,
             gap,
         }
     }
 
+    /// Solves the node QP of `choices` from `start`, stopped at the objective `threshold`
+    /// (full cost) and at the search's time limit.
     fn solve_node(
         &mut self,
-        base: &QpData,
+        search: &Search,
         choices: &[Choice],
         start: &WorkingSet,
         threshold: Option<f64>,
-        offset: f64,
-        t0: Instant,
     ) -> Result<NodeOutcome, QpError> {
+        let offset = search.offset;
         let remaining = match self.settings.time_limit {
-            Some(limit) => match limit.checked_sub(t0.elapsed()) {
+            Some(limit) => match limit.checked_sub(search.t0.elapsed()) {
                 Some(r) if !r.is_zero() => Some(r),
                 _ => return Ok(NodeOutcome::TimedOut),
             },
@@ -551,14 +581,14 @@ impl BranchAndBound {
         self.solver.set_time_limit(remaining)?;
         self.solver
             .set_objective_cutoff(threshold.map(|t| t - offset))?;
-        apply_choices(&mut self.node, base, &self.sets, choices);
+        apply_choices(&mut self.node, search.base, &self.sets, choices);
         let sol = self.solver.solve_from(&self.node, start)?;
         Ok(match sol.status {
-            s if s.is_solved() => NodeOutcome::Solved {
+            s if s.is_solved() => NodeOutcome::Solved(NodeSolution {
                 cost: sol.objective + offset,
                 x: sol.x,
                 ws: self.solver.working_set(),
-            },
+            }),
             QpStatus::Cutoff | QpStatus::Infeasible | QpStatus::AlmostInfeasible => {
                 NodeOutcome::Pruned
             }
