@@ -33,7 +33,8 @@ use geokeep_controllers::qp_mpc::testing::{
     record_closed_loop_at,
 };
 use geokeep_controllers::qp_mpc::QpMpcConfig;
-use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig};
+use geokeep_model::rng::SplitMix64;
+use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig, MPC_LIKE_SEED};
 use geokeep_qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
     SoftBoundSolver, StagewiseSolver,
@@ -45,7 +46,10 @@ const RECORDED_STEPS: usize = 200;
 /// The QPs to benchmark (same H and A throughout).
 fn sequence() -> Vec<QpProblem> {
     match std::env::var("GEOKEEP_QP_SEQUENCE") {
-        Ok(name) if name == "synthetic" => mpc_like_sequence(&MpcLikeConfig::default()),
+        Ok(name) if name == "synthetic" => {
+            let mut rng = SplitMix64::new(MPC_LIKE_SEED);
+            mpc_like_sequence(&MpcLikeConfig::default(), || rng.normal())
+        }
         Ok(path) => {
             let text = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("GEOKEEP_QP_SEQUENCE={path}: {e}"));

@@ -4,59 +4,17 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{QpData, QpProblem};
 
-/// SplitMix64 (Steele, Lea & Flood 2014): a tiny, good-enough deterministic generator.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-
-    /// Uniform integer in [a, b] (inclusive).
-    pub fn int(&mut self, a: usize, b: usize) -> usize {
-        a + (self.next_u64() % (b - a + 1) as u64) as usize
-    }
-
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-
-    /// true with probability p.
-    pub fn chance(&mut self, p: f64) -> bool {
-        self.uniform() < p
-    }
-
-    pub fn normal_matrix(&mut self, r: usize, c: usize) -> DMatrix<f64> {
-        DMatrix::from_fn(r, c, |_, _| self.normal())
-    }
+/// An r × c matrix of standard normal draws from `normal`, column by column.
+pub fn normal_matrix(r: usize, c: usize, normal: &mut impl FnMut() -> f64) -> DMatrix<f64> {
+    DMatrix::from_fn(r, c, |_, _| normal())
 }
+
+/// The seed of the generator of [`mpc_like_sequence`]'s draws in the tests and benches.
+pub const MPC_LIKE_SEED: u64 = 2017;
 
 /// Parameters of [`mpc_like_sequence`].
 #[derive(Debug, Clone)]
 pub struct MpcLikeConfig {
-    pub seed: u64,
     /// States (21 in the paper's linear model).
     pub nx: usize,
     /// Inputs (8 thruster force components).
@@ -76,7 +34,6 @@ pub struct MpcLikeConfig {
 impl Default for MpcLikeConfig {
     fn default() -> Self {
         MpcLikeConfig {
-            seed: 2017,
             nx: 21,
             nu: 8,
             horizon: 15,
@@ -97,38 +54,22 @@ impl Default for MpcLikeConfig {
 /// `−y_max − s ≤ y_k ≤ y_max + s` gives two one-sided rows, so with the defaults
 /// n = 120 + 75 = 195 and m = 150. H and A are the same for every QP of the sequence; f and
 /// bl/bu move with the initial state.
-pub fn mpc_like_sequence(cfg: &MpcLikeConfig) -> Vec<QpProblem> {
-    let mut rng = SplitMix64::new(cfg.seed);
+///
+/// Every random number is a standard normal drawn from `normal` (the tests and benches pass
+/// the project's generator, `geokeep_model::rng::SplitMix64::normal` seeded with
+/// [`MPC_LIKE_SEED`]).
+pub fn mpc_like_sequence(cfg: &MpcLikeConfig, mut normal: impl FnMut() -> f64) -> Vec<QpProblem> {
     let (nx, nu, nn, ny) = (cfg.nx, cfg.nu, cfg.horizon, cfg.outputs);
 
     // A = 0.98 · orthogonal: lightly damped oscillatory modes (like relative orbital motion).
-    let q = rng.normal_matrix(nx, nx).qr().q();
+    let q = normal_matrix(nx, nx, &mut normal).qr().q();
     let a = q * 0.98;
-    let b = rng.normal_matrix(nx, nu) * 0.7;
-    let c = rng.normal_matrix(ny, nx) * (1.0 / (nx as f64).sqrt());
+    let b = normal_matrix(nx, nu, &mut normal) * 0.7;
+    let c = normal_matrix(ny, nx, &mut normal) * (1.0 / (nx as f64).sqrt());
 
     // Prediction x_k = Φ_k x0 + Γ_k U, k = 1..N.
-    let mut phi = Vec::with_capacity(nn);
-    let mut ak = DMatrix::identity(nx, nx);
-    for _ in 0..nn {
-        ak = &a * &ak;
-        phi.push(ak.clone());
-    }
+    let (phi, gamma) = prediction(&a, &b, nn);
     let nuu = nu * nn;
-    let mut gamma = Vec::with_capacity(nn);
-    for k in 0..nn {
-        let mut g = DMatrix::zeros(nx, nuu);
-        for i in 0..=k {
-            // x_{k+1} depends on u_i through A^{k-i} B.
-            let blk = if i == k {
-                b.clone()
-            } else {
-                &phi[k - i - 1] * &b
-            };
-            g.view_mut((0, i * nu), (nx, nu)).copy_from(&blk);
-        }
-        gamma.push(g);
-    }
 
     let r_weight = 1.0;
     let rho = 1e2;
@@ -168,8 +109,8 @@ pub fn mpc_like_sequence(cfg: &MpcLikeConfig) -> Vec<QpProblem> {
     ub.rows_mut(0, nuu).fill(cfg.u_max);
 
     // Drifting initial state: a slow rotation in a random plane plus a slow random walk.
-    let v1 = rng.normal_matrix(nx, 1).column(0).normalize();
-    let v2 = rng.normal_matrix(nx, 1).column(0).normalize();
+    let v1 = normal_matrix(nx, 1, &mut normal).column(0).normalize();
+    let v2 = normal_matrix(nx, 1, &mut normal).column(0).normalize();
     let mut walk = DVector::zeros(nx);
     let amp = 1.0;
     let period = 150.0;
@@ -178,7 +119,7 @@ pub fn mpc_like_sequence(cfg: &MpcLikeConfig) -> Vec<QpProblem> {
     for t in 0..cfg.steps {
         let th = std::f64::consts::TAU * t as f64 / period;
         for w in walk.iter_mut() {
-            *w += 0.01 * rng.normal();
+            *w += 0.01 * normal();
         }
         let x0: DVector<f64> = &v1 * (amp * th.cos()) + &v2 * (amp * th.sin()) + &walk;
         let mut f = DVector::zeros(n);
@@ -214,4 +155,35 @@ pub fn mpc_like_sequence(cfg: &MpcLikeConfig) -> Vec<QpProblem> {
         });
     }
     out
+}
+
+/// Φ_k = A^k and Γ_k (x_k = Φ_k x0 + Γ_k U) for k = 1 … `nn`.
+fn prediction(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    nn: usize,
+) -> (Vec<DMatrix<f64>>, Vec<DMatrix<f64>>) {
+    let (nx, nu) = (a.nrows(), b.ncols());
+    let mut phi = Vec::with_capacity(nn);
+    let mut ak = DMatrix::identity(nx, nx);
+    for _ in 0..nn {
+        ak = a * &ak;
+        phi.push(ak.clone());
+    }
+    let nuu = nu * nn;
+    let mut gamma = Vec::with_capacity(nn);
+    for k in 0..nn {
+        let mut g = DMatrix::zeros(nx, nuu);
+        for i in 0..=k {
+            // x_{k+1} depends on u_i through A^{k-i} B.
+            let blk = if i == k {
+                b.clone()
+            } else {
+                &phi[k - i - 1] * b
+            };
+            g.view_mut((0, i * nu), (nx, nu)).copy_from(&blk);
+        }
+        gamma.push(g);
+    }
+    (phi, gamma)
 }

@@ -4,7 +4,8 @@
 
 use geokeep_controllers::qp_mpc::testing::{closed_loop_shift, record_closed_loop};
 use geokeep_controllers::qp_mpc::QpMpcConfig;
-use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+use geokeep_model::rng::SplitMix64;
+use geokeep_qp::testing::{mpc_like_sequence, normal_matrix, MpcLikeConfig, MPC_LIKE_SEED};
 use geokeep_qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSettings, ClarabelSolver, QpData, QpError,
     QpProblem, QpSolution, QpSolver, QpStatus, SocConstraint, SoftBoundSolver,
@@ -28,7 +29,7 @@ enum Flavour {
 
 /// A random strictly convex QP that is feasible by construction (it contains `x_feas`).
 fn random_qp(rng: &mut SplitMix64, n: usize, m: usize, flavour: Flavour) -> QpProblem {
-    let g = rng.normal_matrix(n, n);
+    let g = normal_matrix(n, n, &mut || rng.normal());
     let delta = rng.range(0.05, 1.0);
     let h = (g.transpose() * &g) / n as f64 + DMatrix::identity(n, n) * delta;
     let h = (&h + h.transpose()) * 0.5;
@@ -333,7 +334,8 @@ fn warm_and_cold_agree_on_mpc_sequence() {
         steps: 120,
         ..MpcLikeConfig::default()
     };
-    let problems = mpc_like_sequence(&cfg);
+    let mut rng = SplitMix64::new(MPC_LIKE_SEED);
+    let problems = mpc_like_sequence(&cfg, || rng.normal());
     compare_warm_cold(&problems, "MPC-like sequence");
 
     // Rare changes of the simple bounds: from step 40 the box shrinks, from step 80 two
@@ -837,7 +839,7 @@ fn iteration_and_time_caps_and_bad_settings() {
 fn ill_conditioned_mpc_like(rng: &mut SplitMix64, rho: f64) -> QpProblem {
     let (nu, ns) = (48, 12);
     let n = nu + ns;
-    let q = rng.normal_matrix(nu, nu).qr().q();
+    let q = normal_matrix(nu, nu, &mut || rng.normal()).qr().q();
     let eig = DVector::from_fn(nu, |i, _| 1e1 * 1e8f64.powf(i as f64 / (nu - 1) as f64));
     let huu = &q * DMatrix::from_diagonal(&eig) * q.transpose();
     let huu = (&huu + huu.transpose()) * 0.5;
@@ -937,10 +939,12 @@ fn backends_agree_on_ill_conditioned_mpc_like_qps() {
 #[test]
 fn highs_qp_agrees_with_the_active_set_and_reports_infeasibility() {
     use geokeep_qp::HighsQpSolver;
-    let problems = mpc_like_sequence(&MpcLikeConfig {
+    let mut rng = SplitMix64::new(MPC_LIKE_SEED);
+    let cfg = MpcLikeConfig {
         steps: 40,
         ..MpcLikeConfig::default()
-    });
+    };
+    let problems = mpc_like_sequence(&cfg, || rng.normal());
     let mut reference = active_set(&problems[0]);
     let mut highs = HighsQpSolver::new(&problems[0]).unwrap();
     for (t, p) in problems.iter().enumerate().step_by(5) {

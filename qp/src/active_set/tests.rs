@@ -1,8 +1,9 @@
 //! Tests of the active-set solver on small exact cases and on MPC-like sequences.
 
 use super::*;
-use crate::testing::{mpc_like_sequence, MpcLikeConfig, SplitMix64};
+use crate::testing::{mpc_like_sequence, normal_matrix, MpcLikeConfig, MPC_LIKE_SEED};
 use crate::{QpData, QpProblem, QpSolution, QpSolver, QpStatus};
+use geokeep_model::rng::SplitMix64;
 use nalgebra::{DMatrix, DVector};
 use std::time::Duration;
 
@@ -10,10 +11,12 @@ use std::time::Duration;
 const NU_ALL: usize = 120;
 
 fn mpc_qps(steps: usize) -> Vec<QpProblem> {
-    mpc_like_sequence(&MpcLikeConfig {
+    let mut rng = SplitMix64::new(MPC_LIKE_SEED);
+    let cfg = MpcLikeConfig {
         steps,
         ..MpcLikeConfig::default()
-    })
+    };
+    mpc_like_sequence(&cfg, || rng.normal())
 }
 
 fn solver(p: &QpProblem) -> ActiveSetSolver {
@@ -41,14 +44,14 @@ fn pinned(data: &QpData, fix: &[usize]) -> QpData {
 
 /// A small strictly convex QP with a box and general rows (feasible: contains 0).
 fn random_qp(rng: &mut SplitMix64, n: usize, m: usize) -> QpProblem {
-    let g = rng.normal_matrix(n, n);
+    let g = normal_matrix(n, n, &mut || rng.normal());
     let h = (g.transpose() * &g) / n as f64 + DMatrix::identity(n, n) * 0.1;
     let h = (&h + h.transpose()) * 0.5;
     let f = DVector::from_fn(n, |_, _| 5.0 * rng.normal());
     let mut p = QpProblem::unconstrained(h, f);
     p.data.lb = DVector::from_fn(n, |_, _| -rng.range(0.2, 1.0));
     p.data.ub = DVector::from_fn(n, |_, _| rng.range(0.2, 1.0));
-    p.a = rng.normal_matrix(m, n);
+    p.a = normal_matrix(m, n, &mut || rng.normal());
     p.data.bl = DVector::from_fn(m, |_, _| -rng.range(0.1, 1.0));
     p.data.bu = DVector::from_fn(m, |_, _| rng.range(0.1, 1.0));
     p

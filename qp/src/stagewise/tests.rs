@@ -2,24 +2,25 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::*;
-use crate::testing::SplitMix64;
+use crate::testing::normal_matrix;
 use crate::{ActiveSetSettings, ActiveSetSolver, QpProblem, QpStatus};
+use geokeep_model::rng::SplitMix64;
 use nalgebra::{DMatrix, DVector};
 
 /// A small random stable system with soft outputs, an input box and one input row.
 fn random_stage(seed: u64, n: usize) -> StageQp {
     let mut rng = SplitMix64::new(seed);
     let (nx, nu) = (5, 3);
-    let mut a = rng.normal_matrix(nx, nx) * 0.3;
+    let mut a = normal_matrix(nx, nx, &mut || rng.normal()) * 0.3;
     for i in 0..nx {
         a[(i, i)] += 0.7;
     }
-    let b = rng.normal_matrix(nx, nu) * 0.5;
-    let lq = rng.normal_matrix(nx, nx);
+    let b = normal_matrix(nx, nu, &mut || rng.normal()) * 0.5;
+    let lq = normal_matrix(nx, nx, &mut || rng.normal());
     let q = &lq * lq.transpose() * 0.1 + DMatrix::identity(nx, nx) * 0.01;
     let mut qs = vec![q.clone(); n];
     qs[n - 1] = &q * 3.0;
-    let lr = rng.normal_matrix(nu, nu);
+    let lr = normal_matrix(nu, nu, &mut || rng.normal());
     let r = &lr * lr.transpose() * 0.1 + DMatrix::identity(nu, nu);
     StageQp {
         a,
