@@ -1,5 +1,6 @@
-//! geokeep-qp: dense convex QP back-ends and a branch and bound over them, for the MPCs of
-//! geokeep (`docs/architecture.md` §6). The crate depends on no other geokeep crate.
+//! geokeep-qp: convex QP back-ends (dense ones, and one on the MPC QP's stage-wise form) and a
+//! branch and bound over them, for the MPCs of geokeep (`docs/architecture.md` §6). The crate
+//! depends on no other geokeep crate.
 //!
 //! Every back-end solves
 //!
@@ -25,13 +26,50 @@
 //! - [`HighsQpSolver`]: HiGHS's QP solver, a peer for the benchmarks (cold, rebuilt per solve);
 //! - [`SoftBoundSolver`]: the active set on a QP with soft bounds (slack pairs), solving the
 //!   slack-free QP first and the soft one only when the hard answer is not the soft optimum;
-//!   the MPC's default.
+//!   the MPC's default;
+//! - [`StagewiseSolver`]: a project-written interior point (Mehrotra's predictor–corrector) on
+//!   the MPC QP's stage-wise form ([`StageQp`]: the states as variables, the dynamics as
+//!   equalities), whose Newton system is solved by a Riccati recursion, so that an iteration
+//!   costs O(N) in the horizon instead of the dense back-ends' O(N²…N³). Set up from a
+//!   [`StageQp`] rather than a [`QpProblem`], it solves the condensed twin's [`QpData`] behind
+//!   [`QpSolver`] and the natural form ([`StageData`]: x_0, forcing) directly; no warm start,
+//!   no cones. See [`stagewise`].
 //!
 //! [`bnb::BranchAndBound`] searches a QP with exclusive sets (at most one group of variables
 //! of each set nonzero) over the active set, for the MILP MPC.
 //!
 //! Infeasibility, iteration and time limits and numerical failures are outcomes ([`QpStatus`]),
 //! not errors; [`QpError`] is for malformed input.
+//!
+//! # Example
+//!
+//! A QP in two variables, `min ½ (x₀² + x₁²) − x₀ − x₁` with `x₀ ≤ 0.25` and the row
+//! `x₀ + x₁ ≤ 1`, on the active set: the bound and the row are active at the optimum
+//! (0.25, 0.75), with multipliers 0.5 and 0.25.
+//!
+//! ```
+//! use geokeep_qp::{ActiveSetSettings, ActiveSetSolver, QpProblem, QpSolver, QpStatus};
+//! use nalgebra::{DMatrix, DVector};
+//!
+//! let mut problem = QpProblem::unconstrained(
+//!     DMatrix::identity(2, 2),
+//!     DVector::from_vec(vec![-1.0, -1.0]),
+//! );
+//! problem.data.ub[0] = 0.25;
+//! problem.a = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+//! problem.data.bl = DVector::from_element(1, f64::NEG_INFINITY);
+//! problem.data.bu = DVector::from_element(1, 1.0);
+//!
+//! let mut solver = ActiveSetSolver::new(&problem, ActiveSetSettings::default())?;
+//! let solution = solver.solve(&problem.data)?;
+//! assert_eq!(solution.status, QpStatus::Optimal);
+//! assert!((solution.x[0] - 0.25).abs() < 1e-12 && (solution.x[1] - 0.75).abs() < 1e-12);
+//! // H x + f + y_bounds + Aᵀ y_rows = 0: the bound's multiplier 0.5, the row's 0.25.
+//! assert!((solution.y_bounds[0] - 0.5).abs() < 1e-12);
+//! assert!((solution.y_rows[0] - 0.25).abs() < 1e-12);
+//! assert!((solution.objective - problem.objective(&solution.x)).abs() < 1e-12);
+//! # Ok::<(), geokeep_qp::QpError>(())
+//! ```
 //!
 //! # Layout
 //!

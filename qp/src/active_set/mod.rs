@@ -156,6 +156,30 @@ use working_set::Start;
 pub use working_set::WorkingSet;
 
 /// The dual active-set back-end; see the [module documentation](self).
+///
+/// # Example
+///
+/// Set up once for H = 2I and a box [0, 1]³, then solved for two linear terms, as the MPC
+/// does once per period: the minimiser of ‖x‖² + fᵀx on the box is −f/2 clipped to it. The
+/// second solve starts from the first one's working set.
+///
+/// ```
+/// use geokeep_qp::{ActiveSetSettings, ActiveSetSolver, QpProblem, QpSolver, QpStatus};
+/// use nalgebra::{DMatrix, DVector};
+///
+/// let mut problem = QpProblem::unconstrained(DMatrix::identity(3, 3) * 2.0, DVector::zeros(3));
+/// problem.data.lb.fill(0.0);
+/// problem.data.ub.fill(1.0);
+/// let mut solver = ActiveSetSolver::new(&problem, ActiveSetSettings::default())?;
+/// for (f, x) in [([-1.0, 4.0, -3.0], [0.5, 0.0, 1.0]), ([1.0, -1.0, 0.0], [0.0, 0.5, 0.0])] {
+///     let mut data = problem.data.clone();
+///     data.f = DVector::from_row_slice(&f);
+///     let solution = solver.solve(&data)?;
+///     assert_eq!(solution.status, QpStatus::Optimal);
+///     assert!((solution.x - DVector::from_row_slice(&x)).amax() < 1e-12);
+/// }
+/// # Ok::<(), geokeep_qp::QpError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ActiveSetSolver {
     settings: ActiveSetSettings,

@@ -70,6 +70,49 @@ use residuals::Residuals;
 /// The structure-exploiting back-end: Mehrotra's interior point on the stage-wise QP with a
 /// Riccati factorisation (`ipm.rs`). Behind [`QpSolver`] it solves the condensed twin's data
 /// (module docs).
+///
+/// # Example
+///
+/// A double integrator (position and velocity, unit step) over N = 10 stages with its
+/// position softly kept in [−1, 1], inputs in [0, 1] pushed up by their linear term: the
+/// stage-wise solver finds the optimum of the active set on the condensed twin.
+///
+/// ```
+/// use geokeep_qp::{
+///     ActiveSetSettings, ActiveSetSolver, QpSolver, QpStatus, StageQp, StagewiseSettings,
+///     StagewiseSolver,
+/// };
+/// use nalgebra::DMatrix;
+///
+/// let n = 10;
+/// let stage = StageQp {
+///     a: DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]),
+///     b: DMatrix::from_row_slice(2, 1, &[0.5, 1.0]),
+///     q: vec![DMatrix::identity(2, 2); n],
+///     r: DMatrix::identity(1, 1) * 0.1,
+///     outputs: vec![(0, 1.0)],
+///     slack_hessian: 1.0,
+///     input_rows: DMatrix::zeros(0, 1),
+/// };
+/// // Variables u_0 … u_9 then one slack per step; rows: y_k − s_k ≤ 1, y_k + s_k ≥ −1.
+/// let twin = stage.condensed(None);
+/// let mut data = twin.data.clone();
+/// for k in 0..n {
+///     (data.f[k], data.lb[k], data.ub[k]) = (-1.0, 0.0, 1.0);
+///     data.f[n + k] = 10.0;
+///     data.bu[2 * k] = 1.0;
+///     data.bl[2 * k + 1] = -1.0;
+/// }
+/// let mut stagewise = StagewiseSolver::new(&stage, StagewiseSettings::default())?;
+/// let solution = stagewise.solve(&data)?;
+/// let mut dense = ActiveSetSolver::new(&twin, ActiveSetSettings::default())?;
+/// let reference = dense.solve(&data)?;
+/// assert_eq!(solution.status, QpStatus::Optimal);
+/// let scale = reference.objective.abs().max(1.0);
+/// assert!((solution.objective - reference.objective).abs() <= 1e-8 * scale);
+/// assert!((&solution.x - &reference.x).amax() <= 1e-5);
+/// # Ok::<(), geokeep_qp::QpError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct StagewiseSolver {
     settings: StagewiseSettings,
