@@ -33,10 +33,11 @@ use geokeep_controllers::qp_mpc::testing::{
     record_closed_loop_at,
 };
 use geokeep_controllers::qp_mpc::QpMpcConfig;
-use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig};
+use geokeep_model::rng::SplitMix64;
+use geokeep_qp::testing::{mpc_like_sequence, MpcLikeConfig, MPC_LIKE_SEED};
 use geokeep_qp::{
     ActiveSetSolver, ClarabelSolver, HighsQpSolver, QpProblem, QpSolution, QpSolver, QpStatus,
-    RiccatiSolver, SoftBoundSolver,
+    SoftBoundSolver, StagewiseSolver,
 };
 
 /// Closed-loop periods recorded for the default sequence.
@@ -45,7 +46,10 @@ const RECORDED_STEPS: usize = 200;
 /// The QPs to benchmark (same H and A throughout).
 fn sequence() -> Vec<QpProblem> {
     match std::env::var("GEOKEEP_QP_SEQUENCE") {
-        Ok(name) if name == "synthetic" => mpc_like_sequence(&MpcLikeConfig::default()),
+        Ok(name) if name == "synthetic" => {
+            let mut rng = SplitMix64::new(MPC_LIKE_SEED);
+            mpc_like_sequence(&MpcLikeConfig::default(), || rng.normal())
+        }
         Ok(path) => {
             let text = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("GEOKEEP_QP_SEQUENCE={path}: {e}"));
@@ -200,7 +204,7 @@ fn qp_growth(c: &mut Criterion) {
             let slow = &problems[..GROWTH_STEPS_SLOW];
             let mut stats = Vec::new();
             let hf = || SoftBoundSolver::new(first, Default::default()).expect("setup");
-            let ric = || RiccatiSolver::new(&stage, Default::default()).expect("setup");
+            let ric = || StagewiseSolver::new(&stage, Default::default()).expect("setup");
             let label = |b: &str| format!("N = {n:>3} {b}");
             stats.push(per_solve_stats(
                 &label("hard-first"),
@@ -481,7 +485,7 @@ fn qp_backends(c: &mut Criterion) {
     let setup_ric = || {
         stage
             .as_ref()
-            .map(|s| RiccatiSolver::new(s, Default::default()).expect("riccati setup"))
+            .map(|s| StagewiseSolver::new(s, Default::default()).expect("riccati setup"))
     };
     if let Some(r) = setup_ric() {
         per_solve_stats("riccati", &mut Runner::new(r, &problems, Mode::Warm));

@@ -1,46 +1,11 @@
-//! The MPC QP in its sparse, stage-wise form, and a structure-exploiting interior point on it
-//! whose factorisation is a Riccati recursion (HPIPM and acados organise their QP solvers the
-//! same way), so that an iteration costs O(N (n_x³ + n_x² n_u)) instead of the dense
-//! back-ends' O(N²…N³).
-//!
-//! # The stage-wise QP
-//!
-//! ```text
-//! min  Σ_{k=1}^{N} ½ x_kᵀ Q_k x_k + q_kᵀ x_k  +  Σ_{k=0}^{N−1} ½ u_kᵀ R u_k  +  fᵀ z  +  Σ ½ q_s s²
-//! s.t. x_{k+1} = A x_k + B u_k + c_k,   x_0 given
-//!      lb ≤ u ≤ ub,   0 ≤ s,
-//!      y_{k,j} − s_{k,j} ≤ bu,   y_{k,j} + s_{k,j} ≥ bl,   y_{k,j} = x_k[i_j] / w_j     (soft outputs)
-//!      bl ≤ D u_k ≤ bu                                                              (input rows)
-//! ```
-//!
-//! with `z = (u_0, …, u_{N−1}, s_1, …, s_N)`: the states are variables and the dynamics are
-//! equalities. The QP MPC of eq. 10 is this QP with `Q_k = 2 W_k` (Q, …, Q, P), `R = 2 R`,
-//! `q_s` twice the quadratic slack weight, `f` the fuel price r₁ on the inputs and the penalty ρ
-//! on the slacks, the bounded outputs the station and attitude windows and `D` the gimbal
-//! rows.
-//!
-//! # Its condensed twin
-//!
-//! Eliminating the states (`x = c̄ + Γ U`, with the free response c̄ of x_0 and the c_k) gives
-//! the dense QP of [`StageQp::condensed`] in the variables `z`, with the general rows in the
-//! order *soft rows* (row `2(n_y(k−1) + j)` the upper one of output j at step k, the next the
-//! lower one) then *input rows* (row `2 n_y N + n_d k + r`). That is exactly the layout of the
-//! condensed MPC QP, so [`RiccatiSolver`] takes its place behind [`crate::QpSolver`]: given
-//! the dense [`crate::QpData`] it solves the stage-wise QP with `x_0 = 0`, `c_k = 0`,
-//! `q_k = 0`, whose condensed form has the same H, A, f and bounds (the free response is then
-//! in the row bounds and in f, where the condensed QP keeps it). [`RiccatiSolver::solve_stagewise`]
-//! solves the natural form (x_0, c_k, q_k) directly; its objective is the condensed one plus
-//! the cost of the free response.
-
-mod factor;
-mod ipm;
-
-pub use ipm::{RiccatiSettings, RiccatiSolver, StageData};
+//! The stage-wise QP: its fixed part ([`StageQp`]), its natural per-solve data ([`StageData`])
+//! and its condensed twin (module docs of [`super`]).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::{QpData, QpError, QpProblem, INFINITY};
+use crate::checks::{check_dim, check_matrix_finite, check_positive};
+use crate::{Entry, QpData, QpError, QpProblem, INFINITY};
 
 /// The fixed part of a stage-wise QP (module docs): dynamics, weights, outputs and input rows,
 /// the same at every stage except the state weights.
@@ -103,7 +68,7 @@ impl StageQp {
     pub fn validate(&self) -> Result<(), QpError> {
         let (nx, nu, n) = (self.nx(), self.nu(), self.horizon());
         let dim = |field: &'static str, what: &'static str, expected: usize, found: usize| {
-            super::check_dim(field, what, expected, found)
+            check_dim(field, what, expected, found)
         };
         if n == 0 {
             return Err(QpError::DimensionMismatch {
@@ -118,14 +83,14 @@ impl StageQp {
         dim("R", "rows", nu, self.r.nrows())?;
         dim("R", "columns", nu, self.r.ncols())?;
         dim("input_rows", "columns", nu, self.input_rows.ncols())?;
-        super::check_matrix_finite("A", &self.a)?;
-        super::check_matrix_finite("B", &self.b)?;
-        super::check_matrix_finite("R", &self.r)?;
-        super::check_matrix_finite("input_rows", &self.input_rows)?;
+        check_matrix_finite("A", &self.a)?;
+        check_matrix_finite("B", &self.b)?;
+        check_matrix_finite("R", &self.r)?;
+        check_matrix_finite("input_rows", &self.input_rows)?;
         for q in &self.q {
             dim("Q", "rows", nx, q.nrows())?;
             dim("Q", "columns", nx, q.ncols())?;
-            super::check_matrix_finite("Q", q)?;
+            check_matrix_finite("Q", q)?;
         }
         for (j, &(i, w)) in self.outputs.iter().enumerate() {
             if i >= nx {
@@ -139,12 +104,12 @@ impl StageQp {
             if !(w.is_finite() && w > 0.0) {
                 return Err(QpError::NotFinite {
                     field: "outputs (half-width)",
-                    entry: super::Entry::Vector(j),
+                    entry: Entry::Vector(j),
                     value: w,
                 });
             }
         }
-        super::check_positive("slack_hessian", self.slack_hessian)
+        check_positive("slack_hessian", self.slack_hessian)
     }
 
     /// The prediction matrix Γ (n_x N × n_u N) of x_1 … x_N in terms of the inputs: block
@@ -256,5 +221,17 @@ impl StageQp {
     }
 }
 
-#[cfg(test)]
-mod tests;
+/// The natural stage-wise data (module docs of [`super`]): the initial state, the forcing
+/// `c_0 … c_{N−1}` and the state linear terms `q_1 … q_N` (flat, n_x N each), and the linear
+/// term and bounds of `z` and of the rows in the layout of the condensed twin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageData {
+    /// x_0 (n_x).
+    pub x0: DVector<f64>,
+    /// c_0 … c_{N−1} (n_x N).
+    pub forcing: DVector<f64>,
+    /// q_1 … q_N (n_x N).
+    pub q_lin: DVector<f64>,
+    /// f, lb, ub of `z` and bl, bu of the soft and input rows.
+    pub qp: QpData,
+}
