@@ -6,7 +6,7 @@ use super::config::AttitudeMethod;
 use super::exponential::{LoopExponential, StepMatrices};
 use super::field::{AttitudeContext, Drive, ThrustInput, TimeContext};
 use super::knowledge::{AttitudeKnowledge, Belief};
-use super::state::{as_array_mut, att, att_quat, idx, StateVec, TruthState, ATT_DIM, TRUTH_DIM};
+use super::state::{as_array_mut, att, att_quat, idx, StateVec, TruthState, ATT_DIM};
 use super::{Firing, TruthModel};
 use crate::attitude::dcm_rows_from_quat;
 use crate::spacecraft::N_THRUSTERS;
@@ -19,85 +19,17 @@ impl TruthModel {
         let tc0 = self.time_context(t);
         let tch = self.time_context(t + 0.5 * h);
         let tc1 = self.time_context(t + h);
-        self.rk4_core(&tc0, &tch, &tc1, as_array_mut(x), h, &self.drive(u));
-    }
-
-    /// One RK4 step over `[tc0.t, tc1.t]` with midpoint context `tch`; the quaternion is
-    /// renormalised.
-    #[inline(always)]
-    fn rk4_core(
-        &self,
-        tc0: &TimeContext,
-        tch: &TimeContext,
-        tc1: &TimeContext,
-        x: &mut [f64; TRUTH_DIM],
-        h: f64,
-        u: &Drive,
-    ) {
-        let hh = 0.5 * h;
-        let mut y = [0.0; TRUTH_DIM];
-        let mut acc = [0.0; TRUTH_DIM];
-        let k1 = self.field(tc0, x, u);
-        for i in 0..TRUTH_DIM {
-            y[i] = x[i] + hh * k1[i];
-        }
-        let k2 = self.field(tch, &y, u);
-        for i in 0..TRUTH_DIM {
-            y[i] = x[i] + hh * k2[i];
-            acc[i] = k1[i] + 2.0 * k2[i];
-        }
-        let k3 = self.field(tch, &y, u);
-        for i in 0..TRUTH_DIM {
-            y[i] = x[i] + h * k3[i];
-            acc[i] += 2.0 * k3[i];
-        }
-        let k4 = self.field(tc1, &y, u);
-        let h6 = h / 6.0;
-        for i in 0..TRUTH_DIM {
-            x[i] += h6 * (acc[i] + k4[i]);
-        }
-        let q = idx::Q;
-        let n =
-            (x[q] * x[q] + x[q + 1] * x[q + 1] + x[q + 2] * x[q + 2] + x[q + 3] * x[q + 3]).sqrt();
-        let inv = 1.0 / n;
-        for v in &mut x[idx::Q..idx::OMEGA] {
-            *v *= inv;
-        }
+        let u = self.drive(u);
+        rk4([&tc0, &tch, &tc1], as_array_mut(x), h, idx::Q, |tc, y| {
+            self.field(tc, y, &u)
+        });
     }
 
     /// One RK4 step of the attitude part over `h` with the attitude contexts at its start,
     /// midpoint and end; the quaternion is renormalised.
     #[inline(always)]
     fn attitude_rk4(&self, ac: [&AttitudeContext; 3], y: &mut [f64; ATT_DIM], h: f64, u: &Drive) {
-        let hh = 0.5 * h;
-        let mut z = [0.0; ATT_DIM];
-        let mut acc = [0.0; ATT_DIM];
-        let k1 = self.attitude_field(ac[0], y, u);
-        for i in 0..ATT_DIM {
-            z[i] = y[i] + hh * k1[i];
-        }
-        let k2 = self.attitude_field(ac[1], &z, u);
-        for i in 0..ATT_DIM {
-            z[i] = y[i] + hh * k2[i];
-            acc[i] = k1[i] + 2.0 * k2[i];
-        }
-        let k3 = self.attitude_field(ac[1], &z, u);
-        for i in 0..ATT_DIM {
-            z[i] = y[i] + h * k3[i];
-            acc[i] += 2.0 * k3[i];
-        }
-        let k4 = self.attitude_field(ac[2], &z, u);
-        let h6 = h / 6.0;
-        for i in 0..ATT_DIM {
-            y[i] += h6 * (acc[i] + k4[i]);
-        }
-        let q = att::Q;
-        let n =
-            (y[q] * y[q] + y[q + 1] * y[q + 1] + y[q + 2] * y[q + 2] + y[q + 3] * y[q + 3]).sqrt();
-        let inv = 1.0 / n;
-        for v in &mut y[att::Q..att::OMEGA] {
-            *v *= inv;
-        }
+        rk4(ac, y, h, att::Q, |ac, z| self.attitude_field(ac, z, u));
     }
 
     /// Integrates from `t0` to `t1` with the given firings (absolute times; intervals outside
@@ -364,7 +296,13 @@ impl TruthModel {
             th = self.nominal.angle(t_end).sin_cos();
             let tc1 = self.time_context_with(t_end, th);
             // Steps of equal length; the end context carries over to the next step.
-            self.rk4_core(&tc, &tch, &tc1, as_array_mut(&mut x.0), hk, u);
+            rk4(
+                [&tc, &tch, &tc1],
+                as_array_mut(&mut x.0),
+                hk,
+                idx::Q,
+                |tc, y| self.field(tc, y, u),
+            );
             tc = tc1;
             observe(t_end, x);
         }
@@ -556,6 +494,47 @@ enum AttitudeStepper<'a> {
     Exponential(&'a LoopExponential, Box<StepMatrices>),
     /// RK4 at [`EXPONENTIAL_FALLBACK_STEP_S`] within each sub-step.
     Fallback,
+}
+
+/// One classical RK4 step of length `h` of `ẋ = f(c, x)` from `x`, with the contexts `c` of
+/// the step's start, midpoint and end; the quaternion `x[q..q + 4]` is renormalised after it.
+/// The truth's single-rate step and the attitude sub-steps of the multi-rate scheme are both
+/// this one.
+#[inline(always)]
+fn rk4<C, const N: usize>(
+    [c0, ch, c1]: [&C; 3],
+    x: &mut [f64; N],
+    h: f64,
+    q: usize,
+    f: impl Fn(&C, &[f64; N]) -> [f64; N],
+) {
+    let hh = 0.5 * h;
+    let mut y = [0.0; N];
+    let mut acc = [0.0; N];
+    let k1 = f(c0, x);
+    for i in 0..N {
+        y[i] = x[i] + hh * k1[i];
+    }
+    let k2 = f(ch, &y);
+    for i in 0..N {
+        y[i] = x[i] + hh * k2[i];
+        acc[i] = k1[i] + 2.0 * k2[i];
+    }
+    let k3 = f(ch, &y);
+    for i in 0..N {
+        y[i] = x[i] + h * k3[i];
+        acc[i] += 2.0 * k3[i];
+    }
+    let k4 = f(c1, &y);
+    let h6 = h / 6.0;
+    for i in 0..N {
+        x[i] += h6 * (acc[i] + k4[i]);
+    }
+    let n = (x[q] * x[q] + x[q + 1] * x[q + 1] + x[q + 2] * x[q + 2] + x[q + 3] * x[q + 3]).sqrt();
+    let inv = 1.0 / n;
+    for v in &mut x[q..q + 4] {
+        *v *= inv;
+    }
 }
 
 /// `(sin(α + β), cos(α + β))` from `(sin α, cos α)` and `(sin β, cos β)`.
