@@ -308,8 +308,7 @@ impl Navigation {
         for (e, step_end) in events {
             plant.propagate_with_knowledge(
                 x,
-                a,
-                e,
+                (a, e),
                 delivered,
                 commanded,
                 &self.knowledge,

@@ -158,25 +158,34 @@ pub struct InnerLoopOutput {
     pub omega_pd: Vector3<f64>,
 }
 
+/// The attitude state the inner loop is evaluated on ([`InnerLoop::eval`]).
+#[derive(Debug, Clone, Copy)]
+pub struct LoopState {
+    /// `C_pg`.
+    pub c_pg: Matrix3<f64>,
+    /// `ω_p^{pg}` (rad/s).
+    pub omega: Vector3<f64>,
+    /// Wheel speeds `γ̇` (rad/s).
+    pub wheel: Vector3<f64>,
+    /// Observer state `x̂_d`.
+    pub xd: SVector<f64, 6>,
+}
+
 impl InnerLoop {
     /// Evaluates the controller `η = −J_s⁻¹ (ν1 + ν2 + ν3)` and the observer (eq. 6).
     ///
-    /// `c_pg`, `omega` (= ω_p^{pg}), `wheel` (= γ̇), `xd` (= x̂_d); the desired attitude
-    /// `c_dg` turns at `omega_d_d` (= ω_d^{dg} resolved in `F_d`, constant); `inertia` is J_p and
-    /// `js` the wheel axial inertia.
-    #[allow(clippy::too_many_arguments)]
+    /// On the state `x`; the desired attitude `c_dg` turns at `omega_d_d` (= ω_d^{dg} resolved
+    /// in `F_d`, constant); `inertia` is J_p and `js` the wheel axial inertia.
     #[inline]
     pub fn eval(
         &self,
-        c_pg: &Matrix3<f64>,
-        omega: &Vector3<f64>,
-        wheel: &Vector3<f64>,
-        xd: &SVector<f64, 6>,
+        x: &LoopState,
         c_dg: &Matrix3<f64>,
         omega_d_d: &Vector3<f64>,
         inertia: &Matrix3<f64>,
         js: f64,
     ) -> InnerLoopOutput {
+        let (c_pg, omega, wheel, xd) = (&x.c_pg, &x.omega, &x.wheel, &x.xd);
         let c_pd = c_pg * c_dg.transpose();
         let omega_pd = omega - c_pd * omega_d_d;
         // S = −P_a(C_pd)^∨ and Ṡ = −P_a(Ċ_pd)^∨ with Ċ_pd = −ω_pd^× C_pd.
@@ -234,13 +243,47 @@ pub struct ClosedLoopRates {
     pub xd_dot: [f64; 6],
 }
 
+/// The rigid body of the closed-loop rates, specialised to the truth's case: diagonal `J_p`
+/// and the wheels' axial inertia `J_s`, each with its inverse.
+#[derive(Debug, Clone, Copy)]
+pub struct DiagonalBody {
+    /// The diagonal of `J_p` (kg m²).
+    pub inertia: [f64; 3],
+    /// The diagonal of `J_p⁻¹`.
+    pub inertia_inv: [f64; 3],
+    /// `J_s` (kg m²).
+    pub js: f64,
+    /// `1 / J_s`.
+    pub inv_js: f64,
+}
+
+/// The state and inputs of one evaluation of the closed-loop rates
+/// ([`InnerLoop::closed_loop_rates`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ClosedLoopInput {
+    /// `C_pg`, row-major.
+    pub c_pg: [[f64; 3]; 3],
+    /// `(sin φ, cos φ)` of the desired attitude `C_dg = C3(φ)`.
+    pub dg_sin_cos: (f64, f64),
+    /// The desired attitude's rate about `d3` (rad/s).
+    pub rate_d: f64,
+    /// `ω_p^{pg}` (rad/s).
+    pub omega: [f64; 3],
+    /// Wheel speeds `γ̇` (rad/s).
+    pub wheel: [f64; 3],
+    /// Observer state `x̂_d`.
+    pub xd: [f64; 6],
+    /// The external torque in `F_p`, all of it, thrust included (N m).
+    pub tau: [f64; 3],
+    /// The thrusters' part of `tau` (N m).
+    pub tau_thrust: [f64; 3],
+}
+
 impl InnerLoop {
     /// [`InnerLoop::eval`] followed by the rigid-body equation
     /// `J ω̇ = −ω × (J ω + J_s γ̇) − J_s η + τ`, specialised to the truth's case: diagonal `J`
-    /// (`inertia`, with inverse `inertia_inv`), desired attitude `C_dg = C3(φ)` given by
-    /// `(sin φ, cos φ)` turning at `rate_d` about `d3`. `c_pg` is row-major, `tau` the external
-    /// torque in `F_p` (all of it, thrust included) and `tau_thrust` the thrusters' part of it;
-    /// `inv_js = 1 / js`.
+    /// (`body`), desired attitude `C_dg = C3(φ)` given by `(sin φ, cos φ)` turning at `rate_d`
+    /// about `d3` (see [`ClosedLoopInput`]).
     ///
     /// With the loop closed the gyroscopic term cancels: `−ω×h − J_s η = −J (K1 Ṡ + ω_pd × ω)
     /// + ν2 + ν3`, so `ω̇ = −(K1 Ṡ + ω_pd × ω) + J⁻¹ (τ − τ̂ − Kν u_d − Kp S)`. With the
@@ -248,106 +291,60 @@ impl InnerLoop {
     /// thrust torque and the body does not see it. A wheel whose torque `J_s |η|` would exceed
     /// [`InnerLoop::wheel_max_torque`] gives its largest, and the body takes the rest through
     /// `J ω̇ = −ω × h − J_s η + τ`.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub fn closed_loop_rates(
-        &self,
-        c_pg: &[[f64; 3]; 3],
-        dg_sin_cos: (f64, f64),
-        rate_d: f64,
-        omega: &[f64; 3],
-        wheel: &[f64; 3],
-        xd: &[f64; 6],
-        inertia: &[f64; 3],
-        inertia_inv: &[f64; 3],
-        js: f64,
-        inv_js: f64,
-        tau: &[f64; 3],
-        tau_thrust: &[f64; 3],
-    ) -> ClosedLoopRates {
-        self.rates::<false>(
-            c_pg,
-            dg_sin_cos,
-            rate_d,
-            omega,
-            omega,
-            wheel,
-            xd,
-            inertia,
-            inertia_inv,
-            js,
-            inv_js,
-            tau,
-            tau_thrust,
-        )
+    pub fn closed_loop_rates(&self, body: &DiagonalBody, x: &ClosedLoopInput) -> ClosedLoopRates {
+        self.rates::<false>(body, x, &x.c_pg, &x.omega)
     }
 
     /// [`InnerLoop::closed_loop_rates`] when the controller and its observer see a believed
     /// attitude `c_pg_believed` (`C_p̂g`, row-major) and rate `omega_believed` (`ω̂`) instead of
-    /// the true ones, while the rigid body moves with the true rate `omega`.
+    /// the true ones of `x`, while the rigid body moves with the true rate `x.omega` (`x.c_pg`
+    /// is not read: the torques of `x` are those of the true attitude).
     ///
     /// The wheel command `η̂ = −J_s⁻¹ ν̂` is evaluated on the believed state; the body obeys
     /// `J ω̇ = −ω × h − J_s η̂ + τ` with the true `h = J ω + J_s γ̇`, so the gyroscopic term
     /// no longer cancels exactly: `ω̇ = −(K1 Ŝ̇ + ω̂_pd × ω̂) + J⁻¹ (τ + ν̂2 + ν̂3 + ω̂ × ĥ − ω × h)`.
     /// With the believed state equal to the truth this is [`InnerLoop::closed_loop_rates`] up to
     /// round-off (that function is the exact-knowledge case, with its own arithmetic).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn closed_loop_rates_believed(
         &self,
+        body: &DiagonalBody,
+        x: &ClosedLoopInput,
         c_pg_believed: &[[f64; 3]; 3],
-        dg_sin_cos: (f64, f64),
-        rate_d: f64,
         omega_believed: &[f64; 3],
-        omega: &[f64; 3],
-        wheel: &[f64; 3],
-        xd: &[f64; 6],
-        inertia: &[f64; 3],
-        inertia_inv: &[f64; 3],
-        js: f64,
-        inv_js: f64,
-        tau: &[f64; 3],
-        tau_thrust: &[f64; 3],
     ) -> ClosedLoopRates {
-        self.rates::<true>(
-            c_pg_believed,
-            dg_sin_cos,
-            rate_d,
-            omega_believed,
-            omega,
-            wheel,
-            xd,
-            inertia,
-            inertia_inv,
-            js,
-            inv_js,
-            tau,
-            tau_thrust,
-        )
+        self.rates::<true>(body, x, c_pg_believed, omega_believed)
     }
 
     /// The closed-loop rates with the controller on `(c_pg, omega_c)` and the body on the
-    /// true rate `omega`. `BELIEVED = false` is the exact-knowledge case (`omega_c` is
-    /// `omega`): its arithmetic is that of the cancelled gyroscopic term, and nothing of the
+    /// true rate `x.omega`. `BELIEVED = false` is the exact-knowledge case (`omega_c` is
+    /// `x.omega`): its arithmetic is that of the cancelled gyroscopic term, and nothing of the
     /// believed case is computed.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rates<const BELIEVED: bool>(
         &self,
+        body: &DiagonalBody,
+        x: &ClosedLoopInput,
         c_pg: &[[f64; 3]; 3],
-        dg_sin_cos: (f64, f64),
-        rate_d: f64,
         omega_c: &[f64; 3],
-        omega: &[f64; 3],
-        wheel: &[f64; 3],
-        xd: &[f64; 6],
-        inertia: &[f64; 3],
-        inertia_inv: &[f64; 3],
-        js: f64,
-        inv_js: f64,
-        tau: &[f64; 3],
-        tau_thrust: &[f64; 3],
     ) -> ClosedLoopRates {
+        let ClosedLoopInput {
+            dg_sin_cos,
+            rate_d,
+            ref omega,
+            ref wheel,
+            ref xd,
+            ref tau,
+            ref tau_thrust,
+            ..
+        } = *x;
+        let DiagonalBody {
+            ref inertia,
+            ref inertia_inv,
+            js,
+            inv_js,
+        } = *body;
         let (sf, cf) = dg_sin_cos;
         let c = c_pg;
         // C_pd = C_pg C3(φ)ᵀ.
@@ -612,7 +609,12 @@ mod tests {
     #[test]
     fn believed_rates_are_the_controller_on_the_belief_and_the_body_on_the_truth() {
         let mut g = crate::rng::SplitMix64::new(11);
-        let jinv = JD.map(|j| 1.0 / j);
+        let body = DiagonalBody {
+            inertia: JD,
+            inertia_inv: JD.map(|j| 1.0 / j),
+            js: JS,
+            inv_js: 1.0 / JS,
+        };
         let inertia = Matrix3::from_diagonal(&Vector3::from(JD));
         let rate_d = 7.29e-5;
         for l in loops()
@@ -636,20 +638,21 @@ mod tests {
                     g.range(-1e-5, 1e-5),
                 );
                 let rows = std::array::from_fn(|i| std::array::from_fn(|j| c_hat[(i, j)]));
-                let got = l.closed_loop_rates_believed(
-                    &rows,
-                    x.dg,
+                let input = ClosedLoopInput {
+                    c_pg: x.c,
+                    dg_sin_cos: x.dg,
                     rate_d,
+                    omega: x.omega,
+                    wheel: x.wheel,
+                    xd: x.xd,
+                    tau: x.tau,
+                    tau_thrust: [0.0; 3],
+                };
+                let got = l.closed_loop_rates_believed(
+                    &body,
+                    &input,
+                    &rows,
                     &[w_hat.x, w_hat.y, w_hat.z],
-                    &x.omega,
-                    &x.wheel,
-                    &x.xd,
-                    &JD,
-                    &jinv,
-                    JS,
-                    1.0 / JS,
-                    &x.tau,
-                    &[0.0; 3],
                 );
                 // The reference: the generic controller on the belief, the rigid body on the
                 // truth.
@@ -657,10 +660,12 @@ mod tests {
                 let c_dg = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
                 let wheel = Vector3::from(x.wheel);
                 let il = l.eval(
-                    &c_hat,
-                    &w_hat,
-                    &wheel,
-                    &SVector::<f64, 6>::from(x.xd),
+                    &LoopState {
+                        c_pg: c_hat,
+                        omega: w_hat,
+                        wheel,
+                        xd: SVector::<f64, 6>::from(x.xd),
+                    },
                     &c_dg,
                     &Vector3::new(0.0, 0.0, rate_d),
                     &inertia,
@@ -679,35 +684,8 @@ mod tests {
                 let xdd = SVector::<f64, 6>::from(got.xd_dot);
                 assert!((xdd - il.xd_dot).norm() < 1e-9 * (il.xd_dot.norm() + 1e-12));
                 // The same belief as the truth: the exact-knowledge rates, to round-off.
-                let same = l.closed_loop_rates_believed(
-                    &x.c,
-                    x.dg,
-                    rate_d,
-                    &x.omega,
-                    &x.omega,
-                    &x.wheel,
-                    &x.xd,
-                    &JD,
-                    &jinv,
-                    JS,
-                    1.0 / JS,
-                    &x.tau,
-                    &[0.0; 3],
-                );
-                let exact = l.closed_loop_rates(
-                    &x.c,
-                    x.dg,
-                    rate_d,
-                    &x.omega,
-                    &x.wheel,
-                    &x.xd,
-                    &JD,
-                    &jinv,
-                    JS,
-                    1.0 / JS,
-                    &x.tau,
-                    &[0.0; 3],
-                );
+                let same = l.closed_loop_rates_believed(&body, &input, &x.c, &x.omega);
+                let exact = l.closed_loop_rates(&body, &input);
                 let d = Vector3::from(same.omega_dot) - Vector3::from(exact.omega_dot);
                 assert!(d.norm() < 1e-12 * (Vector3::from(exact.omega_dot).norm() + 1e-9));
                 assert_eq!(same.eta, exact.eta);
@@ -742,10 +720,12 @@ mod tests {
         let w = Vector3::new(1e-4, -2e-4, 7.3e-5);
         let xd = SVector::<f64, 6>::from_fn(|i, _| (i as f64 - 2.5) * 1e-5);
         let out = l.eval(
-            &c_pg,
-            &w,
-            &Vector3::zeros(),
-            &xd,
+            &LoopState {
+                c_pg,
+                omega: w,
+                wheel: Vector3::zeros(),
+                xd,
+            },
             &c_dg,
             &Vector3::new(0.0, 0.0, 7.29e-5),
             &Matrix3::from_diagonal(&Vector3::new(7700.0, 7700.0, 4100.0)),

@@ -567,17 +567,15 @@ impl TruthModel {
     }
 
     /// One exponential step of the attitude part `y` by `s.h` between the contexts `ac0`
-    /// (start) and `ac1` (end), with the states at the times `dense[k].h` into the step
-    /// handed to `sample` (the continuous extension; those below `s.h` only). `false`, with
-    /// `y` unchanged and nothing sampled, when the step must be taken otherwise (a saturated
-    /// wheel, or beyond 120° from the desired attitude).
+    /// (start) and `ac1` (end), with the states at the times of the continuous extension
+    /// ([`TruthModel::dense_steps`]) into the step handed to `sample` (those below `s.h`
+    /// only). `false`, with `y` unchanged and nothing sampled, when the step must be taken
+    /// otherwise (a saturated wheel, or beyond 120° from the desired attitude).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn attitude_exponential(
         &self,
         modes: &LoopExponential,
         s: &StepMatrices,
-        dense: &[DenseStep],
         [ac0, ac1]: [&AttitudeContext; 2],
         y: &mut [f64; ATT_DIM],
         u: &Drive,
@@ -614,7 +612,7 @@ impl TruthModel {
         // The dense states, with the desired attitude at their own times.
         let limit = s.h * (1.0 - 1e-9);
         let mut q_prev = q_ref;
-        for ds in dense.iter().take_while(|ds| ds.step.h < limit) {
+        for ds in self.dense_steps().iter().take_while(|ds| ds.step.h < limit) {
             let zt = etd2rk_dense(&ds.step, &gw, &z0, &step, s.h);
             let act = ac0.turned(ds.turn);
             if let Some(yt) = self.attitude_part(&act, &zt, &q_prev) {

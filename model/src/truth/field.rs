@@ -5,7 +5,7 @@
 use super::knowledge::Belief;
 use super::state::{as_array, att, att_quat, idx, StateVec, ATT_DIM, TRUTH_DIM};
 use super::TruthModel;
-use crate::attitude::dcm_rows_from_quat;
+use crate::attitude::{dcm_rows_from_quat, ClosedLoopInput, DiagonalBody};
 use crate::constants::MU_EARTH;
 use crate::forces::{BodyOffset, PerturbationTimeTerms};
 use nalgebra::{Matrix3, Vector3};
@@ -349,38 +349,30 @@ impl TruthModel {
             y[att::XD + 4],
             y[att::XD + 5],
         ];
+        let body = DiagonalBody {
+            inertia: jd,
+            inertia_inv: jinv,
+            js: self.js,
+            inv_js: self.inv_js,
+        };
+        let input = ClosedLoopInput {
+            c_pg: *c_in,
+            dg_sin_cos: ac.dg_sin_cos,
+            rate_d: self.nominal.rate,
+            omega: w,
+            wheel: wheels,
+            xd,
+            tau,
+            tau_thrust: tau_known,
+        };
         let att = match &u.belief {
-            None => self.inner.closed_loop_rates(
-                c_in,
-                ac.dg_sin_cos,
-                self.nominal.rate,
-                &w,
-                &wheels,
-                &xd,
-                &jd,
-                &jinv,
-                self.js,
-                self.inv_js,
-                &tau,
-                &tau_known,
-            ),
+            None => self.inner.closed_loop_rates(&body, &input),
             // The controller and its observer on the believed attitude and rate, the body on
             // the true ones.
-            Some(b) => self.inner.closed_loop_rates_believed(
-                &b.attitude(c_in),
-                ac.dg_sin_cos,
-                self.nominal.rate,
-                &b.rate(&w),
-                &w,
-                &wheels,
-                &xd,
-                &jd,
-                &jinv,
-                self.js,
-                self.inv_js,
-                &tau,
-                &tau_known,
-            ),
+            Some(b) => {
+                self.inner
+                    .closed_loop_rates_believed(&body, &input, &b.attitude(c_in), &b.rate(&w))
+            }
         };
         // Quaternion rate for Ċ = −ω^× C: ε̇ = ½ (η ω + ε × ω), η̇ = −½ εᵀ ω.
         let (e, n) = ([y[att::Q], y[att::Q + 1], y[att::Q + 2]], y[att::Q + 3]);
@@ -422,7 +414,7 @@ impl TruthModel {
 mod tests {
     use super::super::testing::model;
     use super::*;
-    use crate::attitude::{dcm_from_quat, quat_rate, AttitudeLoopConfig};
+    use crate::attitude::{dcm_from_quat, quat_rate, AttitudeLoopConfig, LoopState};
     use crate::constants::geo_radius;
     use crate::forces::{two_body, PerturbationConfig};
     use crate::truth::{AttitudeKnowledge, InitialStateConfig, StateLayout, TruthState};
@@ -460,10 +452,12 @@ mod tests {
             tau += 3.0 * MU_EARTH / (rn * rn * rn) * rp.cross(&(m.inertia * rp));
         }
         let il = m.inner.eval(
-            &(k.attitude_rotation() * c_pg),
-            &(w + k.rate_error),
-            &wheels,
-            &xd,
+            &LoopState {
+                c_pg: k.attitude_rotation() * c_pg,
+                omega: w + k.rate_error,
+                wheel: wheels,
+                xd,
+            },
             &m.nominal.c_dg(t),
             &m.nominal.omega_d(),
             &m.inertia,

@@ -63,8 +63,7 @@ impl TruthModel {
     ) {
         self.propagate_with_knowledge(
             x,
-            t0,
-            t1,
+            (t0, t1),
             firings,
             known,
             &AttitudeKnowledge::default(),
@@ -77,13 +76,12 @@ impl TruthModel {
     /// `knowledge` (constant over `[t0, t1]`; see [`AttitudeKnowledge`]). The physics stays on
     /// the truth: the kinematics from the true rate, the rigid-body dynamics, the disturbance
     /// torques and the thrust direction. Exact knowledge (both errors zero) is
-    /// [`TruthModel::propagate_with_known`] bit for bit, with nothing extra computed.
-    #[allow(clippy::too_many_arguments)]
+    /// [`TruthModel::propagate_with_known`] bit for bit, with nothing extra computed. The span
+    /// `[t0, t1]` is given as one pair.
     pub fn propagate_with_knowledge(
         &self,
         x: &mut TruthState,
-        t0: f64,
-        t1: f64,
+        (t0, t1): (f64, f64),
         firings: &[Firing],
         known: &[Firing],
         knowledge: &AttitudeKnowledge,
@@ -311,7 +309,6 @@ impl TruthModel {
     /// RK4 on the attitude part over `[t0 + ta, t0 + tb]` in steps of at most
     /// [`EXPONENTIAL_FALLBACK_STEP_S`], the position from `predict` (of the time since `t0`):
     /// the exponential integrator's fallback.
-    #[allow(clippy::too_many_arguments)]
     fn attitude_rk4_span(
         &self,
         t0: f64,
@@ -410,7 +407,6 @@ impl TruthModel {
                         self.attitude_exponential(
                             modes,
                             mats,
-                            self.dense_steps(),
                             [&ac0, &ace],
                             &mut y,
                             u,
@@ -703,7 +699,7 @@ mod tests {
             for k in &exact {
                 let mut x = m.initial_state(&init);
                 let mut other = Vec::new();
-                m.propagate_with_knowledge(&mut x, 0.0, 3600.0, &delivered, &known, k, |_, s| {
+                m.propagate_with_knowledge(&mut x, (0.0, 3600.0), &delivered, &known, k, |_, s| {
                     other.push(s.0)
                 });
                 assert_eq!(x.0, reference.0, "single_rate = {single_rate}");
@@ -715,7 +711,7 @@ mod tests {
                 angle_error: Vector3::new(0.0, 0.0, 1e-6),
                 ..Default::default()
             };
-            m.propagate_with_knowledge(&mut x, 0.0, 3600.0, &delivered, &known, &k, |_, _| {});
+            m.propagate_with_knowledge(&mut x, (0.0, 3600.0), &delivered, &known, &k, |_, _| {});
             assert_ne!(x.0, reference.0);
         }
     }
@@ -734,7 +730,7 @@ mod tests {
             .map(|h| {
                 let (t0, t1) = (h as f64 * 3600.0, (h + 1) as f64 * 3600.0);
                 m.propagate(&mut exact, t0, t1, &[], |_, _| {});
-                m.propagate_with_knowledge(&mut believed, t0, t1, &[], &[], knowledge, |_, _| {});
+                m.propagate_with_knowledge(&mut believed, (t0, t1), &[], &[], knowledge, |_, _| {});
                 m.observables(t1, &believed).att_err - m.observables(t1, &exact).att_err
             })
             .collect()

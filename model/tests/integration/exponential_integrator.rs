@@ -176,7 +176,7 @@ fn hourly(
     (0..hours)
         .map(|h| {
             let (t0, t1) = (h as f64 * 3600.0, (h + 1) as f64 * 3600.0);
-            m.propagate_with_knowledge(&mut x, t0, t1, &f, &f, knowledge, |_, _| {});
+            m.propagate_with_knowledge(&mut x, (t0, t1), &f, &f, knowledge, |_, _| {});
             (m.observables(t1, &x).att_err, x.wheels())
         })
         .collect()
