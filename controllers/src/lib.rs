@@ -6,6 +6,7 @@ pub mod lqr;
 pub mod milp_mpc;
 pub mod mpc;
 pub mod qp_mpc;
+pub mod registered;
 pub mod registry;
 pub mod riccati;
 pub mod weights;

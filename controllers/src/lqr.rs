@@ -14,7 +14,7 @@
 use crate::controller::{
     saturate, Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::registry::Registered;
+use crate::registered::{BuildContext, Registered};
 use crate::riccati::dare_fixed;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{Checked, ConfigError, Validate};
@@ -106,7 +106,7 @@ impl Registered for LqrController {
     }
 
     fn build(
-        ctx: &crate::registry::BuildContext<'_>,
+        ctx: &BuildContext<'_>,
         _settings: Checked<&LqrConfig>,
     ) -> Result<Self, ControllerError> {
         Self::new(ctx.model.clone(), ctx.weights)

@@ -27,7 +27,7 @@ use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
 use crate::mpc::{command_status, CondenseOptions, CondensedQp, LastPlan, StateBounds, NY};
-use crate::registry::Registered;
+use crate::registered::{BuildContext, Registered};
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
@@ -327,7 +327,7 @@ impl Registered for QpMpc {
     }
 
     fn build(
-        ctx: &crate::registry::BuildContext<'_>,
+        ctx: &BuildContext<'_>,
         settings: Checked<&QpMpcConfig>,
     ) -> Result<Self, ControllerError> {
         Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)

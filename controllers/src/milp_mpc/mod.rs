@@ -84,7 +84,7 @@ use crate::controller::{
 };
 use crate::mpc::{CondensedQp, ExtraRows, LastPlan, StateBounds};
 use crate::qp_mpc::QpMpcConfig;
-use crate::registry::Registered;
+use crate::registered::{BuildContext, Registered};
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU};
@@ -572,7 +572,7 @@ impl Registered for MilpMpc {
     }
 
     fn build(
-        ctx: &crate::registry::BuildContext<'_>,
+        ctx: &BuildContext<'_>,
         settings: Checked<&MilpMpcConfig>,
     ) -> Result<Self, ControllerError> {
         Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
