@@ -23,11 +23,12 @@
 //! second-order cone (Clarabel only); absolute gimbal-range limits γ_min ≤ γ_i ≤ γ_max as the
 //! linear rows `u_sin − tan γ_max u_cos ≤ 0 ≤ u_sin − tan γ_min u_cos`.
 
-use crate::controller::{
-    Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
+use crate::controller::{Command, Controller, ControllerError, SolveStats, StepContext};
+use crate::mpc::{
+    command_status, register_mpc, start_step, CondenseOptions, CondensedQp, LastPlan, StateBounds,
+    NY,
 };
-use crate::mpc::{command_status, CondenseOptions, CondensedQp, LastPlan, StateBounds, NY};
-use crate::registered::{BuildContext, Registered};
+use crate::registered::Registered;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
@@ -38,7 +39,6 @@ use geokeep_qp::{
 use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use std::time::Instant;
 
 /// Which QP back-end the MPC runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -306,33 +306,24 @@ impl QpMpc {
         let sol = self.last_solution.as_ref()?;
         Some(self.qp.predicted_states(&sol.x))
     }
-
-    fn first_move(&self, z: &DVector<f64>, offset: usize) -> InputVector {
-        let mut u = InputVector::from_column_slice(z.rows(NU * offset, NU).as_slice());
-        if self.config.input_bounds {
-            let f_max = self.model.geometry.f_max;
-            u.iter_mut().for_each(|v| *v = v.clamp(0.0, f_max));
-        }
-        u
-    }
 }
 
-impl Registered for QpMpc {
-    const NAME: &'static str = "qp-mpc";
-    const HELP: &'static str = "the paper's linear MPC (eq. 10), a QP with soft state bounds";
-    type Settings = QpMpcConfig;
-
-    fn horizon(settings: &QpMpcConfig) -> usize {
-        settings.horizon
+/// Move `offset` of plan `z`, clamped to `[0, f_max]` when the input box is imposed
+/// (`f_max` is `None` otherwise).
+fn plan_move(z: &DVector<f64>, offset: usize, f_max: Option<f64>) -> InputVector {
+    let mut u = InputVector::from_column_slice(z.rows(NU * offset, NU).as_slice());
+    if let Some(f_max) = f_max {
+        u.iter_mut().for_each(|v| *v = v.clamp(0.0, f_max));
     }
-
-    fn build(
-        ctx: &BuildContext<'_>,
-        settings: Checked<&QpMpcConfig>,
-    ) -> Result<Self, ControllerError> {
-        Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
-    }
+    u
 }
+
+register_mpc!(
+    QpMpc,
+    QpMpcConfig,
+    "qp-mpc",
+    "the paper's linear MPC (eq. 10), a QP with soft state bounds",
+);
 
 impl Controller for QpMpc {
     fn name(&self) -> &str {
@@ -344,9 +335,7 @@ impl Controller for QpMpc {
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
-        ctx.check(self.qp.n)?;
-        let start = Instant::now();
-        self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let start = start_step(&mut self.qp, &self.model, ctx)?;
         let (x0, forcing) = self
             .last_inputs
             .get_or_insert_with(|| (StateVector::zeros(), Vec::new()));
@@ -359,33 +348,28 @@ impl Controller for QpMpc {
         self.qp.set_input_limits(usable, self.model.geometry.f_max);
         let sol = self.backend.solve(&self.qp.problem.data)?;
         let iterations = sol.iterations;
-        let (u, status) = match sol.status {
-            solved if solved.is_solved() => {
-                self.plan.accept(sol.x.clone());
-                (self.first_move(&sol.x, 0), command_status(solved))
-            }
-            failed => {
-                // Fall back to the next move of the last good plan, when there is one.
-                self.reset_warm_start();
-                match (self.plan.fall_back(self.qp.n), self.plan.get()) {
-                    (Some(next), Some((plan, _))) => {
-                        (self.first_move(plan, next), SolveStatus::Fallback)
-                    }
-                    _ => (InputVector::zeros(), command_status(failed)),
-                }
-            }
-        };
+        let solved = sol.status.is_solved();
+        if !solved {
+            // The command falls back to the next move of the last good plan, if there is one.
+            self.reset_warm_start();
+        }
+        let f_max = self
+            .config
+            .input_bounds
+            .then_some(self.model.geometry.f_max);
+        let (u, status) = self.plan.command(
+            solved.then_some(&sol.x),
+            self.qp.n,
+            command_status(sol.status),
+            |z, k| plan_move(z, k, f_max),
+        );
         self.last_solution = Some(sol);
-        Ok(Command {
-            u,
-            status,
-            stats: SolveStats {
-                iterations,
-                solve_time: start.elapsed(),
-                ..SolveStats::default()
-            },
-            schedule: None,
-        })
+        let stats = SolveStats {
+            iterations,
+            solve_time: start.elapsed(),
+            ..SolveStats::default()
+        };
+        Ok(Command::new(u, status, stats))
     }
 }
 

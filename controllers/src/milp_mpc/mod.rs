@@ -82,9 +82,9 @@ pub mod operations;
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::mpc::{CondensedQp, ExtraRows, LastPlan, StateBounds};
+use crate::mpc::{register_mpc, start_step, CondensedQp, ExtraRows, LastPlan, StateBounds};
 use crate::qp_mpc::QpMpcConfig;
-use crate::registered::{BuildContext, Registered};
+use crate::registered::Registered;
 use crate::weights::MpcWeights;
 use geokeep_model::error::{require_finite, require_positive, Checked, ConfigError, Validate};
 use geokeep_model::linear::{InputVector, LinearModel, NU};
@@ -97,7 +97,7 @@ use nalgebra::{DMatrix, DVector};
 use operations::PlanRules;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Which solver plans the one-at-a-time inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -529,20 +529,19 @@ impl MilpMpc {
                 .collect(),
         )
     }
+}
 
-    /// Step `k` of plan `z` with only its dominant thruster, clamped to the box.
-    fn one_thruster_move(&self, z: &DVector<f64>, k: usize) -> InputVector {
-        let f_max = self.model.geometry.f_max;
-        let g = step_group(k);
-        let (c, _) = g.firing(z, ON_TOL * f_max);
-        let mut u = InputVector::zeros();
-        if let Choice::Only(i) = c {
-            for &j in &g.groups[i] {
-                u[j - NU * k] = z[j].clamp(0.0, f_max);
-            }
+/// Step `k` of plan `z` with only its dominant thruster, clamped to the box `[0, f_max]`.
+fn one_thruster_move(z: &DVector<f64>, k: usize, f_max: f64) -> InputVector {
+    let g = step_group(k);
+    let (c, _) = g.firing(z, ON_TOL * f_max);
+    let mut u = InputVector::zeros();
+    if let Choice::Only(i) = c {
+        for &j in &g.groups[i] {
+            u[j - NU * k] = z[j].clamp(0.0, f_max);
         }
-        u
     }
+    u
 }
 
 /// A thruster fires when an input component exceeds this fraction of f_max.
@@ -561,23 +560,12 @@ fn command_status(status: MilpStatus) -> SolveStatus {
     }
 }
 
-impl Registered for MilpMpc {
-    const NAME: &'static str = "milp-mpc";
-    const HELP: &'static str =
-        "the MPC with one thruster at a time planned by binaries (branch and bound or HiGHS)";
-    type Settings = MilpMpcConfig;
-
-    fn horizon(settings: &MilpMpcConfig) -> usize {
-        settings.horizon
-    }
-
-    fn build(
-        ctx: &BuildContext<'_>,
-        settings: Checked<&MilpMpcConfig>,
-    ) -> Result<Self, ControllerError> {
-        Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
-    }
-}
+register_mpc!(
+    MilpMpc,
+    MilpMpcConfig,
+    "milp-mpc",
+    "the MPC with one thruster at a time planned by binaries (branch and bound or HiGHS)",
+);
 
 impl Controller for MilpMpc {
     fn name(&self) -> &str {
@@ -589,9 +577,7 @@ impl Controller for MilpMpc {
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
-        ctx.check(self.qp.n)?;
-        let start = Instant::now();
-        self.qp.update(&self.model.a_d, ctx.x, ctx.forcing);
+        let start = start_step(&mut self.qp, &self.model, ctx)?;
         let f_max = self.model.geometry.f_max;
         // The operating rules: usable fractions (with the forced-off steps) as input bounds,
         // and the dwell rules and the price of ignitions on the binary steps.
@@ -651,32 +637,22 @@ impl Controller for MilpMpc {
         if outcome.status.is_limit() {
             self.limit_hits += 1;
         }
-        let (u, status) = match &outcome.x {
-            Some(x) => {
-                let u = self.one_thruster_move(x, 0);
-                self.plan.accept(x.clone());
-                self.plan_choices = rules.is_some().then(|| outcome.choices.clone());
-                (u, command_status(outcome.status))
-            }
-            None => match (self.plan.fall_back(self.qp.n), self.plan.get()) {
-                (Some(next), Some((plan, _))) => {
-                    (self.one_thruster_move(plan, next), SolveStatus::Fallback)
-                }
-                _ => (InputVector::zeros(), command_status(outcome.status)),
-            },
-        };
+        let (u, status) = self.plan.command(
+            outcome.x.as_ref(),
+            self.qp.n,
+            command_status(outcome.status),
+            |z, k| one_thruster_move(z, k, f_max),
+        );
+        if outcome.x.is_some() {
+            self.plan_choices = rules.is_some().then(|| outcome.choices.clone());
+        }
         let stats = SolveStats {
             iterations: outcome.qps,
             solve_time: start.elapsed(),
             nodes: outcome.nodes,
         };
         self.last = Some(outcome);
-        Ok(Command {
-            u,
-            status,
-            stats,
-            schedule: None,
-        })
+        Ok(Command::new(u, status, stats))
     }
 }
 

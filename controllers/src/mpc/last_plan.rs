@@ -1,5 +1,7 @@
 //! The fallback of both MPCs: the last solved plan, applied move by move while solves fail.
 
+use crate::controller::SolveStatus;
+use geokeep_model::linear::InputVector;
 use nalgebra::DVector;
 
 /// The last solved plan of an MPC and the periods since it was solved: a step whose solve
@@ -37,6 +39,27 @@ impl LastPlan {
     /// Steps that fell back.
     pub fn fallbacks(&self) -> u64 {
         self.fallbacks
+    }
+
+    /// The command of a step of an MPC with a horizon of `n` steps whose search ended with
+    /// `status`: the first move of `solved`, the plan it found (which becomes the last plan),
+    /// with that status; without one, the last plan's next move ([`SolveStatus::Fallback`]);
+    /// without that, zero input with the status. `plan_move(plan, k)` is move `k` of a plan.
+    pub fn command(
+        &mut self,
+        solved: Option<&DVector<f64>>,
+        n: usize,
+        status: SolveStatus,
+        plan_move: impl Fn(&DVector<f64>, usize) -> InputVector,
+    ) -> (InputVector, SolveStatus) {
+        if let Some(plan) = solved {
+            self.accept(plan.clone());
+            return (plan_move(plan, 0), status);
+        }
+        match (self.fall_back(n), self.get()) {
+            (Some(next), Some((plan, _))) => (plan_move(plan, next), SolveStatus::Fallback),
+            _ => (InputVector::zeros(), status),
+        }
     }
 }
 

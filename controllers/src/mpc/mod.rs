@@ -1,6 +1,7 @@
 //! What the two MPCs share: the soft state bounds ([`StateBounds`]), the condensed QP of
-//! eq. 10 ([`condense`]: prediction, Hessian, rows and cones), the fallback to the last plan,
-//! and the mapping of a QP outcome to a command status.
+//! eq. 10 ([`condense`]: prediction, Hessian, rows and cones), their registration
+//! (`register_mpc!`), the set-up of a step (`start_step`), the fallback to the last plan, and
+//! the mapping of a QP outcome to a command status.
 //!
 //! The QP MPC ([`crate::qp_mpc`]) solves the condensed QP as it is; the MILP MPC
 //! ([`crate::milp_mpc`]) adds the convex-hull rows of its one-at-a-time sets and searches the
@@ -16,8 +17,50 @@ pub use condense::INCLINATION_STATES;
 pub(crate) use condense::{CondenseOptions, CondensedQp, ExtraRows};
 pub(crate) use last_plan::LastPlan;
 
-use crate::controller::SolveStatus;
+use crate::controller::{ControllerError, SolveStatus, StepContext};
+use geokeep_model::linear::LinearModel;
 use geokeep_qp::QpStatus;
+use std::time::Instant;
+
+/// The registration of an MPC ([`Registered`](crate::registered::Registered)), the same for
+/// both: its name, its help line and its settings table, whose `horizon` is the forecast it
+/// asks for, and its build through `new(model, weights, bounds, settings)` from the build
+/// context's shared linear model, weights and soft state bounds.
+macro_rules! register_mpc {
+    ($ty:ty, $settings:ty, $name:literal, $help:literal $(,)?) => {
+        impl $crate::registered::Registered for $ty {
+            const NAME: &'static str = $name;
+            const HELP: &'static str = $help;
+            type Settings = $settings;
+
+            fn horizon(settings: &$settings) -> usize {
+                settings.horizon
+            }
+
+            fn build(
+                ctx: &$crate::registered::BuildContext<'_>,
+                settings: geokeep_model::error::Checked<&$settings>,
+            ) -> Result<Self, $crate::controller::ControllerError> {
+                Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
+            }
+        }
+    };
+}
+pub(crate) use register_mpc;
+
+/// The set-up of an MPC step, the same for both: the context checked against the horizon,
+/// then the condensed QP brought to the measured state and the forecast forcing. Returns the
+/// time the step started (for its solve time).
+pub(crate) fn start_step(
+    qp: &mut CondensedQp,
+    model: &LinearModel,
+    ctx: &StepContext<'_>,
+) -> Result<Instant, ControllerError> {
+    ctx.check(qp.n)?;
+    let start = Instant::now();
+    qp.update(&model.a_d, ctx.x, ctx.forcing);
+    Ok(start)
+}
 
 /// The command status of a step that uses its own solve: the solution when the QP solved,
 /// zero input when it did not and there is no plan to fall back on.
