@@ -3,7 +3,7 @@
 //! `γ_i = atan2(u_i,sin, u_i,cos)`. Several thrusters may fire at once and the two thrusters
 //! of an assembly may point differently — the reference the on-off quantizers are judged by.
 
-use crate::registry::{NoSettings, Registered};
+use crate::registered::{NoSettings, Registered};
 use crate::{
     check_input, magnitude_and_angle, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,

@@ -13,6 +13,7 @@ pub mod continuous;
 pub mod milp_exact;
 pub mod operations;
 pub mod pwm;
+pub mod registered;
 pub mod registry;
 pub mod sigma_delta;
 pub mod slot_bnb;
@@ -115,4 +116,5 @@ pub fn limit_magnitude(u: &InputVector, i: usize, f_max: f64) -> ([f64; 2], bool
     }
 }
 
-pub use registry::{build, QuantizerConfig, QuantizerKind, Registered};
+pub use registered::Registered;
+pub use registry::{build, QuantizerConfig, QuantizerKind};

@@ -65,7 +65,7 @@
 //! machine.
 
 use crate::pwm::{Overflow, PwmConfig, SequentialPwm};
-use crate::registry::Registered;
+use crate::registered::Registered;
 use crate::slot_bnb::{AggregatedProblem, Outcome};
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,

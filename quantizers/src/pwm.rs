@@ -44,7 +44,7 @@
 //!   one whose burn the next pulse period continues. With one thruster per period (the MILP MPC,
 //!   `N_p = 1`) a thruster that fires in consecutive periods ignites once per two of them.
 
-use crate::registry::Registered;
+use crate::registered::Registered;
 use crate::{
     check_input, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,

@@ -4,41 +4,15 @@
 //! texts, and its constructor. Adding a quantizer to geokeep is one new file (the quantizer,
 //! its settings type and a [`Registered`] impl) plus one registration line below; a quantizer
 //! defined outside geokeep plugs into the closed loop through the [`Quantizer`] trait alone.
+//! What a quantizer implements is in [`crate::registered`], which the quantizers import;
+//! nothing imports this file back.
 
 use crate::{Quantizer, QuantizerError};
 use geokeep_model::error::{Checked, ConfigError, Validate};
 use geokeep_model::spacecraft::Geometry;
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
-use std::fmt::Debug;
 
-/// A quantizer that configuration can choose.
-pub trait Registered: Quantizer + Sized + 'static {
-    /// The name in configuration files, on the command line and in outputs (`"pwm"`).
-    const NAME: &'static str;
-    /// One line for help texts.
-    const HELP: &'static str;
-    /// The settings table `[quantizer.<field>]`; `Default` is the paper's (or documented)
-    /// choice.
-    type Settings: Validate + Default + Clone + PartialEq + Debug + Serialize + DeserializeOwned;
-
-    /// Builds the quantizer for the thrusters of `geometry`.
-    fn build(
-        settings: Checked<&Self::Settings>,
-        geometry: &Geometry,
-    ) -> Result<Self, QuantizerError>;
-}
-
-/// Settings of a quantizer that has none (an empty table).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NoSettings {}
-
-impl Validate for NoSettings {
-    fn validate(&self, _prefix: &str) -> Result<(), ConfigError> {
-        Ok(())
-    }
-}
+pub use crate::registered::{NoSettings, Registered};
 
 macro_rules! quantizers {
     (default $default:ident; $( $variant:ident => $field:ident : $ty:ty ),+ $(,)?) => {

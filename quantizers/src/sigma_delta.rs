@@ -32,7 +32,7 @@
 //! delivered impulse therefore tracks the cumulative command within the bound. With `ρ ≥ q/Δt`
 //! (the default with `Δt ≥ q`) the bound never blocks a command below the bit from firing.
 
-use crate::registry::Registered;
+use crate::registered::Registered;
 use crate::{
     check_input, idle_angle, limit_magnitude, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
