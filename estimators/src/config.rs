@@ -1,9 +1,24 @@
 //! The `[navigation]` table: the measurements of the truth and the estimator between them and
 //! the controller (docs/navigation.md).
 
-use crate::registry::EstimatorKind;
 use geokeep_model::error::{require_non_negative, require_positive, ConfigError, Validate};
 use serde::{Deserialize, Serialize};
+
+/// Which estimator runs (`navigation.estimator`), one variant per registered estimator (its
+/// names, help lines and constructors are in [`crate::registry`]). `Default` is the paper's
+/// exact knowledge.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum EstimatorKind {
+    /// [`crate::perfect::Perfect`]
+    #[default]
+    Perfect,
+    /// [`crate::raw::Raw`]
+    Raw,
+    /// [`crate::kalman::Kalman`]
+    Kalman,
+    /// [`crate::ekf::Ekf`]
+    Ekf,
+}
 
 /// χ² with 3 degrees of freedom at 1 − 10⁻³: a gate that a consistent filter's fixes pass 999
 /// times in 1000.

@@ -12,7 +12,7 @@
 
 use crate::estimator::{Estimate, Estimator, FixOutcome, Onboard};
 use crate::kalman::Kalman;
-use crate::registry::{BuildContext, EstimatorError, Registered};
+use crate::registered::{BuildContext, EstimatorError, Registered};
 use geokeep_model::linear::{InputVector, MatA, StateVector};
 use nalgebra::Vector3;
 

@@ -21,7 +21,7 @@
 
 use crate::estimator::{Estimate, Estimator, FixOutcome, Onboard};
 use crate::process::{ProcessNoise, N_CAL};
-use crate::registry::{BuildContext, EstimatorError, Registered};
+use crate::registered::{BuildContext, EstimatorError, Registered};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::{
     idx, InputVector, LinearModel, MatA, MatB, MatBw, StateVector, NU, NX,

@@ -2,7 +2,7 @@
 //! reads no measurement.
 
 use crate::estimator::{Estimate, Estimator, FixOutcome, Onboard};
-use crate::registry::{BuildContext, EstimatorError, Registered};
+use crate::registered::{BuildContext, EstimatorError, Registered};
 use geokeep_model::linear::{InputVector, StateVector};
 use nalgebra::Vector3;
 

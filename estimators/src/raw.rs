@@ -3,7 +3,7 @@
 //! What a controller without an estimator sees, and the reference a filter is judged against.
 
 use crate::estimator::{Estimate, Estimator, FixOutcome, Onboard};
-use crate::registry::{BuildContext, EstimatorError, Registered};
+use crate::registered::{BuildContext, EstimatorError, Registered};
 use geokeep_model::linear::{idx, InputVector, MatA, StateVector};
 use nalgebra::Vector3;
 
