@@ -8,6 +8,57 @@
 //!
 //! The schedule is what the truth integrates: thrusters switch exactly at the on/off times and
 //! push with `thrust` newtons at their own gimbal angle.
+//!
+//! The quantizers are [`continuous`], [`pwm`] (the paper's §IV), [`sigma_delta`] and
+//! [`milp_exact`] (with its slot solver [`slot_bnb`]); [`operations`] holds every quantizer to
+//! the thrusters' operating rules. What a quantizer that configuration can choose implements
+//! is in [`registered`], the list of them (`quantizer.kind`) in [`registry`].
+//!
+//! # Example
+//!
+//! The paper's sequential PWM (`N_p = 5`) quantizing a plan's command for one hour: thruster 1
+//! at half of `f_max` and thruster 3 at a quarter, both at their nominal gimbal angle. Each
+//! fires in every one of the five pulse periods of 720 s, for the same fraction of it as of
+//! `f_max`, one after the other: thruster 1 for 360 s from the pulse period's start, then
+//! thruster 3 for 180 s.
+//!
+//! ```
+//! use geokeep_model::error::Checked;
+//! use geokeep_model::linear::InputVector;
+//! use geokeep_model::spacecraft::{Geometry, SpacecraftConfig};
+//! use geokeep_quantizers::pwm::{PwmConfig, SequentialPwm};
+//! use geokeep_quantizers::Quantizer;
+//!
+//! let geometry = Geometry::new(&SpacecraftConfig::default());
+//! let f_max = geometry.f_max;
+//! let config = Checked::new(PwmConfig::default(), "quantizer.pwm")?;
+//! let mut pwm = SequentialPwm::new(config, &geometry);
+//! // u_i = [sin γ_i f_i, cos γ_i f_i] at the nominal angles γ̄_i.
+//! let mut u = InputVector::zeros();
+//! for (i, f) in [(0, 0.5 * f_max), (2, 0.25 * f_max)] {
+//!     let g = geometry.gamma_nominal[i];
+//!     u[2 * i] = g.sin() * f;
+//!     u[2 * i + 1] = g.cos() * f;
+//! }
+//! let out = pwm.schedule(&u, 0.0, 3600.0)?;
+//! let s = &out.schedule;
+//! assert!(!out.stats.overflowed && out.stats.magnitude_limited == 0);
+//!
+//! // Five pulses of each commanded thruster: half and a quarter of the hour in all.
+//! assert_eq!(s.pulses(), [5, 0, 5, 0]);
+//! let on = s.on_time();
+//! assert!((on[0] - 1800.0).abs() < 1e-9 && (on[2] - 900.0).abs() < 1e-9);
+//! // One thruster at a time, each at its own gimbal angle.
+//! assert_eq!(s.max_simultaneous(), 1);
+//! let (first, second) = (&s.firings[0], &s.firings[1]);
+//! assert_eq!((first.thruster, second.thruster), (0, 2));
+//! assert_eq!((first.t_on, second.t_on), (0.0, first.t_off));
+//! assert!((first.t_off - 360.0).abs() < 1e-9 && (second.t_off - 540.0).abs() < 1e-9);
+//! assert!((first.gamma - geometry.gamma_nominal[0]).abs() < 1e-12);
+//! // The next pulse period starts at 720 s.
+//! assert_eq!(s.firings[2].t_on, 720.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod continuous;
 pub mod milp_exact;
