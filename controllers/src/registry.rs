@@ -1,4 +1,4 @@
-//! The registry of controllers: one line per controller in [`controllers!`] gives its
+//! The registry of controllers: one line per controller in `controllers!` gives its
 //! configuration kind (`controller.kind`), its name on the command line and in outputs, its
 //! settings table (`[controller.<field>]`), the "known: …" list of error messages and help
 //! texts, and its constructor. Adding a controller is one new file (the controller, its

@@ -1,4 +1,4 @@
-//! The registry of estimators: one line per estimator in [`estimators!`] gives its
+//! The registry of estimators: one line per estimator in `estimators!` gives its
 //! configuration name (`navigation.estimator`), its help line and its constructor. Adding an
 //! estimator is one new file (the estimator and a [`Registered`] impl), its variant of
 //! [`EstimatorKind`] (in [`crate::config`], the `[navigation]` table) and one registration

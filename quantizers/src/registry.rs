@@ -1,4 +1,4 @@
-//! The registry of quantizers: one line per quantizer in [`quantizers!`] gives its
+//! The registry of quantizers: one line per quantizer in `quantizers!` gives its
 //! configuration kind (`quantizer.kind`), its name on the command line and in outputs, its
 //! settings table (`[quantizer.<field>]`), the "known: …" list of error messages and help
 //! texts, and its constructor. Adding a quantizer to geokeep is one new file (the quantizer,

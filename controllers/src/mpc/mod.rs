@@ -1,5 +1,5 @@
 //! What the two MPCs share: the soft state bounds ([`StateBounds`]), the condensed QP of
-//! eq. 10 ([`condense`]: prediction, Hessian, rows and cones), their registration
+//! eq. 10 (`condense`: prediction, Hessian, rows and cones), their registration
 //! (`register_mpc!`), the set-up of a step (`start_step`), the fallback to the last plan, and
 //! the mapping of a QP outcome to a command status.
 //!
