@@ -20,16 +20,28 @@ impl TruthModel {
         let tch = self.time_context(t + 0.5 * h);
         let tc1 = self.time_context(t + h);
         let u = self.drive(u);
-        rk4([&tc0, &tch, &tc1], as_array_mut(x), h, idx::Q, |tc, y| {
-            self.field(tc, y, &u)
-        });
+        rk4(
+            [&tc0, &tch, &tc1],
+            as_array_mut(x),
+            h,
+            idx::Q,
+            #[inline(always)]
+            |tc, y| self.field(tc, y, &u),
+        );
     }
 
     /// One RK4 step of the attitude part over `h` with the attitude contexts at its start,
     /// midpoint and end; the quaternion is renormalised.
     #[inline(always)]
     fn attitude_rk4(&self, ac: [&AttitudeContext; 3], y: &mut [f64; ATT_DIM], h: f64, u: &Drive) {
-        rk4(ac, y, h, att::Q, |ac, z| self.attitude_field(ac, z, u));
+        rk4(
+            ac,
+            y,
+            h,
+            att::Q,
+            #[inline(always)]
+            |ac, z| self.attitude_field(ac, z, u),
+        );
     }
 
     /// Integrates from `t0` to `t1` with the given firings (absolute times; intervals outside
@@ -299,6 +311,7 @@ impl TruthModel {
                 as_array_mut(&mut x.0),
                 hk,
                 idx::Q,
+                #[inline(always)]
                 |tc, y| self.field(tc, y, u),
             );
             tc = tc1;
@@ -495,7 +508,9 @@ enum AttitudeStepper<'a> {
 /// One classical RK4 step of length `h` of `ẋ = f(c, x)` from `x`, with the contexts `c` of
 /// the step's start, midpoint and end; the quaternion `x[q..q + 4]` is renormalised after it.
 /// The truth's single-rate step and the attitude sub-steps of the multi-rate scheme are both
-/// this one.
+/// this one. Callers pass `f` as an `#[inline(always)]` closure: inlined, it is compiled with
+/// the segment that steps it (for AVX in [`TruthModel::segment`]'s AVX build), as the vector
+/// field itself is.
 #[inline(always)]
 fn rk4<C, const N: usize>(
     [c0, ch, c1]: [&C; 3],
