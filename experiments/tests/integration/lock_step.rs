@@ -64,7 +64,7 @@ fn two_loops_in_lock_step_give_each_ones_output_alone() {
         periods += 1;
     }
     assert_eq!(periods, 48);
-    for (l, a) in loops.into_iter().zip(&alone) {
+    for (mut l, a) in loops.into_iter().zip(&alone) {
         assert!(l.step_period().is_err_and(|e| matches!(e, SimulationError::Finished(_))));
         assert!(fingerprint(&l.finish()) == *a, "lock-step output differs from the run alone");
     }

@@ -3,9 +3,8 @@
 
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
-use geokeep_report::run::{
-    write_report, PaperFigure, PaperMetric, ReportCase, ReportError,
-};
+use geokeep_report::run::{write_report, PaperFigure, PaperMetric, ReportCase};
+use geokeep_report::ReportError;
 use geokeep_experiments::run;
 use geokeep_sim::Protocol;
 use geokeep_experiments::summary::SummaryError;
