@@ -8,10 +8,10 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::scenario::Scenario;
-use geokeep_sim::{simulate, Protocol};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::{simulate, Protocol};
 use std::hint::black_box;
 use std::sync::Arc;
 

@@ -7,11 +7,11 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use geokeep_estimators::attitude::{AttitudeFilter, AttitudeSensors};
 use geokeep_estimators::{build, BuildContext, NavigationConfig};
 use geokeep_experiments::config::Config;
-use geokeep_sim::navigation::process_noise;
 use geokeep_experiments::scenario::Scenario;
 use geokeep_model::error::Checked;
 use geokeep_model::linear::{InputVector, StateVector};
 use geokeep_model::rng::SplitMix64;
+use geokeep_sim::navigation::process_noise;
 use nalgebra::Vector3;
 use std::hint::black_box;
 

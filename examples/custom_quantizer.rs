@@ -15,7 +15,6 @@
 
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run_with, write_outputs, Parts};
-use geokeep_sim::Protocol;
 use geokeep_experiments::summary::Summary;
 use geokeep_model::linear::InputVector;
 use geokeep_model::spacecraft::{Geometry, N_THRUSTERS};
@@ -24,6 +23,7 @@ use geokeep_quantizers::{
     check_input, magnitude_and_angle, FiringSchedule, Quantized, Quantizer, QuantizerError,
     QuantizerStats,
 };
+use geokeep_sim::Protocol;
 use std::path::Path;
 
 /// One centred pulse per thruster and period.

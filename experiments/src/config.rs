@@ -4,20 +4,20 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
-use geokeep_sim::faults::FaultConfig;
-pub use geokeep_sim::windows::WindowConfig;
-use geokeep_sim::uncertainty::UncertaintyConfig;
 use geokeep_controllers::mpc::StateBounds;
 pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
 use geokeep_estimators::NavigationConfig;
 use geokeep_model::attitude::AttitudeLoopConfig;
-use geokeep_model::error::{require_finite, Checked, ConfigError, Validate};
+use geokeep_model::error::{require_finite, Checked, ConfigError, FileError, Validate};
 use geokeep_model::forces::PerturbationConfig;
 use geokeep_model::operations::{EclipseRule, OperationsConfig};
 use geokeep_model::spacecraft::SpacecraftConfig;
 use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
 use geokeep_quantizers::QuantizerConfig;
+use geokeep_sim::faults::FaultConfig;
+use geokeep_sim::uncertainty::UncertaintyConfig;
+pub use geokeep_sim::windows::WindowConfig;
 use hifitime::Epoch;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -103,13 +103,8 @@ pub struct Config {
 #[derive(Debug, Error)]
 pub enum LoadError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The path.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
+    #[error("cannot read {0}")]
+    File(#[from] FileError),
     /// Malformed TOML, a wrong type or an unknown key.
     #[error("{path}: {message}")]
     Parse {
@@ -236,10 +231,7 @@ impl Config {
 
     /// Reads a TOML file (see [`Config::from_toml_str`]).
     pub fn from_file(path: &Path) -> Result<Self, LoadError> {
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::new(path, source))?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 

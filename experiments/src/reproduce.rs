@@ -30,14 +30,14 @@
 //! and the wheels would run away (≈ 7·10⁴ rad/s in a year).
 
 use crate::atomic::write;
-use crate::config::Config;
 use crate::cases::{PaperFigure, PaperMetric, ReportCase};
+use crate::config::Config;
 use crate::run::{run, write_outputs, RunError, Summary};
-use geokeep_model::error::FileError;
-use geokeep_sim::RunOutput;
-use geokeep_sim::Protocol;
 use geokeep_controllers::weights::LengthUnit;
+use geokeep_model::error::FileError;
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::Protocol;
+use geokeep_sim::RunOutput;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write as _;
@@ -228,6 +228,9 @@ pub struct CaseOutcome {
     pub wall_time_s: f64,
 }
 
+/// A finished case's summary and output, in memory.
+pub type CaseOutput = (Summary, RunOutput);
+
 /// Everything `reproduce` did.
 #[derive(Debug, Clone)]
 pub struct Reproduction {
@@ -238,7 +241,7 @@ pub struct Reproduction {
     /// What `DIR/reproduce.json` holds.
     pub manifest: Manifest,
     /// Each case's summary and output in memory (`None` for a failed case), for the report.
-    pub outputs: Vec<Option<(Summary, RunOutput)>>,
+    pub outputs: Vec<Option<CaseOutput>>,
     /// Each case's configuration, in the same order.
     pub configs: Vec<Config>,
 }
@@ -292,7 +295,7 @@ pub fn reproduce(
     // costs about three times another case's, and started last it would be the whole tail.
     let mut order: Vec<usize> = (0..cases.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(relative_cost(&cases[i].config)));
-    let mut outcomes: Vec<(usize, CaseOutcome, Option<(Summary, RunOutput)>)> = order
+    let mut outcomes: Vec<(usize, CaseOutcome, Option<CaseOutput>)> = order
         .into_iter()
         .par_bridge()
         .map(|i| {

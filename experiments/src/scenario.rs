@@ -8,8 +8,8 @@ use geokeep_model::linear::LinearModel;
 use geokeep_model::precession::j2000_to_mean_of_epoch;
 use geokeep_model::time::gmst_rad;
 use geokeep_model::truth::{TruthModel, TruthState};
-use hifitime::Epoch;
 use geokeep_sim::{LoopSetup, Protocol};
+use hifitime::Epoch;
 use nalgebra::Matrix3;
 use std::sync::Arc;
 

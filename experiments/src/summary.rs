@@ -5,6 +5,7 @@
 //! Readers (the report, the grid) go through [`Summary::read`], so a renamed or missing key is a
 //! compile error here and a clear error message there, never a silent default.
 
+use geokeep_model::error::FileError;
 use geokeep_sim::metrics::MetricsSummary;
 use geokeep_sim::operations::OperationsSummary;
 use serde::{Deserialize, Serialize};
@@ -110,14 +111,8 @@ pub struct Summary {
 #[derive(Debug, Error)]
 pub enum SummaryError {
     /// The file could not be read.
-    #[error("{}: {source}", .path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] FileError),
     /// Not valid JSON, a missing key or a value of the wrong type.
     #[error("{}: {message}", .path.display())]
     Parse {
@@ -140,10 +135,7 @@ impl Summary {
     /// Reads and checks `summary.json` at `path`. Keys the type does not know are ignored (a
     /// newer minor addition); a missing or mistyped key is an error that names the key path.
     pub fn read(path: &Path) -> Result<Self, SummaryError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SummaryError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::new(path, source))?;
         Self::from_json(&text, path)
     }
 

@@ -54,4 +54,3 @@ pub enum ReportError {
     #[error("{}: not a run directory (no summary.json), a reproduction (no reproduce.json) or a grid (no grid.toml)", .0.display())]
     NotAResultDirectory(PathBuf),
 }
-

@@ -66,7 +66,6 @@ fn write_with_runs(
     )
 }
 
-
 /// A finished case of a reproduction, as read back from its directory.
 struct Finished<'a> {
     name: &'a str,

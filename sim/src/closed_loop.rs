@@ -26,7 +26,7 @@
 
 use crate::error::SimulationError;
 use crate::metrics::{Metrics, PeriodRecord};
-use crate::navigation::{EstimateRecord, Navigation, NavigationSummary};
+use crate::navigation::{EstimateRecord, Navigation, NavigationSummary, PeriodFlight};
 use crate::observer::{Observer, PeriodEnd, PeriodStart};
 use crate::operations::{
     complement, planning_context, BurnTracker, Enforcer, Interval, OperationsCounter,
@@ -107,7 +107,9 @@ impl Forecast {
     }
 
     fn forcing_of(&self, setup: &LoopSetup, k: usize) -> StateVector {
-        setup.linear.forcing(&setup.truth, k as f64 * setup.linear.dt)
+        setup
+            .linear
+            .forcing(&setup.truth, k as f64 * setup.linear.dt)
     }
 
     fn shadow_of(&self, setup: &LoopSetup, k: usize) -> Vec<Interval> {
@@ -119,7 +121,8 @@ impl Forecast {
     /// Drops the period that ended (`k`) and adds period `k + horizon` at the end.
     fn slide(&mut self, setup: &LoopSetup, k: usize) {
         self.shadow.pop_front();
-        self.shadow.push_back(self.shadow_of(setup, k + self.horizon));
+        self.shadow
+            .push_back(self.shadow_of(setup, k + self.horizon));
         self.forcing.pop_front();
         self.forcing
             .push_back(self.forcing_of(setup, k + self.horizon));
@@ -242,7 +245,9 @@ impl<'a> ClosedLoop<'a> {
         quantizer: QuantizerRole<'a>,
     ) -> Result<Self, SimulationError> {
         let navigation = Navigation::new(&setup)?;
-        Ok(Self::with_navigation(setup, controller, quantizer, navigation))
+        Ok(Self::with_navigation(
+            setup, controller, quantizer, navigation,
+        ))
     }
 
     /// [`ClosedLoop::new`] with the navigation built by the caller (`None`: exact knowledge).
@@ -254,7 +259,7 @@ impl<'a> ClosedLoop<'a> {
     ) -> Self {
         let clock = Clock::new(setup.linear.dt, setup.protocol);
         let horizon = controller.horizon().max(1);
-        let x = setup.initial.clone();
+        let x = setup.initial;
         let x_lin = setup.linear.linear_state(&setup.truth, 0.0, &x);
         if let Some(nav) = &mut navigation {
             nav.begin(&x, &x_lin);
@@ -340,7 +345,10 @@ impl<'a> ClosedLoop<'a> {
 
     /// Replaces the controller between two periods; its `init` runs at the next period. Its
     /// horizon must fit the loop's forecast (the first controller's horizon).
-    pub fn set_controller(&mut self, controller: ControllerRole<'a>) -> Result<(), SimulationError> {
+    pub fn set_controller(
+        &mut self,
+        controller: ControllerRole<'a>,
+    ) -> Result<(), SimulationError> {
         if controller.horizon().max(1) > self.forecast.horizon {
             return Err(SimulationError::Horizon {
                 controller: controller.name().to_string(),
@@ -584,17 +592,18 @@ impl<'a> ClosedLoop<'a> {
                 commanded,
                 observe,
             ),
-            Some(nav) => nav.propagate(
-                &setup.plant,
-                &setup.truth,
-                &mut self.x,
-                t,
-                dt,
-                &self.forecast.forcing[0],
-                delivered,
-                commanded,
-                &mut observe,
-            ),
+            Some(nav) => {
+                let period = PeriodFlight {
+                    plant: &setup.plant,
+                    truth: &setup.truth,
+                    t,
+                    dt,
+                    forcing: &self.forecast.forcing[0],
+                    delivered,
+                    commanded,
+                };
+                nav.propagate(&period, &mut self.x, &mut observe)
+            }
         }
         if !self.x.0.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::NonFinite(t + dt));

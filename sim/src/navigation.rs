@@ -32,6 +32,25 @@ const MOON_DISTANCE_M: f64 = 3.844e8;
 /// Longest sub-step over which the estimator averages the commanded input (s).
 const MAX_SUBSTEP_S: f64 = 60.0;
 
+/// One control period as [`Navigation::propagate`] flies it.
+#[derive(Debug, Clone, Copy)]
+pub struct PeriodFlight<'a> {
+    /// The truth integrated.
+    pub plant: &'a TruthModel,
+    /// The truth as the estimator knows it (its linear model's).
+    pub truth: &'a TruthModel,
+    /// Start of the period (s).
+    pub t: f64,
+    /// Its length (s).
+    pub dt: f64,
+    /// The forecast forcing of the whole period.
+    pub forcing: &'a StateVector,
+    /// The firings the truth is integrated with.
+    pub delivered: &'a [Firing],
+    /// The firings the inner loop's feed-forward and the estimator know.
+    pub commanded: &'a [Firing],
+}
+
 /// The navigation of one run.
 pub struct Navigation {
     estimator: Box<dyn Estimator>,
@@ -265,19 +284,21 @@ impl Navigation {
     /// navigation event: the attitude filter's samples, the estimator's steps and the fixes.
     /// `forcing` is the forecast forcing of the whole period (the step's when the estimator
     /// steps once a period).
-    #[allow(clippy::too_many_arguments)]
     pub fn propagate(
         &mut self,
-        plant: &TruthModel,
-        truth: &TruthModel,
+        period: &PeriodFlight<'_>,
         x: &mut TruthState,
-        t: f64,
-        dt: f64,
-        forcing: &StateVector,
-        delivered: &[Firing],
-        commanded: &[Firing],
         observe: &mut impl FnMut(f64, &TruthState),
     ) {
+        let PeriodFlight {
+            plant,
+            truth,
+            t,
+            dt,
+            forcing,
+            delivered,
+            commanded,
+        } = *period;
         let n = self.steps_per_period;
         let h = dt / n as f64;
         // The steps' ends (the last one exactly t + dt), then the attitude samples that do not
@@ -423,8 +444,8 @@ pub fn process_noise(setup: &LoopSetup) -> ProcessNoise {
     let rad = f64::to_radians;
     let r = geo_radius();
     let n = linear.n;
-    let srp = u.srp_coefficient_sigma * setup.truth.perturbations.srp.force_at_1au
-        / setup.truth.mass;
+    let srp =
+        u.srp_coefficient_sigma * setup.truth.perturbations.srp.force_at_1au / setup.truth.mass;
     // The RMS offset within the box (uniform over ± the half-widths), and there: the central
     // field's second-order term, and the perturbations' gradients the forecast (evaluated on
     // the nominal orbit) leaves out, each at its largest eigenvalue: J2's 6 J2 μ R²/r⁵ (for

@@ -33,8 +33,8 @@ use geokeep_model::operations::{
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::{Firing, TruthModel, TruthState};
 use nalgebra::Vector3;
-use std::sync::Arc;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A time interval `[start, end]` (s).
 #[derive(Debug, Clone, Copy, PartialEq)]

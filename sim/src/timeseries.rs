@@ -14,6 +14,7 @@
 
 use crate::metrics::PeriodRecord;
 use geokeep_controllers::controller::SolveStatus;
+use geokeep_model::error::FileError;
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::HashSet;
@@ -281,14 +282,8 @@ pub fn write(w: &mut impl Write, periods: &[PeriodRecord]) -> std::io::Result<()
 #[derive(Debug, Error)]
 pub enum TimeSeriesError {
     /// The file could not be read.
-    #[error("{}: {source}", .path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] FileError),
     /// A column is missing from the header. When the header also has names that are not
     /// columns, they are listed: one of them is likely the missing column misspelt.
     #[error("{}: missing column `{column}`{}", .path.display(), unknown_note(.unknown))]
@@ -401,10 +396,7 @@ fn same(v: f64) -> f64 {
 impl TimeSeries {
     /// Reads `timeseries.csv`, looking columns up by header name.
     pub fn read(path: &Path) -> Result<Self, TimeSeriesError> {
-        let file = std::fs::File::open(path).map_err(|source| TimeSeriesError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let file = std::fs::File::open(path).map_err(|source| FileError::new(path, source))?;
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_reader(file);
@@ -571,10 +563,7 @@ fn read_error(
         message,
     };
     match e.into_kind() {
-        csv::ErrorKind::Io(source) => TimeSeriesError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
+        csv::ErrorKind::Io(source) => FileError::new(path, source).into(),
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
         } => csv_err(format!("expected {expected_len} fields, found {len}")),

@@ -50,4 +50,3 @@ impl Validate for WindowConfig {
         Ok(())
     }
 }
-

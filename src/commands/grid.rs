@@ -131,11 +131,7 @@ fn grid_run(args: GridRunArgs) -> Result<()> {
             let report =
                 geokeep_report::grid::write_grid_report(&args.out, &merged.status, &merged.rows)?;
             print_leftovers(&merged.status);
-            eprintln!(
-                "wrote {} and {}",
-                merged.csv.display(),
-                report.display()
-            );
+            eprintln!("wrote {} and {}", merged.csv.display(), report.display());
         }
         Shard::Part { .. } => eprintln!(
             "merge the shards with: geokeep grid merge {}",
@@ -157,11 +153,7 @@ fn grid_merge(dir: &Path) -> Result<()> {
     let report = geokeep_report::grid::write_grid_report(dir, &merged.status, &merged.rows)?;
     let status = &merged.status;
     print_leftovers(status);
-    eprintln!(
-        "wrote {} and {}",
-        merged.csv.display(),
-        report.display()
-    );
+    eprintln!("wrote {} and {}", merged.csv.display(), report.display());
     let failed = status.failed();
     if failed > 0 {
         let ids = status.ids(|s| matches!(s, CellState::Failed(_)));

@@ -21,7 +21,9 @@ fn regenerate_report(dir: &Path) -> Result<PathBuf> {
             &merged.rows,
         )?)
     } else if dir.join("reproduce.json").exists() {
-        Ok(geokeep_report::reproduction::rewrite_reproduction_report(dir)?)
+        Ok(geokeep_report::reproduction::rewrite_reproduction_report(
+            dir,
+        )?)
     } else if dir.join("summary.json").exists() {
         Ok(geokeep_report::run::rewrite_run_report(dir)?)
     } else {

@@ -12,8 +12,8 @@
 use super::cell::{cell_state, cells_dir, display_value, CellState};
 use super::spec::{Factor, Grid};
 use super::GridError;
-use geokeep_sim::Protocol;
 use crate::summary::{per_year, Summary, SCHEMA_VERSION};
+use geokeep_sim::Protocol;
 use serde::{Deserialize, Serialize};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -50,14 +50,8 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum GridError {
     /// A file could not be read or written.
-    #[error("{}: {source}", .path.display())]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] geokeep_model::error::FileError),
     /// A file could not be written.
     #[error(transparent)]
     Write(#[from] crate::atomic::WriteError),
@@ -118,9 +112,6 @@ pub enum GridError {
 
 impl GridError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io {
-            path: path.into(),
-            source,
-        }
+        Self::File(geokeep_model::error::FileError::new(path, source))
     }
 }

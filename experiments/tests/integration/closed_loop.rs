@@ -9,10 +9,10 @@ use geokeep_controllers::mpc::StateBounds;
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::scenario::Scenario;
-use geokeep_sim::RunOutput;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::linear::LinearModel;
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::RunOutput;
 
 /// The paper's scenario with the weights in the paper's units (Q_r per km², see docs/results/reproduction.md).
 fn paper_km(q: QuantizerKind) -> Config {

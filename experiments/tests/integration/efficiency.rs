@@ -6,10 +6,10 @@ use geokeep_experiments::config::Config;
 use geokeep_experiments::ideal::{orbital_speed, propagate_free_drift};
 use geokeep_experiments::run::{run, Summary};
 use geokeep_experiments::scenario::Scenario;
-use geokeep_sim::Protocol;
 use geokeep_model::constants::{AU, DAY_S, MU_MOON, MU_SUN, OMEGA_EARTH};
 use geokeep_model::time::{parse_utc, tt_centuries_j2000};
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::Protocol;
 use nalgebra::Vector3;
 
 /// The secular drift rate of the inclination vector of a geostationary orbit (i ≈ 0) caused by

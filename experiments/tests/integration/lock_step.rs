@@ -40,7 +40,12 @@ fn fingerprint(out: &RunOutput) -> Vec<u8> {
     m.solver.max_solve_us = 0.0;
     m.quantizer_stats.median_time_us = 0.0;
     bytes.extend(format!("{m:?}{:?}{:?}", out.operations, out.navigation).bytes());
-    bytes.extend(out.final_state.0.iter().flat_map(|v| v.to_bits().to_le_bytes()));
+    bytes.extend(
+        out.final_state
+            .0
+            .iter()
+            .flat_map(|v| v.to_bits().to_le_bytes()),
+    );
     bytes
 }
 
@@ -65,8 +70,13 @@ fn two_loops_in_lock_step_give_each_ones_output_alone() {
     }
     assert_eq!(periods, 48);
     for (mut l, a) in loops.into_iter().zip(&alone) {
-        assert!(l.step_period().is_err_and(|e| matches!(e, SimulationError::Finished(_))));
-        assert!(fingerprint(&l.finish()) == *a, "lock-step output differs from the run alone");
+        assert!(l
+            .step_period()
+            .is_err_and(|e| matches!(e, SimulationError::Finished(_))));
+        assert!(
+            fingerprint(&l.finish()) == *a,
+            "lock-step output differs from the run alone"
+        );
     }
 }
 
@@ -99,7 +109,14 @@ fn a_planner_whose_horizon_the_forecast_does_not_hold_is_refused() {
         .set_controller(mpc.closed_loop.into_roles().0)
         .unwrap_err();
     assert!(
-        matches!(err, SimulationError::Horizon { needed: 15, available: 1, .. }),
+        matches!(
+            err,
+            SimulationError::Horizon {
+                needed: 15,
+                available: 1,
+                ..
+            }
+        ),
         "{err}"
     );
 }

@@ -4,10 +4,10 @@
 mod common;
 
 mod closed_loop;
-mod lock_step;
 mod earth_of_date;
 mod efficiency;
 mod faults;
+mod lock_step;
 mod miqp_export;
 mod navigation;
 mod operations;

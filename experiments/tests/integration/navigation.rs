@@ -8,12 +8,12 @@ use geokeep_estimators::process::ProcessNoise;
 use geokeep_estimators::registry::Registered;
 use geokeep_estimators::{BuildContext, FixOutcome, NavigationConfig};
 use geokeep_experiments::config::{CheckedConfig, Config};
-use geokeep_sim::navigation::Navigation;
 use geokeep_experiments::run::{run, span_s};
 use geokeep_experiments::scenario::Scenario;
-use geokeep_sim::{Protocol, RunOutput};
 use geokeep_model::error::Checked;
 use geokeep_model::linear::{idx, StateVector};
+use geokeep_sim::navigation::Navigation;
+use geokeep_sim::{Protocol, RunOutput};
 use nalgebra::{DMatrix, Vector3};
 
 fn config(toml: &str) -> CheckedConfig {

@@ -6,10 +6,10 @@ use crate::common;
 
 use common::run_days;
 use geokeep_experiments::config::Config;
-use geokeep_sim::operations::burns_per_thruster;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::operations::{EclipseRule, Outage};
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::operations::burns_per_thruster;
 
 /// The paper's scenario in the spring eclipse season.
 fn in_season() -> Config {

@@ -8,12 +8,12 @@ use geokeep_controllers::controller::{
 use geokeep_controllers::registry::ControllerKind;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run, run_with, write_outputs, Parts};
-use geokeep_sim::Protocol;
 use geokeep_experiments::summary::Summary;
 use geokeep_model::firing::FiringSchedule;
 use geokeep_model::linear::InputVector;
 use geokeep_model::truth::Firing;
 use geokeep_quantizers::QuantizerKind;
+use geokeep_sim::Protocol;
 
 const SHORT: Protocol = Protocol {
     days: 0.5,

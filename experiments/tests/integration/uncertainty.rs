@@ -5,12 +5,12 @@
 use geokeep_experiments::config::{CheckedConfig, Config};
 use geokeep_experiments::run::{run, span_s};
 use geokeep_experiments::scenario::Scenario;
-use geokeep_sim::{Protocol, RunOutput};
-use geokeep_sim::uncertainty::{RunDraws, Uncertainty, UncertaintyConfig};
 use geokeep_model::constants::DAY_S;
 use geokeep_model::firing::{Firing, FiringSchedule};
 use geokeep_model::linear::LinearModel;
 use geokeep_model::truth::TruthState;
+use geokeep_sim::uncertainty::{RunDraws, Uncertainty, UncertaintyConfig};
+use geokeep_sim::{Protocol, RunOutput};
 
 const ONE_DAY: Protocol = Protocol {
     days: 1.0,

@@ -3,15 +3,15 @@
 //! numeric axis, the wall-time figure of each positive one, and the distribution over the
 //! seeds. Lines are named as [`super::axes`] says.
 
-use geokeep_experiments::grid::cell::display_value;
-use geokeep_experiments::grid::merge::Row;
-use geokeep_experiments::grid::spec::Factor;
-use crate::ReportError;
 use super::axes::{
     all_paths, alongside, axis_x, column_index, is_seed, level_of, lines_without, short_name, Line,
 };
 use super::pareto::{front_2d, objectives, DISTRIBUTED};
 use crate::plot::{self, Curve, Panel, Style};
+use crate::ReportError;
+use geokeep_experiments::grid::cell::display_value;
+use geokeep_experiments::grid::merge::Row;
+use geokeep_experiments::grid::spec::Factor;
 use std::path::Path;
 
 /// The dashed curve through the non-dominated points of `pts` (indices into `ok`), its legend

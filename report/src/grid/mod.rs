@@ -39,9 +39,9 @@ mod tables;
 
 pub use pareto::{pareto_front, quantile, Distribution};
 
+use crate::ReportError;
 use geokeep_experiments::grid::merge::{GridStatus, Row};
 use geokeep_experiments::grid::spec::Factor;
-use crate::ReportError;
 use geokeep_model::error::FileError;
 use std::path::{Path, PathBuf};
 
@@ -71,7 +71,8 @@ pub fn write_grid_report(
         &on_front,
     ));
     let fig_dir = dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|e| ReportError::File(FileError::new(fig_dir.clone(), e)))?;
+    std::fs::create_dir_all(&fig_dir)
+        .map_err(|e| ReportError::File(FileError::new(fig_dir.clone(), e)))?;
     md.push_str("\n## Figures\n");
     if ok.is_empty() {
         md.push_str("\nNo finished cell to plot.\n");

@@ -2,12 +2,12 @@
 //! of cells, the text under each figure, the distribution over the seeds, the failed cells and
 //! the warnings. Axes are named by their full dotted path here.
 
-use geokeep_experiments::grid::cell::display_value;
-use geokeep_experiments::grid::merge::{GridStatus, Row};
-use geokeep_experiments::grid::spec::Factor;
 use super::axes::Line;
 use super::pareto::{Distribution, DISTRIBUTED};
 use crate::run::tables::{cell, pct, plain, sig};
+use geokeep_experiments::grid::cell::display_value;
+use geokeep_experiments::grid::merge::{GridStatus, Row};
+use geokeep_experiments::grid::spec::Factor;
 use std::fmt::Write as _;
 
 /// The title, what the cells are, the axes and the directories left over from another spec.

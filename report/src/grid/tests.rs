@@ -1,8 +1,8 @@
 //! Tests of the figures along an axis on small made-up grids.
 
+use super::{axes, figures};
 use geokeep_experiments::grid::merge::{Measure, Row, MEASURED};
 use geokeep_experiments::grid::spec::Factor;
-use super::{axes, figures};
 
 /// A finished row with every measured column 1 except the wall time.
 fn row(index: usize, values: Vec<toml::Value>, wall_s: f64) -> Row {

@@ -17,9 +17,9 @@ pub mod read;
 pub mod tables;
 
 use crate::ReportError;
-use geokeep_model::error::FileError;
 use figures::FigureEntry;
 pub use geokeep_experiments::cases::{PaperFigure, PaperMetric, ReportCase};
+use geokeep_model::error::FileError;
 pub use read::CaseRun;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -58,7 +58,8 @@ fn draw_figures(
         return Ok(Vec::new());
     };
     let fig_dir = dir.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::File(FileError::new(fig_dir.clone(), source)))?;
+    std::fs::create_dir_all(&fig_dir)
+        .map_err(|source| ReportError::File(FileError::new(fig_dir.clone(), source)))?;
     let mut out = vec![
         figures::overview(&fig_dir, Some(2), main_case, main_run)?,
         figures::thrust_and_gimbal(&fig_dir, main_case, main_run)?,

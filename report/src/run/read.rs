@@ -5,9 +5,9 @@
 use super::ReportError;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::summary::Summary;
+use geokeep_model::constants::DAY_S;
 use geokeep_sim::timeseries::TimeSeries;
 use geokeep_sim::RunOutput;
-use geokeep_model::constants::DAY_S;
 use std::path::Path;
 
 /// A finished run: its summary, time series and resolved configuration.

@@ -3,12 +3,12 @@
 
 use geokeep_controllers::weights::LengthUnit;
 use geokeep_experiments::config::Config;
-use geokeep_report::run::{write_report, PaperFigure, PaperMetric, ReportCase};
-use geokeep_report::ReportError;
 use geokeep_experiments::run;
-use geokeep_sim::Protocol;
 use geokeep_experiments::summary::SummaryError;
 use geokeep_quantizers::QuantizerKind;
+use geokeep_report::run::{write_report, PaperFigure, PaperMetric, ReportCase};
+use geokeep_report::ReportError;
+use geokeep_sim::Protocol;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;

@@ -167,8 +167,7 @@ impl Metrics {
                 max_abs_err_deg: st.max_att.map(f64::to_degrees),
                 rms_err_deg: st.sumsq_att.map(rms),
                 time_outside_fraction: st.outside_att / st.scored_time.max(1e-9),
-                samples_outside_fraction: s.samples_outside_att as f64
-                    / s.periods.max(1) as f64,
+                samples_outside_fraction: s.samples_outside_att as f64 / s.periods.max(1) as f64,
             },
             wheels: Wheels {
                 max_abs_speed_rad_s: st.max_wheel,

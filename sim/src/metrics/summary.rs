@@ -159,4 +159,3 @@ pub struct MetricsSummary {
     /// Linear-model prediction error.
     pub prediction_error: PredictionError,
 }
-

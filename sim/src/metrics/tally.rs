@@ -28,7 +28,13 @@ pub(crate) struct SolverTally {
 }
 
 impl SolverTally {
-    pub fn record(&mut self, status: SolveStatus, solve_time: Duration, iterations: usize, nodes: usize) {
+    pub fn record(
+        &mut self,
+        status: SolveStatus,
+        solve_time: Duration,
+        iterations: usize,
+        nodes: usize,
+    ) {
         self.solve_us.push(solve_time.as_secs_f64() * 1e6);
         self.iterations.push(iterations);
         match status {

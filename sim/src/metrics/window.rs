@@ -22,7 +22,7 @@ pub(crate) struct Scoring {
 pub(crate) struct Sample {
     pub lat: f64,
     pub lon: f64,
-    pub att: [f64; 3],
+    pub att: nalgebra::Vector3<f64>,
 }
 
 impl Scoring {
@@ -48,11 +48,7 @@ impl Scoring {
             None => small_angles_321(&(x.c_pg() * c_gd)),
             Some(e) => small_angles_321(&(x.c_pg() * e.tr_mul(&c_gd))),
         };
-        Sample {
-            lat,
-            lon,
-            att: [att[0], att[1], att[2]],
-        }
+        Sample { lat, lon, att }
     }
 }
 
@@ -140,7 +136,6 @@ impl StepStats {
         self.max_wheel = self.max_wheel.max(x.wheels().amax());
     }
 }
-
 
 /// The peak of |v| between samples, when the middle of three consecutive samples `(t, v)` of
 /// one sign is a local maximum of |v|: the vertex of the parabola through them, if it lies
