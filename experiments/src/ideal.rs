@@ -14,39 +14,17 @@
 //! span in a process and kept ([`free_drift`]), so that the cells of a grid or the cases of a
 //! reproduction that share an epoch share one thrusters-off propagation.
 
+pub use crate::summary::FreeDrift;
 use crate::config::Config;
 use crate::scenario::Scenario;
-use geokeep_model::constants::{geo_radius, DAY_S, OMEGA_EARTH};
+use geokeep_model::constants::DAY_S;
 use geokeep_model::truth::TruthState;
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// The free inclination drift over a scored span and the out-of-plane Δv that undoes it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FreeDrift {
-    /// `|Δ(i_x, i_y)|` over the scored span, thrusters off (rad).
-    pub inclination_change_rad: f64,
-    /// The scored span (days).
-    pub scored_days: f64,
-}
 
-impl FreeDrift {
-    /// The ideal out-of-plane Δv over the scored span, `|Δi| n r̄` (m/s).
-    pub fn ideal_m_s(&self) -> f64 {
-        self.inclination_change_rad * orbital_speed()
-    }
-
-    /// [`FreeDrift::ideal_m_s`] scaled to a Julian year (m/s per year).
-    pub fn ideal_m_s_per_yr(&self) -> f64 {
-        crate::summary::per_year(self.ideal_m_s(), self.scored_days)
-    }
-}
-
-/// The speed of the nominal geostationary orbit, `n r̄` (m/s).
-pub fn orbital_speed() -> f64 {
-    OMEGA_EARTH * geo_radius()
-}
+pub use geokeep_model::constants::geo_speed as orbital_speed;
 
 /// The inclination vector `i (cos Ω, sin Ω)` of the osculating orbit of `x` (rad), in the
 /// scenario's inertial frame (mean equator and equinox of the epoch).

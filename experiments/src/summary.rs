@@ -20,6 +20,27 @@ use thiserror::Error;
 /// `navigation` object (estimation errors, NEES, rejected fixes).
 pub const SCHEMA_VERSION: u32 = 7;
 
+/// The free inclination drift over a scored span and the out-of-plane Δv that undoes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeDrift {
+    /// `|Δ(i_x, i_y)|` over the scored span, thrusters off (rad).
+    pub inclination_change_rad: f64,
+    /// The scored span (days).
+    pub scored_days: f64,
+}
+
+impl FreeDrift {
+    /// The ideal out-of-plane Δv over the scored span, `|Δi| n r̄` (m/s).
+    pub fn ideal_m_s(&self) -> f64 {
+        self.inclination_change_rad * geokeep_model::constants::geo_speed()
+    }
+
+    /// [`FreeDrift::ideal_m_s`] scaled to a Julian year (m/s per year).
+    pub fn ideal_m_s_per_yr(&self) -> f64 {
+        per_year(self.ideal_m_s(), self.scored_days)
+    }
+}
+
 /// The paper's split of the annual Δv (§IV): north-south station keeping is the net
 /// out-of-plane Δv times the nominal-geometry factor `1 / (cos δ cos γ̄)` (what the thrusters
 /// spend to deliver it at their nominal angles); the rest is east-west keeping and momentum
@@ -30,7 +51,7 @@ pub const SCHEMA_VERSION: u32 = 7;
 ///
 /// Beside the split, the out-of-plane Δv is set against its physical minimum: the free
 /// inclination drift over the scored span, measured on the truth with the thrusters off, times
-/// the orbital speed ([`crate::ideal`]).
+/// the orbital speed (`crate::ideal` propagates it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DeltaVSplit {
     /// `1 / (cos δ cos γ̄)` of the thrusters (1.3789 for the paper's geometry).
@@ -57,7 +78,7 @@ impl DeltaVSplit {
         total_per_year: f64,
         out_of_plane_per_year: f64,
         nssk_factor: f64,
-        drift: crate::ideal::FreeDrift,
+        drift: FreeDrift,
     ) -> Self {
         let north_south = out_of_plane_per_year * nssk_factor;
         let ideal = drift.ideal_m_s_per_yr();

@@ -39,6 +39,11 @@ pub fn geo_radius() -> f64 {
     (MU_EARTH / (OMEGA_EARTH * OMEGA_EARTH)).cbrt()
 }
 
+/// The speed of the nominal geostationary orbit, `n r̄` (m/s).
+pub fn geo_speed() -> f64 {
+    OMEGA_EARTH * geo_radius()
+}
+
 /// How far above r̄ a circular equatorial orbit under J2 turns at ω_E:
 /// `r̄ ((1 + 3/2 J2 (R_E/r̄)²)^{1/3} − 1)` (m), ≈ 0.52 km at GEO (docs/architecture.md §9).
 /// Starting there, the station has no J2 drift.

@@ -25,7 +25,8 @@
 //! share the Sun, Moon and Earth orientation of every step: the table is read-only.
 
 use crate::error::SimulationError;
-use crate::metrics::{Metrics, PeriodRecord};
+use crate::metrics::record::PeriodRecord;
+use crate::metrics::Metrics;
 use crate::navigation::{EstimateRecord, Navigation, NavigationSummary, PeriodFlight};
 use crate::observer::{Observer, PeriodEnd, PeriodStart};
 use crate::operations::{

@@ -2,7 +2,7 @@
 //! firing log, the operations counter and any observer a caller attaches, each told of every
 //! period's start and end and of every integration step of the truth in between.
 
-use crate::metrics::PeriodRecord;
+use crate::metrics::record::PeriodRecord;
 use geokeep_controllers::controller::Command;
 use geokeep_model::linear::StateVector;
 use geokeep_model::spacecraft::N_THRUSTERS;

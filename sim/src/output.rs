@@ -1,6 +1,7 @@
 //! What a closed loop leaves: the hourly time series, the firing log and the run's output.
 
-use crate::metrics::{Metrics, PeriodRecord};
+use crate::metrics::record::PeriodRecord;
+use crate::metrics::Metrics;
 use crate::navigation::NavigationSummary;
 use crate::observer::{Observer, PeriodEnd};
 use crate::operations::OperationsSummary;

@@ -12,7 +12,7 @@
 //! The reader looks columns up by header name (any order), and rejects a header that lacks a
 //! column or has one it does not know: a misspelt name is an error, not an empty column.
 
-use crate::metrics::PeriodRecord;
+use crate::metrics::record::PeriodRecord;
 use geokeep_controllers::controller::SolveStatus;
 use geokeep_model::error::FileError;
 use serde::de::{self, Visitor};

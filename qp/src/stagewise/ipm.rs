@@ -69,7 +69,9 @@ impl StagewiseSolver {
         }
         self.iterate.simulate(&self.problem, x0, forcing);
         let (p, res) = (&self.problem, &mut self.residuals);
-        self.iterate.start_slacks(p, res, f, q_lin);
+        self.iterate.start_slacks(p);
+        res.dual(p, &self.iterate, f, q_lin);
+        self.iterate.start_multipliers(p, &res.rd_u, &res.rd_s);
         let mut status = QpStatus::MaxIterations;
         let mut iterations = 0;
         for it in 0..=self.settings.max_iter {

@@ -8,10 +8,21 @@
 
 use super::factor::gemv;
 use super::problem::Problem;
-use super::residuals::Residuals;
 use super::side::Sides;
 use crate::bounds::{no_lower, no_upper};
 use crate::{QpData, QpStatus};
+
+// The starting point's margins. Measured on the paper's MPC QPs (N = 15, 100 closed-loop QPs):
+// 17.6 iterations with these; t from the constraint values with no floor 20.4, a floor of 1
+// 19.7; inputs at half their box 20.8, slack margins of 0.01 and 1 20.9 and 21.7.
+/// Each slack's margin above what its rows need.
+const START_MARGIN: f64 = 0.1;
+/// The share of a slack's dual residual given to each of its rows' multipliers.
+const START_SHARE: f64 = 0.01;
+/// The floor of the slacks t.
+const START_FLOOR: f64 = 0.1;
+/// The multipliers' margin, relative.
+const START_EPS_REL: f64 = 1e-2;
 
 /// The primal–dual point of the current solve.
 #[derive(Debug, Clone)]
@@ -136,25 +147,12 @@ impl Iterate {
         None
     }
 
-    /// Slacks, t and λ of the starting point (after [`Self::simulate`]): each slack just
-    /// above what its rows need, the multipliers balancing the gradient at that point (so the
-    /// dual residual starts near zero whatever the scale of the penalties), the slacks t the
-    /// constraint values with a floor. `res` holds the dual residual of that point after.
-    pub(super) fn start_slacks(
-        &mut self,
-        p: &Problem,
-        res: &mut Residuals,
-        f: &[f64],
-        q_lin: &[f64],
-    ) {
-        let (nx, nu, ny) = (p.nx, p.nu, p.ny);
-        // Measured on the paper's MPC QPs (N = 15, 100 closed-loop QPs): 17.6 iterations with
-        // these; t from the constraint values with no floor 20.4, a floor of 1 19.7; inputs at
-        // half their box 20.8, slack margins of 0.01 and 1 20.9 and 21.7.
-        let margin = 0.1;
-        let share = 0.01;
-        let floor = 0.1;
-        let eps_rel = 1e-2;
+    /// The slacks of the starting point (after [`Self::simulate`]): each slack just above what
+    /// its rows need, the constraint values at that point, the multipliers zero. The caller
+    /// then takes the dual residual there and [`Self::start_multipliers`] from it.
+    pub(super) fn start_slacks(&mut self, p: &Problem) {
+        let (nx, ny) = (p.nx, p.ny);
+        let margin = START_MARGIN;
         for k in 0..p.n {
             for (j, &(si, w)) in p.stage.outputs.iter().enumerate() {
                 let idx = ny * k + j;
@@ -177,17 +175,25 @@ impl Iterate {
                 side.l[i] = 0.0;
             }
         }
-        res.dual(p, self, f, q_lin);
+    }
+
+    /// The multipliers of the starting point, balancing the gradient at the point
+    /// [`Self::start_slacks`] left (so the dual residual starts near zero whatever the scale
+    /// of the penalties), from its dual residual (`rd_u`, `rd_s`); the slacks t the constraint
+    /// values with a floor.
+    pub(super) fn start_multipliers(&mut self, p: &Problem, rd_u: &[f64], rd_s: &[f64]) {
+        let (nu, ny) = (p.nu, p.ny);
+        let (eps_rel, share, floor) = (START_EPS_REL, START_SHARE, START_FLOOR);
         let sd = &mut self.sides;
-        let scale = 1.0 + res.rd_u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scale = 1.0 + rd_u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..(nu * p.n) {
-            let r = res.rd_u[i];
+            let r = rd_u[i];
             let eps = eps_rel * (r.abs() + 1e-3 * scale);
             sd.ulo.l[i] = r.max(0.0) + eps;
             sd.uhi.l[i] = (-r).max(0.0) + eps;
         }
         for idx in 0..(ny * p.n) {
-            let r = res.rd_s[idx].max(1e-3 * scale);
+            let r = rd_s[idx].max(1e-3 * scale);
             let (up, lo) = (sd.yup.on[idx], sd.ylo.on[idx]);
             let rows = share * r;
             sd.yup.l[idx] = rows;
