@@ -5,7 +5,7 @@
 //! figures, the grid's manifest and table, and every file the command line writes.
 
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
@@ -41,16 +41,8 @@ fn host_name() -> &'static str {
     })
 }
 
-/// A file could not be written (or its directory created).
-#[derive(Debug, thiserror::Error)]
-#[error("{}: {source}", .path.display())]
-pub struct WriteError {
-    /// The file (or the directory that could not be created).
-    pub path: PathBuf,
-    /// The cause.
-    #[source]
-    pub source: std::io::Error,
-}
+/// A file could not be written (or its directory created): the project's one file error.
+pub type WriteError = geokeep_model::error::FileError;
 
 /// Writes `path` through `body` into a temporary file beside it, syncs it and renames it into
 /// place, creating its directory first; on any error the temporary file is removed and `path`

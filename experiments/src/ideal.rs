@@ -14,15 +14,14 @@
 //! span in a process and kept ([`free_drift`]), so that the cells of a grid or the cases of a
 //! reproduction that share an epoch share one thrusters-off propagation.
 
-pub use crate::summary::FreeDrift;
 use crate::config::Config;
 use crate::scenario::Scenario;
+pub use crate::summary::FreeDrift;
 use geokeep_model::constants::DAY_S;
 use geokeep_model::truth::TruthState;
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
-
 
 pub use geokeep_model::constants::geo_speed as orbital_speed;
 

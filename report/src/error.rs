@@ -13,9 +13,6 @@ pub enum ReportError {
     /// A file or directory could not be read or written.
     #[error(transparent)]
     File(#[from] FileError),
-    /// A file could not be written.
-    #[error(transparent)]
-    Write(#[from] geokeep_experiments::atomic::WriteError),
     /// A `summary.json` could not be read.
     #[error(transparent)]
     Summary(#[from] SummaryError),

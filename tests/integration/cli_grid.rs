@@ -82,7 +82,7 @@ fn deterministic_table(path: &Path) -> Vec<BTreeMap<String, String>> {
         .collect()
 }
 
-const ISSUE_SPEC: &str = r#"
+const PRODUCT_AND_ZIP_SPEC: &str = r#"
 name = "quantizers"
 base = "paper"
 days = 1
@@ -98,9 +98,9 @@ scored_days = 1
 "#;
 
 #[test]
-fn the_spec_of_the_design_runs_and_its_table_has_the_named_columns() {
+fn a_product_with_a_zip_group_runs_every_cell_into_one_row_each_with_axes_metrics_and_report() {
     let dir = geokeep_experiments::scratch::tempdir().unwrap();
-    let spec = write_spec(dir.path(), "spec.toml", ISSUE_SPEC);
+    let spec = write_spec(dir.path(), "spec.toml", PRODUCT_AND_ZIP_SPEC);
     let out = dir.path().join("out");
     let o = grid_run(&spec, &out, &["--jobs", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -52,9 +52,6 @@ pub enum GridError {
     /// A file could not be read or written.
     #[error(transparent)]
     File(#[from] geokeep_model::error::FileError),
-    /// A file could not be written.
-    #[error(transparent)]
-    Write(#[from] crate::atomic::WriteError),
     /// The spec file (or `grid.toml`) is not a valid spec: malformed TOML, an unknown key, a
     /// value of the wrong type.
     #[error("{}: {message}", .path.display())]
