@@ -397,9 +397,14 @@ impl TimeSeries {
     /// Reads `timeseries.csv`, looking columns up by header name.
     pub fn read(path: &Path) -> Result<Self, TimeSeriesError> {
         let file = std::fs::File::open(path).map_err(|source| FileError::new(path, source))?;
+        Self::read_from(file, path)
+    }
+
+    /// Reads a `timeseries.csv` from `source` (`path` names it in the messages).
+    fn read_from(source: impl std::io::Read, path: &Path) -> Result<Self, TimeSeriesError> {
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .from_reader(file);
+            .from_reader(source);
         let headers = reader
             .headers()
             .map_err(|e| read_error(path, None, e))?
@@ -419,15 +424,15 @@ impl TimeSeries {
         Ok(series)
     }
 
-    /// The time series of records kept in memory, through the same row as the file (so the
-    /// same columns and conversions; the values at full precision, where the file holds ten
-    /// significant digits).
+    /// The time series of records kept in memory, exactly as [`TimeSeries::read`] gives it
+    /// from the file [`write`] makes of them: written and read back in memory, so that a report
+    /// drawn from a run in memory and one drawn again from its directory are the same, to the
+    /// file's ten significant digits.
     pub fn from_records(periods: &[PeriodRecord]) -> Self {
-        let mut series = Self::default();
-        for r in periods {
-            series.push(&Row::from(r));
-        }
-        series
+        let mut bytes = Vec::new();
+        write(&mut bytes, periods).expect("writing to memory cannot fail");
+        Self::read_from(bytes.as_slice(), Path::new("<memory>"))
+            .expect("the writer's own output reads back")
     }
 
     /// Appends one row, degrees converted to radians.

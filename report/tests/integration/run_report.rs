@@ -311,3 +311,60 @@ fn malformed_csv_value_names_the_line_and_the_column() {
     assert!(text.contains("`t_s`"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every file of a report: `report.md` and the figures, by name.
+fn report_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files = vec![(
+        "report.md".to_string(),
+        std::fs::read(dir.join("report.md")).unwrap(),
+    )];
+    let mut figures: Vec<_> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    figures.sort();
+    for f in figures {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        files.push((name, std::fs::read(&f).unwrap()));
+    }
+    files
+}
+
+#[test]
+fn a_run_report_from_memory_is_the_one_rebuilt_from_its_files() {
+    let mut cfg = Config::builtin("paper").unwrap();
+    cfg.quantizer.kind = QuantizerKind::Pwm;
+    let checked = cfg.clone().check().unwrap();
+    let protocol = Protocol {
+        days: 1.0,
+        scored_days: 0.5,
+    };
+    let (summary, out) = run::run(&checked, protocol, |_| {}).unwrap();
+    let memory = unique_dir("memory");
+    run::write_outputs(&memory, &cfg, &summary, &out).unwrap();
+    let from_output = geokeep_report::run::CaseRun::from_output(summary, &out, cfg);
+    geokeep_report::run::write_run_report(&memory, from_output).unwrap();
+    // The same directory's files, copied, and its report rebuilt from them alone.
+    let disk = unique_dir("disk");
+    for f in [
+        "config.toml",
+        "summary.json",
+        "timeseries.csv",
+        "firings.csv",
+    ] {
+        std::fs::copy(memory.join(f), disk.join(f)).unwrap();
+    }
+    geokeep_report::run::rewrite_run_report(&disk).unwrap();
+    let (a, b) = (report_files(&memory), report_files(&disk));
+    assert!(a.len() >= 4, "report.md and the figures: {}", a.len());
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(
+            x == y,
+            "{name} differs between the report from memory and from the files"
+        );
+    }
+}
