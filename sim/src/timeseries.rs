@@ -1,5 +1,5 @@
 //! `timeseries.csv`: one row per control period. The columns are defined once, by the fields
-//! of one serde row struct that both the writer ([`write`]) and the reader
+//! of one serde row struct that both the writer ([`write()`]) and the reader
 //! ([`TimeSeries::read`]) go through; [`columns`] lists them in order.
 //!
 //! Each row holds the state at the start of the period (latitude, longitude, Hill offset,
@@ -425,7 +425,7 @@ impl TimeSeries {
     }
 
     /// The time series of records kept in memory, exactly as [`TimeSeries::read`] gives it
-    /// from the file [`write`] makes of them: written and read back in memory, so that a report
+    /// from the file [`write()`] makes of them: written and read back in memory, so that a report
     /// drawn from a run in memory and one drawn again from its directory are the same, to the
     /// file's ten significant digits.
     pub fn from_records(periods: &[PeriodRecord]) -> Self {

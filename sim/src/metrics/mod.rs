@@ -3,8 +3,8 @@
 //! series.
 //!
 //! [`Metrics`] is built of parts that live for the same span: the windows and the scored span,
-//! fixed for the run ([`window::Scoring`]); the accumulators of every integration step
-//! ([`window::StepStats`]); and those of every scored period ([`tally`]): the controller's and
+//! fixed for the run (`window::Scoring`); the accumulators of every integration step
+//! (`window::StepStats`); and those of every scored period (`tally`): the controller's and
 //! the quantizer's outcomes, the firings, the wheels and the prediction error.
 
 pub mod record;
