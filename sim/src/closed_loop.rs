@@ -387,14 +387,14 @@ impl<'a> ClosedLoop<'a> {
         let delivery = self.deliver_step(commanded, t, dt);
         let mut rec = self.begin_period(&cmd, &delivery, estimate, scored, t, dt);
         self.integrate_step(&delivery, t, dt)?;
-        let prediction = self.measure_step(&cmd, &mut rec, t + dt);
+        let prediction = self.measure_step(&cmd, &mut rec, t + dt, scored);
         let report = PeriodReport {
             record: rec,
             delivered: delivery.delivered().schedule.clone(),
             command: cmd,
             solve_time,
         };
-        self.end_period(&report, &delivery, scored, &prediction);
+        self.end_period(&report, &delivery, scored, prediction.as_ref());
         self.advance_step(k, &report);
         self.plan = Some(report.command.clone());
         Ok(report)
@@ -612,15 +612,22 @@ impl<'a> ClosedLoop<'a> {
         Ok(())
     }
 
-    /// Step 8: the linear state at the period's end `t_end` (it starts the next period) and the
-    /// one-step prediction error of the linear model from the period's start.
-    fn measure_step(&mut self, cmd: &Command, rec: &mut PeriodRecord, t_end: f64) -> StateVector {
+    /// Step 8: the linear state at the period's end `t_end` (it starts the next period) and,
+    /// for a scored period, the one-step prediction error of the linear model from its start.
+    fn measure_step(
+        &mut self,
+        cmd: &Command,
+        rec: &mut PeriodRecord,
+        t_end: f64,
+        scored: bool,
+    ) -> Option<StateVector> {
         rec.envelope = self.recorders.metrics.period_envelope();
         let linear = &self.setup.linear;
         let measured = linear.linear_state(&self.setup.truth, t_end, &self.x);
-        let predicted = linear.step(&self.x_lin, &cmd.u, &self.forecast.forcing[0]);
+        let error =
+            scored.then(|| measured - linear.step(&self.x_lin, &cmd.u, &self.forecast.forcing[0]));
         self.x_lin = measured;
-        measured - predicted
+        error
     }
 
     /// The period's end, told to every observer.
@@ -629,7 +636,7 @@ impl<'a> ClosedLoop<'a> {
         report: &PeriodReport,
         delivery: &Delivery,
         scored: bool,
-        prediction: &StateVector,
+        prediction: Option<&StateVector>,
     ) {
         let end = PeriodEnd {
             index: self.clock.k,

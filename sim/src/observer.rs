@@ -55,8 +55,8 @@ pub struct PeriodEnd<'a> {
     /// The impulse the operating rules' physics did not deliver, per thruster (N s).
     pub dropped: &'a [f64; N_THRUSTERS],
     /// The linear state measured at the period's end minus the linear model's prediction from
-    /// its start with the command u (eq. 7).
-    pub prediction_error: &'a StateVector,
+    /// its start with the command u (eq. 7); computed for scored periods only.
+    pub prediction_error: Option<&'a StateVector>,
     /// The truth state at the period's end.
     pub state: &'a TruthState,
 }

@@ -244,7 +244,9 @@ impl Observer for Metrics {
             end.delivered,
         );
         self.record_dropped(end.dropped.iter().sum(), cmd.schedule.is_some());
-        self.record_prediction(end.prediction_error);
+        if let Some(err) = end.prediction_error {
+            self.record_prediction(err);
+        }
     }
 }
 
