@@ -6,9 +6,15 @@ set -euo pipefail
 
 # bindgen loads libclang.so / libclang-N.so (package libclang1-N); libclang-cpp is another
 # library and does not count.
+# (A loop over the globs, not `ls … | grep`: under `set -o pipefail` an unmatched glob made ls,
+# and so the check, fail while libclang was there.)
 have_libclang() {
-  ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/llvm-*/lib/libclang-[0-9]*.so* \
-     /usr/lib/*/libclang.so* /usr/lib/*/libclang-[0-9]*.so* 2>/dev/null | grep -q .
+  local f
+  for f in /usr/lib/llvm-*/lib/libclang.so* /usr/lib/llvm-*/lib/libclang-[0-9]*.so* \
+           /usr/lib/*/libclang.so* /usr/lib/*/libclang-[0-9]*.so*; do
+    [ -e "$f" ] && return 0
+  done
+  return 1
 }
 
 missing=()
