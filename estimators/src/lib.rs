@@ -7,7 +7,8 @@
 //!   estimator: [`perfect`], [`raw`], [`kalman`], [`ekf`];
 //! - [`process`]: the filter's process noise, derived from the error budget;
 //! - [`attitude`]: the attitude filter of the inner loop (star tracker and gyro);
-//! - [`nees`]: the consistency test of a run.
+//! - [`nees`]: the consistency test of a run;
+//! - [`od`]: ground tracking and orbit determination from an arc of its measurements.
 //!
 //! # Example
 //!
@@ -79,6 +80,7 @@ pub mod ekf;
 pub mod estimator;
 pub mod kalman;
 pub mod nees;
+pub mod od;
 pub mod perfect;
 pub mod process;
 pub mod raw;
