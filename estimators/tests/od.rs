@@ -334,3 +334,33 @@ fn an_arc_with_known_firings_recovers_the_orbit_to_a_few_metres() {
         assert!(bad.residual_rms > 2.0 * sol.residual_rms);
     }
 }
+
+#[test]
+fn irregular_samples_give_the_same_measurements() {
+    let arc = free_arc();
+    let cfg = TrackingConfig::default();
+    let regular = arc.track(Tracker::noise_free(&cfg, arc.truth.clone()));
+    // Every fourth sample dropped (the one before each measurement time): steps of 5 and 10 s.
+    let mut irregular = Tracker::noise_free(&cfg, arc.truth.clone());
+    for (i, (t, r, v)) in arc.samples.iter().enumerate() {
+        if i % 4 != 3 {
+            irregular.sample(*t, r, v);
+        }
+    }
+    assert_eq!(regular.measurements().len(), irregular.measurements().len());
+    let worst = regular
+        .measurements()
+        .iter()
+        .zip(irregular.measurements())
+        .map(|(a, b)| {
+            assert_eq!((a.t, a.station), (b.t, b.station));
+            (a.range_m - b.range_m).abs()
+        })
+        .fold(0.0, f64::max);
+    println!("irregular samples: worst range difference {worst:.1e} m");
+    assert!(worst < 1e-5, "{worst} m");
+    // The arc of the last day: 96 times, both stations.
+    let day = regular.arc(2.0 * 86_400.0 + 1.0, ARC_S);
+    assert_eq!(day.len(), 2 * 96);
+    assert!(day.iter().all(|m| m.t > 2.0 * 86_400.0 && m.t <= ARC_S));
+}
