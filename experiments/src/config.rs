@@ -16,6 +16,7 @@ use geokeep_model::time::parse_utc;
 use geokeep_model::truth::{InitialStateConfig, IntegratorConfig};
 use geokeep_quantizers::QuantizerConfig;
 use geokeep_sim::faults::FaultConfig;
+pub use geokeep_sim::ground::{GroundConfig, Planning};
 use geokeep_sim::uncertainty::UncertaintyConfig;
 pub use geokeep_sim::windows::WindowConfig;
 use hifitime::Epoch;
@@ -24,7 +25,13 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Names of the built-in scenarios.
-pub const SCENARIOS: [&str; 4] = ["paper", "realistic", "efficient", "operations"];
+pub const SCENARIOS: [&str; 5] = [
+    "paper",
+    "realistic",
+    "efficient",
+    "operations",
+    "ground-weekly",
+];
 
 /// The linear fuel term `r₁` of the `efficient` scenario (per N of input,
 /// `controller.weights.fuel_linear`): the largest value of `grids/fuel-pointing.toml` whose
@@ -97,6 +104,11 @@ pub struct Config {
     /// The measurements of the truth and the estimator between them and the controller
     /// (`perfect` by default: the exact state; [`geokeep_estimators`]).
     pub navigation: NavigationConfig,
+    /// Ground in the loop: who plans, the uploads, the tracking and the orbit determination
+    /// (absent by default: the satellite plans on board; [`geokeep_sim::ground`]). Absent, it
+    /// is not written to the resolved configuration either, so a run without it is as before.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground: Option<GroundConfig>,
 }
 
 /// Why a configuration could not be loaded.
@@ -192,6 +204,18 @@ impl Config {
                 c.quantizer.pwm.pulses_per_period = 1;
                 c.quantizer.pwm.arrangement = geokeep_quantizers::pwm::Arrangement::Continuing;
                 c.operations.ignition_cost = OPERATIONS_IGNITION_COST;
+                Ok(c)
+            }
+            "ground-weekly" => {
+                // `operations` flown from the ground as SS/L's SPT-100 satellites are: the
+                // orbit determined from two-station ranging over 3 days, a 14-day plan made on
+                // the ground and uploaded every week, executed open loop (docs/ground.md).
+                let mut c = Self::builtin("operations")?;
+                c.scenario.name = "ground-weekly".into();
+                c.ground = Some(GroundConfig {
+                    planning: Planning::Ground,
+                    ..GroundConfig::default()
+                });
                 Ok(c)
             }
             other => Err(LoadError::UnknownScenario(other.into())),
@@ -338,11 +362,23 @@ impl Validate for Config {
         self.navigation.validate("navigation")?;
         self.navigation
             .fix_cadence("navigation", self.controller.dt_s)?;
+        if let Some(ground) = &self.ground {
+            ground.validate(
+                "ground",
+                self.controller.dt_s,
+                self.scenario.station_longitude_deg,
+            )?;
+        }
         Ok(())
     }
 }
 
 impl Config {
+    /// The `[ground]` table when the ground plans (`planning = "ground"`).
+    pub fn ground_planning(&self) -> Option<&GroundConfig> {
+        self.ground.as_ref().filter(|g| g.is_ground())
+    }
+
     /// The soft state bounds of the MPC from the windows (SI). With
     /// [`BoundsMode::Intersample`], `peak_accel_hill` is the largest |perturbation
     /// acceleration| along each Hill axis over the run (m/s²; see

@@ -56,6 +56,9 @@ pub enum RunError {
     /// Writing the outputs failed.
     #[error(transparent)]
     Write(#[from] crate::atomic::WriteError),
+    /// A combination the run cannot make.
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 pub use crate::summary::Summary;
@@ -92,7 +95,9 @@ pub type QuantizerFactory<'a> =
 /// the last period's horizon (the configured controller's).
 pub fn span_s(cfg: &Config, protocol: Protocol) -> f64 {
     let horizon = cfg.controller.horizon() as f64;
-    protocol.days * DAY_S + (horizon + 2.0) * cfg.controller.dt_s
+    // A plan uploaded near the end is flown beyond it on the ground's prediction.
+    let plan = cfg.ground_planning().map_or(0.0, |g| g.plan_days * DAY_S);
+    protocol.days * DAY_S + plan + (horizon + 2.0) * cfg.controller.dt_s
 }
 
 /// Runs `cfg` for `protocol` and returns the summary and the raw output.
@@ -113,11 +118,79 @@ pub fn run_with(
     progress: impl FnMut(f64),
 ) -> Result<(Summary, RunOutput), RunError> {
     let start = Instant::now();
+    if cfg.ground_planning().is_some() {
+        let (grounded, scenario, names) = build_grounded(cfg, protocol, parts)?;
+        let out = grounded.run(progress)?;
+        let summary = summarize(cfg, protocol, &scenario, names, &out, start.elapsed());
+        return Ok((summary, out));
+    }
     let built = build_loop(cfg, protocol, parts)?;
     let names = built.names();
     let out = built.closed_loop.run(progress)?;
     let summary = summarize(cfg, protocol, &built.scenario, names, &out, start.elapsed());
     Ok((summary, out))
+}
+
+/// The scenario of `cfg` for `protocol`, on the shared Sun/Moon table when it fits.
+fn scenario_of(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    ephemeris: Option<Arc<SunMoonTable>>,
+) -> Scenario {
+    let span = span_s(cfg, protocol);
+    let fits = |t: &SunMoonTable| {
+        t.covers(span + DAY_S)
+            && t.node_step_s() == cfg.integrator.ephemeris_node_s
+            && cfg.epoch() == t.epoch()
+    };
+    match ephemeris {
+        Some(table) if fits(&table) => Scenario::with_ephemeris(cfg, table),
+        _ => Scenario::new(cfg, span),
+    }
+}
+
+/// Builds the loop of `cfg` flown from the ground (`[ground] planning = "ground"`): the
+/// on-board loop executing the uploaded tables, and the ground planner making each plan with
+/// a fresh controller and quantizer from the registries. Returns the loop, its scenario and
+/// the planner's controller and quantizer names. A supplied controller or quantizer
+/// ([`Parts`]) cannot plan on the ground (each plan needs a fresh one).
+pub fn build_grounded(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    parts: Parts<'_>,
+) -> Result<
+    (
+        geokeep_sim::ground::GroundedLoop<'static>,
+        Scenario,
+        (String, String),
+    ),
+    RunError,
+> {
+    if parts.controller.is_some() || parts.quantizer.is_some() {
+        return Err(RunError::Unsupported(
+            "ground.planning = \"ground\" builds each plan's controller and quantizer from the \
+             configuration; a supplied one cannot be used"
+                .into(),
+        ));
+    }
+    let ground = cfg.ground_planning().expect("ground planning").clone();
+    let sc = scenario_of(cfg, protocol, parts.ephemeris);
+    let linear = Arc::new(sc.linear_model()?);
+    let setup = sc.loop_setup(&linear, protocol);
+    let bounds = sc.state_bounds(&linear, span_s(cfg, protocol));
+    // Built once here, so that a bad controller or quantizer fails before the run starts.
+    let controller =
+        geokeep_controllers::registry::build(cfg.controller(), &linear, bounds.clone())?;
+    let quantizer = geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry)?;
+    let names = (controller.name().to_string(), quantizer.name().to_string());
+    let (own, geometry) = (cfg.clone(), sc.truth.geometry.clone());
+    let roles: geokeep_sim::ground::RoleFactory<'static> = Box::new(move || {
+        let c = geokeep_controllers::registry::build(own.controller(), &linear, bounds.clone())?;
+        let q = geokeep_quantizers::build(own.quantizer(), &geometry)?;
+        Ok((Role::Owned(c), Role::Owned(q)))
+    });
+    let grounded = geokeep_sim::ground::GroundedLoop::new(setup, ground, roles)?;
+    Ok((grounded, sc, names))
 }
 
 /// A configuration's closed loop, ready to step, and the scenario it was built on.
@@ -149,15 +222,7 @@ pub fn build_loop<'a>(
     // horizon; a supplied controller must not ask for more.
     let horizon = cfg.controller.horizon();
     let span = span_s(cfg, protocol);
-    let fits = |t: &SunMoonTable| {
-        t.covers(span + DAY_S)
-            && t.node_step_s() == cfg.integrator.ephemeris_node_s
-            && cfg.epoch() == t.epoch()
-    };
-    let sc = match parts.ephemeris {
-        Some(table) if fits(&table) => Scenario::with_ephemeris(cfg, table),
-        _ => Scenario::new(cfg, span),
-    };
+    let sc = scenario_of(cfg, protocol, parts.ephemeris);
     let linear = Arc::new(sc.linear_model()?);
     let setup = sc.loop_setup(&linear, protocol);
     let navigation = Navigation::new(&setup).map_err(SimulationError::from)?;
@@ -232,13 +297,16 @@ pub fn summarize(
     wall_time: std::time::Duration,
 ) -> Summary {
     let metrics = out.metrics.summary();
-    let warnings = crate::summary::warnings(
+    let mut warnings = crate::summary::warnings(
         &metrics,
         &out.operations,
         &out.navigation,
         cfg.spacecraft.wheel_max_speed_rad_s,
         crate::summary::WarningThresholds::default(),
     );
+    if let Some(g) = &out.ground {
+        warnings.extend(g.warnings.iter().cloned());
+    }
     let days_scored = protocol.scored_days.min(protocol.days);
     let g = &sc.truth.geometry;
     // The four factors are equal for the symmetric geometry; their mean otherwise.
@@ -268,6 +336,7 @@ pub fn summarize(
         delta_v_split,
         operations: out.operations.clone(),
         navigation: out.navigation.clone(),
+        ground: out.ground.as_ref().map(|g| g.summary.clone()),
         warnings,
         wall_time_s: wall_time.as_secs_f64(),
     }
@@ -290,6 +359,20 @@ pub fn write_outputs(
     write(&dir.join("firings.csv"), |w| {
         geokeep_sim::firings::write(w, &out.firings)
     })?;
+    if let Some(ground) = &out.ground {
+        write(&dir.join("contacts.csv"), |w| {
+            geokeep_sim::ground::flight::write_contacts(w, &ground.contacts)
+        })?;
+        let uploads = dir.join("uploads");
+        std::fs::create_dir_all(&uploads)
+            .map_err(|e| crate::atomic::WriteError::new(&uploads, e))?;
+        for table in &ground.uploads {
+            write(
+                &uploads.join(format!("upload-{}.csv", table.contact)),
+                |w| table.write(w),
+            )?;
+        }
+    }
     write(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, summary)?;
         writeln!(w)

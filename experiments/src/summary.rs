@@ -122,6 +122,9 @@ pub struct Summary {
     pub operations: OperationsSummary,
     /// How well the spacecraft knew its state ([`geokeep_sim::navigation`]).
     pub navigation: geokeep_sim::navigation::NavigationSummary,
+    /// Ground planning's figures (absent when the satellite plans on board).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground: Option<geokeep_sim::ground::GroundSummary>,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).

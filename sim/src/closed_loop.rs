@@ -91,7 +91,8 @@ struct Forecast {
 }
 
 impl Forecast {
-    fn new(setup: &LoopSetup, horizon: usize) -> Self {
+    /// The forecast of the `horizon` periods from period `k0`.
+    fn new(setup: &LoopSetup, horizon: usize, k0: usize) -> Self {
         let shadow_model = ShadowForecast::new(setup.operations.eclipse_max_obscured);
         let mut f = Self {
             forcing: VecDeque::with_capacity(horizon + 1),
@@ -100,7 +101,7 @@ impl Forecast {
             no_shadow: vec![Vec::new(); horizon],
             horizon,
         };
-        for k in 0..horizon {
+        for k in k0..k0 + horizon {
             f.forcing.push_back(f.forcing_of(setup, k));
             f.shadow.push_back(f.shadow_of(setup, k));
         }
@@ -256,12 +257,35 @@ impl<'a> ClosedLoop<'a> {
         setup: LoopSetup,
         controller: ControllerRole<'a>,
         quantizer: QuantizerRole<'a>,
-        mut navigation: Option<Navigation>,
+        navigation: Option<Navigation>,
     ) -> Self {
         let clock = Clock::new(setup.linear.dt, setup.protocol);
+        Self::assemble(setup, controller, quantizer, navigation, clock)
+    }
+
+    /// A loop with exact knowledge on a clock of the caller's: it starts at the clock's period
+    /// `k` from `setup.initial` (the truth state at that period's start), and scores and ends
+    /// as the clock says (`setup.protocol` is not read). A ground station flying its
+    /// prediction forward from a contact starts there ([`crate::ground`]).
+    pub fn with_clock(
+        setup: LoopSetup,
+        controller: ControllerRole<'a>,
+        quantizer: QuantizerRole<'a>,
+        clock: Clock,
+    ) -> Self {
+        Self::assemble(setup, controller, quantizer, None, clock)
+    }
+
+    fn assemble(
+        setup: LoopSetup,
+        controller: ControllerRole<'a>,
+        quantizer: QuantizerRole<'a>,
+        mut navigation: Option<Navigation>,
+        clock: Clock,
+    ) -> Self {
         let horizon = controller.horizon().max(1);
         let x = setup.initial;
-        let x_lin = setup.linear.linear_state(&setup.truth, 0.0, &x);
+        let x_lin = setup.linear.linear_state(&setup.truth, clock.t(), &x);
         if let Some(nav) = &mut navigation {
             nav.begin(&x, &x_lin);
         }
@@ -274,7 +298,7 @@ impl<'a> ClosedLoop<'a> {
         };
         Self {
             uncertainty: Uncertainty::new(&setup.uncertainty, &setup.truth.geometry),
-            forecast: Forecast::new(&setup, horizon),
+            forecast: Forecast::new(&setup, horizon, clock.k),
             rules: Rules::new(&setup.operations),
             setup,
             controller,
@@ -697,6 +721,7 @@ impl<'a> ClosedLoop<'a> {
             periods: series.periods,
             firings: firings.firings,
             final_state: self.x,
+            ground: None,
         }
     }
 }

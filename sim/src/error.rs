@@ -24,6 +24,9 @@ pub enum SimulationError {
     /// The truth left the domain where the run means anything.
     #[error("the truth state became non-finite at t = {0} s")]
     NonFinite(f64),
+    /// The orbit determination failed at a contact.
+    #[error("orbit determination: {0}")]
+    OrbitDetermination(#[from] geokeep_estimators::od::OdError),
     /// The estimator could not be built.
     #[error("navigation: {0}")]
     Navigation(#[from] geokeep_estimators::EstimatorError),

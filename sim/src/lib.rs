@@ -82,6 +82,7 @@ pub mod closed_loop;
 pub mod error;
 pub mod faults;
 pub mod firings;
+pub mod ground;
 pub mod metrics;
 pub mod navigation;
 pub mod observer;

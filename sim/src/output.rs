@@ -22,6 +22,8 @@ pub struct RunOutput {
     pub navigation: NavigationSummary,
     /// Final truth state.
     pub final_state: TruthState,
+    /// What the ground did, when it planned ([`crate::ground`]).
+    pub ground: Option<crate::ground::GroundOutput>,
 }
 
 /// The time series: one record per period.

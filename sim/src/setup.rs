@@ -102,6 +102,17 @@ impl Clock {
         }
     }
 
+    /// The clock of `periods` periods of `dt` from period `k0`, all scored: a plan's span.
+    pub fn span(dt: f64, k0: usize, periods: usize) -> Self {
+        Self {
+            k: k0,
+            periods: k0 + periods,
+            dt,
+            t_score: k0 as f64 * dt,
+            t_end: (k0 + periods) as f64 * dt,
+        }
+    }
+
     /// Start of the next period (s).
     pub fn t(&self) -> f64 {
         self.k as f64 * self.dt

@@ -190,6 +190,13 @@ const STREAM_THRUST: u64 = 0xBB67_AE85_84CA_A73B;
 const STREAM_GIMBAL: u64 = 0x3C6E_F372_FE94_F82B;
 const STREAM_MEASUREMENT: u64 = 0xA54F_F53A_5F1D_36F1;
 const STREAM_ATTITUDE_SENSORS: u64 = 0x510E_527F_ADE6_82D1;
+const STREAM_TRACKING: u64 = 0x9B05_688C_2B3E_6C1F;
+
+/// The seed of the ground's tracking measurements (range noise and biases, antenna angles) for
+/// `seed` (`[uncertainty] seed`), independent of every other draw.
+pub fn tracking_seed(seed: u64) -> u64 {
+    stream(seed, STREAM_TRACKING).next_u64()
+}
 
 /// The draws of the navigation sensors for `seed` (`[uncertainty] seed`): the position
 /// fixes' stream and the attitude sensors' (star tracker and gyro) stream, independent of

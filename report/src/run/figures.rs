@@ -562,3 +562,147 @@ pub fn navigation(
         ),
     }))
 }
+
+/// The figures of a run flown from the ground (none when the satellite planned on board):
+/// longitude and latitude against the window over the whole run with the upload instants
+/// marked, and the orbit determination's error at each contact with its ±3σ.
+pub fn ground(
+    fig_dir: &Path,
+    case: &ReportCase,
+    run: &CaseRun,
+) -> Result<Vec<FigureEntry>, ReportError> {
+    let (Some(contacts), Some(g)) = (&run.contacts, &run.summary.ground) else {
+        return Ok(Vec::new());
+    };
+    let stem = file_stem(&case.name);
+    let range = (0.0, run.simulated_s());
+    let mut panels = overview_panels(run, range);
+    panels.truncate(2);
+    let uploads: Vec<f64> = contacts
+        .iter()
+        .filter(|c| c.uploaded == 1)
+        .map(|c| c.day)
+        .collect();
+    let missed: Vec<f64> = contacts
+        .iter()
+        .filter(|c| c.uploaded == 0)
+        .map(|c| c.day)
+        .collect();
+    for (p, title) in panels
+        .iter_mut()
+        .zip(["(a) Latitude", "(b) Longitude relative to the station"])
+    {
+        p.title = title.into();
+        p.marks = uploads.clone();
+        p.mark_label = "upload".into();
+        if !missed.is_empty() {
+            let level = p.limits.first().copied().unwrap_or(0.0);
+            p.curves.push(
+                Curve::new(
+                    "missed contact",
+                    3,
+                    missed.iter().map(|d| (*d, level)).collect(),
+                )
+                .styled(plot::Style::Points),
+            );
+        }
+        p.shade = (run.scored_s() > 0.0).then(|| {
+            (
+                (run.scored_start_s() / DAY_S, run.simulated_s() / DAY_S),
+                "scored window".to_string(),
+            )
+        });
+    }
+    let windows_file = format!("ground_windows_{stem}.svg");
+    plot::render(
+        &fig_dir.join(&windows_file),
+        &format!(
+            "Flown from the ground: the station window and the uploads, {}",
+            case.name
+        ),
+        &panels,
+        1,
+        plot::PANEL_HEIGHT_PX,
+    )?;
+    let solved: Vec<_> = contacts.iter().filter(|c| c.od == 1).collect();
+    let mut od_panels = Vec::new();
+    let axes = ["radial", "along-track", "cross-track"];
+    for (j, axis) in axes.iter().enumerate() {
+        let mut p = panel(
+            &format!("({}) {axis}", ["a", "b", "c"][j]),
+            "determined − true position (m)",
+            range,
+        );
+        let pick = |c: &&geokeep_sim::ground::ContactRecord| -> (f64, f64) {
+            match j {
+                0 => (c.error_radial_m, c.sigma_radial_m),
+                1 => (c.error_along_m, c.sigma_along_m),
+                _ => (c.error_cross_m, c.sigma_cross_m),
+            }
+        };
+        let mut curve = Curve::new(
+            "error at the contact",
+            j,
+            solved.iter().map(|c| (c.day, pick(c).0)).collect(),
+        )
+        .styled(plot::Style::Points);
+        curve.band = solved
+            .iter()
+            .map(|c| (c.day, -3.0 * pick(c).1, 3.0 * pick(c).1))
+            .collect();
+        curve.band_label = "±3σ of the determination".into();
+        p.curves.push(curve);
+        od_panels.push(p);
+    }
+    let od_file = format!("ground_od_{stem}.svg");
+    plot::render(
+        &fig_dir.join(&od_file),
+        &format!("Orbit determination at each contact, {}", case.name),
+        &od_panels,
+        1,
+        plot::PANEL_HEIGHT_PX,
+    )?;
+    let nees = match (g.od_nees_mean, g.od_nees_interval) {
+        (Some(m), Some([lo, hi])) => {
+            format!(" Mean NEES {m:.2} (a consistent determination: {lo:.2} to {hi:.2}).")
+        }
+        _ => String::new(),
+    };
+    Ok(vec![
+        FigureEntry {
+            heading: format!("Flown from the ground: `{}`", case.name),
+            file: windows_file,
+            caption: format!(
+                "Case `{}`: latitude and station-relative longitude (deg) on the truth over the \
+                 whole run, samples with the range in each period, against the window; dashed \
+                 vertical lines at the {} uploads ({} contacts missed), longest open-loop span \
+                 {:.0} h. First day outside the station window: {}.",
+                case.name,
+                g.uploads,
+                g.missed_uploads,
+                g.longest_open_loop_h,
+                g.first_day_outside_window
+                    .map_or("never".to_string(), |d| format!("{d:.2}"))
+            ),
+        },
+        FigureEntry {
+            heading: format!("Orbit determination of `{}`", case.name),
+            file: od_file,
+            caption: format!(
+                "Case `{}`, `ground.od = \"{}\"`: the determined position minus the truth at each \
+                 of the {} contacts with an arc, per axis of the true orbit, with the \
+                 determination's own ±3σ. RMS {:.2} / {:.2} / {:.2} m, largest {:.2} / {:.2} / \
+                 {:.2} m (radial / along / cross).{nees}",
+                case.name,
+                g.od,
+                g.od_solutions,
+                g.od_position_error_rms_m[0],
+                g.od_position_error_rms_m[1],
+                g.od_position_error_rms_m[2],
+                g.od_position_error_max_m[0],
+                g.od_position_error_max_m[1],
+                g.od_position_error_max_m[2],
+            ),
+        },
+    ])
+}

@@ -84,6 +84,7 @@ fn draw_figures(
     }
     for &(c, r) in &done {
         out.extend(figures::navigation(&fig_dir, c, r)?);
+        out.extend(figures::ground(&fig_dir, c, r)?);
     }
     Ok(out)
 }

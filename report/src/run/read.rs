@@ -6,6 +6,9 @@ use super::ReportError;
 use geokeep_experiments::config::Config;
 use geokeep_experiments::summary::Summary;
 use geokeep_model::constants::DAY_S;
+use geokeep_model::error::FileError;
+use geokeep_sim::ground::flight::read_contacts;
+use geokeep_sim::ground::ContactRecord;
 use geokeep_sim::timeseries::TimeSeries;
 use geokeep_sim::RunOutput;
 use std::path::Path;
@@ -19,6 +22,8 @@ pub struct CaseRun {
     pub series: TimeSeries,
     /// `config.toml`.
     pub config: Config,
+    /// `contacts.csv` of a run flown from the ground (`None` otherwise).
+    pub contacts: Option<Vec<ContactRecord>>,
 }
 
 impl CaseRun {
@@ -29,10 +34,25 @@ impl CaseRun {
             path: config_path,
             message: e.to_string(),
         })?;
+        let summary = Summary::read(&dir.join("summary.json"))?;
+        let contacts = match summary.ground {
+            Some(_) => {
+                let path = dir.join("contacts.csv");
+                let file = std::fs::File::open(&path)
+                    .map_err(|source| ReportError::File(FileError::new(path.clone(), source)))?;
+                let contacts = read_contacts(file).map_err(|e| ReportError::Config {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })?;
+                Some(contacts)
+            }
+            None => None,
+        };
         Ok(Self {
-            summary: Summary::read(&dir.join("summary.json"))?,
+            summary,
             series: TimeSeries::read(&dir.join("timeseries.csv"))?,
             config,
+            contacts,
         })
     }
 
@@ -43,6 +63,7 @@ impl CaseRun {
             summary,
             series: TimeSeries::from_records(&out.periods),
             config,
+            contacts: out.ground.as_ref().map(|g| g.contacts.clone()),
         }
     }
 
