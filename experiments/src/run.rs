@@ -179,13 +179,12 @@ pub fn build_grounded(
     let setup = sc.loop_setup(&linear, protocol);
     let bounds = sc.state_bounds(&linear, span_s(cfg, protocol));
     // Built once here, so that a bad controller or quantizer fails before the run starts.
-    let controller =
-        geokeep_controllers::registry::build(cfg.controller(), &linear, bounds.clone())?;
+    let controller = geokeep_controllers::registry::build(cfg.controller(), &linear, bounds)?;
     let quantizer = geokeep_quantizers::build(cfg.quantizer(), &sc.truth.geometry)?;
     let names = (controller.name().to_string(), quantizer.name().to_string());
     let (own, geometry) = (cfg.clone(), sc.truth.geometry.clone());
     let roles: geokeep_sim::ground::RoleFactory<'static> = Box::new(move || {
-        let c = geokeep_controllers::registry::build(own.controller(), &linear, bounds.clone())?;
+        let c = geokeep_controllers::registry::build(own.controller(), &linear, bounds)?;
         let q = geokeep_quantizers::build(own.quantizer(), &geometry)?;
         Ok((Role::Owned(c), Role::Owned(q)))
     });
