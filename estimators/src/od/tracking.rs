@@ -277,16 +277,7 @@ pub fn hermite(
     t: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let h = t1 - t0;
-    let s = (t - t0) / h;
-    let (s2, s3) = (s * s, s * s * s);
-    let r = r0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-        + v0 * (h * (s3 - 2.0 * s2 + s))
-        + r1 * (3.0 * s2 - 2.0 * s3)
-        + v1 * (h * (s3 - s2));
-    let v = (r1 - r0) * ((6.0 * s - 6.0 * s2) / h)
-        + v0 * (3.0 * s2 - 4.0 * s + 1.0)
-        + v1 * (3.0 * s2 - 2.0 * s);
-    (r, v)
+    geokeep_model::truth::hermite(r0, v0, r1, v1, h, (t - t0) / h)
 }
 
 /// `a` wrapped into (−π, π].

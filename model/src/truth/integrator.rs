@@ -557,7 +557,7 @@ fn rotate(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 /// Cubic Hermite interpolation over a step of length `h` with end points `(r0, v0)` and
 /// `(r1, v1)`: position and velocity at the fraction `s` of the step.
 #[inline]
-fn hermite(
+pub fn hermite(
     r0: &Vector3<f64>,
     v0: &Vector3<f64>,
     r1: &Vector3<f64>,

@@ -17,6 +17,7 @@ mod config;
 mod exponential;
 mod field;
 mod integrator;
+pub use integrator::hermite;
 mod knowledge;
 mod nominal;
 mod state;
