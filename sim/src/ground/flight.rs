@@ -167,6 +167,7 @@ impl<'a> GroundedLoop<'a> {
             tracking_seed(setup.uncertainty.seed),
         )));
         let executor = TableExecutor::new(None, dt);
+        // The loop's quantizer is never asked: the sequencer hands it each period's firings.
         let quantizer = geokeep_quantizers::build(
             geokeep_model::error::Checked::new(
                 geokeep_quantizers::QuantizerConfig::default(),
@@ -317,14 +318,12 @@ impl<'a> GroundedLoop<'a> {
         let truth = *self.onboard.truth();
         let (r_true, v_true) = (truth.r(), truth.v());
         let arc_start = t - g.config.tracking.arc_days * DAY_S;
-        let tracker = g.tracker.lock().expect("the tracker is not poisoned");
-        let arc: Vec<_> = tracker
-            .measurements()
-            .iter()
-            .filter(|m| m.t > arc_start && m.t <= t)
-            .cloned()
-            .collect();
-        drop(tracker);
+        let arc = g
+            .tracker
+            .lock()
+            .expect("the tracker is not poisoned")
+            .arc(arc_start, t)
+            .to_vec();
         let mut record = ContactRecord {
             contact: index,
             t_s: t,
