@@ -676,13 +676,15 @@ pub fn ground(
                 "Case `{}`: latitude and station-relative longitude (deg) on the truth over the \
                  whole run, samples with the range in each period, against the window; dashed \
                  vertical lines at the {} uploads ({} contacts missed), longest open-loop span \
-                 {:.0} h. First day outside the station window: {}.",
+                 {:.0} h. First day outside the station window: {}; outside {:.3} % of the \
+                 scored time.",
                 case.name,
                 g.uploads,
                 g.missed_uploads,
                 g.longest_open_loop_h,
                 g.first_day_outside_window
-                    .map_or("never".to_string(), |d| format!("{d:.2}"))
+                    .map_or("never".to_string(), |d| format!("{d:.2}")),
+                100.0 * run.summary.metrics.station_keeping.time_outside_fraction
             ),
         },
         FigureEntry {
