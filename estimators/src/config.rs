@@ -59,6 +59,18 @@ pub struct NavigationConfig {
     /// The MPC's station bounds are tightened by this many standard deviations of the
     /// estimator's steady-state position uncertainty (0: not tightened).
     pub bound_margin_sigma: f64,
+    /// The controller plans from the linear model's prediction of the orbit (δr_h, δṙ_h) from
+    /// the last period's planned-from state and command while the estimate lies within this
+    /// many of its standard deviations of it on every orbit axis, and from the estimate once
+    /// it leaves (0: always from the estimate). A plan that does not answer the estimate's
+    /// hour-to-hour noise (docs/navigation.md). Not written to the resolved configuration
+    /// when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub plan_deadband_sigma: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for NavigationConfig {
@@ -74,6 +86,7 @@ impl Default for NavigationConfig {
             gyro_bias_sigma_deg_per_h: 0.0,
             outlier_gate: 0.0,
             bound_margin_sigma: 0.0,
+            plan_deadband_sigma: 0.0,
         }
     }
 }
@@ -226,6 +239,14 @@ impl Validate for NavigationConfig {
                 "must be ≤ 10",
             ));
         }
+        require_non_negative(&f("plan_deadband_sigma"), self.plan_deadband_sigma)?;
+        if self.plan_deadband_sigma > 10.0 {
+            return Err(ConfigError::invalid(
+                f("plan_deadband_sigma"),
+                self.plan_deadband_sigma,
+                "must be ≤ 10",
+            ));
+        }
         let filter = matches!(self.estimator, EstimatorKind::Kalman | EstimatorKind::Ekf);
         if let Some(i) = self.position_sigma_m.iter().position(|&s| s == 0.0) {
             if filter {
@@ -255,7 +276,7 @@ mod tests {
             .validate("navigation")
             .unwrap();
         type Case = (fn(&mut NavigationConfig), &'static str, &'static str);
-        let cases: [Case; 9] = [
+        let cases: [Case; 11] = [
             (
                 |c| c.position_sigma_m[1] = -3.0,
                 "position_sigma_m[1]",
@@ -276,6 +297,16 @@ mod tests {
             ),
             (|c| c.outlier_gate = 3.0, "outlier_gate", "3"),
             (|c| c.bound_margin_sigma = 20.0, "bound_margin_sigma", "20"),
+            (
+                |c| c.plan_deadband_sigma = -1.0,
+                "plan_deadband_sigma",
+                "-1",
+            ),
+            (
+                |c| c.plan_deadband_sigma = 11.0,
+                "plan_deadband_sigma",
+                "11",
+            ),
             (
                 |c| {
                     c.estimator = EstimatorKind::Kalman;

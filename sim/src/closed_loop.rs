@@ -228,6 +228,9 @@ pub struct ClosedLoop<'a> {
     x_lin: StateVector,
     /// What the controller planned from at the last period.
     seen: Option<StateVector>,
+    /// The linear model's prediction of `seen` one period on, with `navigation.
+    /// plan_deadband_sigma` > 0.
+    predicted: Option<StateVector>,
     /// The last command.
     plan: Option<Command>,
     forecast: Forecast,
@@ -309,6 +312,7 @@ impl<'a> ClosedLoop<'a> {
             x,
             x_lin,
             seen: None,
+            predicted: None,
             plan: None,
             dv_cum: 0.0,
             recorders,
@@ -429,7 +433,8 @@ impl<'a> ClosedLoop<'a> {
         match &mut self.navigation {
             Some(nav) => {
                 let (est, rec) = nav.control_step(&self.x_lin, scored);
-                self.seen = Some(est.x);
+                let k = self.setup.navigation.plan_deadband_sigma;
+                self.seen = Some(deadband(&est, self.predicted.as_ref(), k));
                 rec
             }
             None => EstimateRecord::default(),
@@ -650,6 +655,11 @@ impl<'a> ClosedLoop<'a> {
         let measured = linear.linear_state(&self.setup.truth, t_end, &self.x);
         let error =
             scored.then(|| measured - linear.step(&self.x_lin, &cmd.u, &self.forecast.forcing[0]));
+        if self.setup.navigation.plan_deadband_sigma > 0.0 {
+            self.predicted = self
+                .seen
+                .map(|s| linear.step(&s, &cmd.u, &self.forecast.forcing[0]));
+        }
         self.x_lin = measured;
         error
     }
@@ -726,6 +736,34 @@ impl<'a> ClosedLoop<'a> {
     }
 }
 
+/// What the controller plans from under `navigation.plan_deadband_sigma = k`: the model's
+/// prediction `predicted` on the orbit axes (δr_h, δṙ_h) while the estimate lies within k of
+/// its standard deviations of it on each of them, otherwise (and with k = 0, without a
+/// prediction or a covariance) the estimate.
+fn deadband(
+    est: &geokeep_estimators::Estimate,
+    predicted: Option<&StateVector>,
+    k: f64,
+) -> StateVector {
+    use geokeep_model::linear::idx;
+    let (Some(pred), Some(p)) = (predicted, est.covariance.as_ref()) else {
+        return est.x;
+    };
+    if k <= 0.0 {
+        return est.x;
+    }
+    let orbit = || (idx::DR..idx::DR + 3).chain(idx::DV..idx::DV + 3);
+    let inside = orbit().all(|i| (est.x[i] - pred[i]).abs() <= k * p[(i, i)].max(0.0).sqrt());
+    if !inside {
+        return est.x;
+    }
+    let mut x = est.x;
+    for i in orbit() {
+        x[i] = pred[i];
+    }
+    x
+}
+
 /// A controller's own schedule for the period `[t, t + dt]`, checked: every firing within the
 /// period, a valid thruster, a finite angle and a non-negative thrust.
 fn planned(schedule: &FiringSchedule, t: f64, dt: f64) -> Result<Quantized, SimulationError> {
@@ -749,4 +787,37 @@ fn planned(schedule: &FiringSchedule, t: f64, dt: f64) -> Result<Quantized, Simu
         schedule: schedule.clone(),
         stats: QuantizerStats::default(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::deadband;
+    use geokeep_estimators::Estimate;
+    use geokeep_model::linear::{idx, MatA, StateVector};
+
+    #[test]
+    fn the_deadband_plans_from_the_prediction_only_within_k_sigma_on_every_orbit_axis() {
+        let mut x = StateVector::zeros();
+        x[idx::DTHETA] = 1e-4;
+        // σ = 2 m and 2 mm/s on the orbit axes.
+        let p = MatA::identity() * 4.0;
+        let est = Estimate {
+            x,
+            covariance: Some(p),
+        };
+        let mut pred = StateVector::zeros();
+        pred[idx::DR + 1] = 3.0;
+        // 1.5 σ: held at k = 2, not at k = 1; the attitude stays the estimate's.
+        let held = deadband(&est, Some(&pred), 2.0);
+        assert_eq!(held[idx::DR + 1], 3.0);
+        assert_eq!(held[idx::DTHETA], 1e-4);
+        assert_eq!(deadband(&est, Some(&pred), 1.0), x);
+        assert_eq!(deadband(&est, Some(&pred), 0.0), x);
+        assert_eq!(deadband(&est, None, 2.0), x);
+        let no_cov = Estimate {
+            x,
+            covariance: None,
+        };
+        assert_eq!(deadband(&no_cov, Some(&pred), 2.0), x);
+    }
 }
