@@ -2,17 +2,11 @@
 //! as uploaded, a missed contact flown on the previous plan, the thrusters off past a plan's
 //! end, `[ground]` absent or on board leaving the run as it was, and bad values rejected.
 
-use geokeep_experiments::config::{CheckedConfig, Config};
+use crate::common::config;
+use geokeep_experiments::config::Config;
 use geokeep_experiments::run::run;
 use geokeep_model::constants::DAY_S;
 use geokeep_sim::{Protocol, RunOutput};
-
-fn config(toml: &str) -> CheckedConfig {
-    Config::from_toml_str(toml, "<test>")
-        .unwrap()
-        .check()
-        .unwrap()
-}
 
 fn days(toml: &str, days: f64) -> RunOutput {
     let protocol = Protocol {

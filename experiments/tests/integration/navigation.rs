@@ -2,12 +2,12 @@
 //! filter's covariance converges to the DARE's steady state, a run's mean NEES lies in its
 //! interval, the gate rejects a 1 km fix and counts it, and `raw` hands on the fixes.
 
+use crate::common::config;
 use geokeep_controllers::riccati::dare;
 use geokeep_estimators::kalman::Kalman;
 use geokeep_estimators::process::ProcessNoise;
 use geokeep_estimators::registry::Registered;
 use geokeep_estimators::{BuildContext, FixOutcome, NavigationConfig};
-use geokeep_experiments::config::{CheckedConfig, Config};
 use geokeep_experiments::run::{run, span_s};
 use geokeep_experiments::scenario::Scenario;
 use geokeep_model::error::Checked;
@@ -15,13 +15,6 @@ use geokeep_model::linear::{idx, StateVector};
 use geokeep_sim::navigation::Navigation;
 use geokeep_sim::{Protocol, RunOutput};
 use nalgebra::{DMatrix, Vector3};
-
-fn config(toml: &str) -> CheckedConfig {
-    Config::from_toml_str(toml, "<test>")
-        .unwrap()
-        .check()
-        .unwrap()
-}
 
 fn days(toml: &str, days: f64) -> RunOutput {
     let protocol = Protocol {

@@ -2,7 +2,8 @@
 //! thrust errors reach the truth's impulse, measurement noise reaches the commands and never
 //! the truth, the SRP error reaches the truth and not the forecast.
 
-use geokeep_experiments::config::{CheckedConfig, Config};
+use crate::common::config;
+use geokeep_experiments::config::Config;
 use geokeep_experiments::run::{run, span_s};
 use geokeep_experiments::scenario::Scenario;
 use geokeep_model::constants::DAY_S;
@@ -16,13 +17,6 @@ const ONE_DAY: Protocol = Protocol {
     days: 1.0,
     scored_days: 0.75,
 };
-
-fn config(toml: &str) -> CheckedConfig {
-    Config::from_toml_str(toml, "<test>")
-        .unwrap()
-        .check()
-        .unwrap()
-}
 
 fn one_day(toml: &str) -> RunOutput {
     run(&config(toml), ONE_DAY, |_| {}).unwrap().1

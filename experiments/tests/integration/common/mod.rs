@@ -1,6 +1,6 @@
 //! Helpers shared by the closed-loop integration tests.
 
-use geokeep_experiments::config::Config;
+use geokeep_experiments::config::{CheckedConfig, Config};
 use geokeep_experiments::run::{run, Summary};
 use geokeep_sim::{Protocol, RunOutput};
 
@@ -15,4 +15,12 @@ pub fn run_days(cfg: &Config, days: f64, scored: f64) -> (Summary, RunOutput) {
         |_| {},
     )
     .unwrap()
+}
+
+/// A configuration from TOML text on top of its scenario, checked.
+pub fn config(toml: &str) -> CheckedConfig {
+    Config::from_toml_str(toml, "<test>")
+        .unwrap()
+        .check()
+        .unwrap()
 }
