@@ -172,3 +172,19 @@ fn bad_ground_values_are_rejected_naming_the_field_and_the_value() {
         assert!(err.contains(value), "{toml}: {err}");
     }
 }
+
+#[test]
+fn before_the_first_contact_the_thrusters_are_off_and_nothing_warns() {
+    let toml = "[scenario]\nname = \"ground-weekly\"\n\
+                [ground]\nupload_period_h = 24\nfirst_upload_h = 24\nplan_days = 1\n";
+    let out = days(toml, 2.0);
+    let g = out.ground.as_ref().unwrap();
+    assert!(firings_in(&out, 0.0, DAY_S).is_empty());
+    assert!(!firings_in(&out, DAY_S, 2.0 * DAY_S).is_empty());
+    assert_eq!(g.summary.uploads, 1);
+    assert_eq!(g.uploads[0].t0, DAY_S);
+    assert_eq!(g.summary.periods_past_plan_end, 0);
+    assert!(g.warnings.is_empty(), "{:?}", g.warnings);
+    // The first contact has a day of tracking behind it.
+    assert_eq!(g.contacts[0].od, 1);
+}

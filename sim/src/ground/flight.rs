@@ -140,6 +140,8 @@ struct Ground<'a> {
     planned_impulse: f64,
     delivered_impulse: f64,
     periods_past_end: usize,
+    /// The contact whose table's end was last warned of.
+    warned_end: Option<usize>,
     first_outside: Option<f64>,
     warnings: Vec<String>,
 }
@@ -202,6 +204,7 @@ impl<'a> GroundedLoop<'a> {
                 planned_impulse: 0.0,
                 delivered_impulse: 0.0,
                 periods_past_end: 0,
+                warned_end: None,
                 first_outside: None,
                 warnings: Vec::new(),
             },
@@ -245,14 +248,16 @@ impl<'a> GroundedLoop<'a> {
         }
         let table = self.ground.current.clone();
         let planned = table.as_ref().and_then(|tb| tb.period_at(t));
-        if planned.is_none() && !clock.is_done() {
+        if let (None, Some(tb)) = (planned, &table) {
             self.ground.periods_past_end += 1;
-            if self.ground.periods_past_end == 1 && table.is_some() {
-                let end = table.as_ref().map_or(0.0, |tb| tb.t_end());
+            // Once per table that runs out.
+            if self.ground.warned_end != Some(tb.contact) {
+                self.ground.warned_end = Some(tb.contact);
                 self.ground.warnings.push(format!(
-                    "ground: the last uploaded plan ended at day {:.2}; the thrusters stay off \
+                    "ground: the plan of contact {} ended at day {:.2}; the thrusters stay off \
                      from then on until an upload succeeds",
-                    end / DAY_S
+                    tb.contact,
+                    tb.t_end() / DAY_S
                 ));
             }
         }
