@@ -4,6 +4,7 @@
 //! A user file is read on top of a built-in scenario: `[scenario] name = "realistic"` selects
 //! the base (default `paper`), and every other key overrides the base value.
 
+use crate::fleet::{FleetConfig, TargetConfig};
 use geokeep_controllers::mpc::StateBounds;
 pub use geokeep_controllers::registry::{BoundsMode, ControllerConfig, ControllerKind};
 use geokeep_estimators::NavigationConfig;
@@ -109,6 +110,14 @@ pub struct Config {
     /// is not written to the resolved configuration either, so a run without it is as before.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ground: Option<GroundConfig>,
+    /// The relative orbit the satellite keeps in its slot (absent by default: the slot's
+    /// centre; [`crate::fleet::TargetConfig`]). Absent, it is not written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetConfig>,
+    /// Co-location: the satellites that share the slot (absent by default: one satellite;
+    /// [`crate::fleet`]). Absent, it is not written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fleet: Option<FleetConfig>,
 }
 
 /// Why a configuration could not be loaded.
@@ -362,6 +371,15 @@ impl Validate for Config {
         self.navigation.validate("navigation")?;
         self.navigation
             .fix_cadence("navigation", self.controller.dt_s)?;
+        if let Some(target) = &self.target {
+            target.validate(
+                "target",
+                [self.windows.longitude_deg, self.windows.latitude_deg],
+            )?;
+        }
+        if let Some(fleet) = &self.fleet {
+            fleet.validate("fleet")?;
+        }
         if let Some(ground) = &self.ground {
             ground.validate(
                 "ground",
@@ -401,6 +419,13 @@ impl Config {
             );
             b.along_track_m = along;
             b.cross_track_m = cross;
+        }
+        if let Some(t) = &self.target {
+            // The controller keeps the tracking error within what the target's own motion
+            // leaves of the window (crate::fleet::TargetConfig::validate keeps it positive).
+            let (t, a) = (t.target(), geokeep_model::constants::geo_radius());
+            b.along_track_m -= t.along_track_amplitude_m(a);
+            b.cross_track_m -= t.cross_track_amplitude_m(a);
         }
         if !self.controller.attitude_bounds {
             // An infinite half-width leaves the output out of the QP.

@@ -28,6 +28,7 @@ pub mod atomic;
 pub mod cases;
 pub mod config;
 pub mod export;
+pub mod fleet;
 pub mod grid;
 pub mod ideal;
 pub mod propagate;

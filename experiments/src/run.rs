@@ -81,6 +81,8 @@ pub struct Parts<'a> {
     /// A Sun/Moon table to share ([`Scenario::ephemeris`] of a configuration with the same
     /// [`Scenario::ephemeris_key`]); one that does not cover the run is replaced by its own.
     pub ephemeris: Option<Arc<SunMoonTable>>,
+    /// The satellite's firing slot in its fleet (`fleet.one_at_a_time`; [`crate::fleet`]).
+    pub slot: Option<geokeep_sim::fleet::FiringSlot>,
 }
 
 /// Makes a run's controller ([`Parts::controller`]).
@@ -118,6 +120,12 @@ pub fn run_with(
     progress: impl FnMut(f64),
 ) -> Result<(Summary, RunOutput), RunError> {
     let start = Instant::now();
+    if cfg.fleet.is_some() {
+        return Err(RunError::Unsupported(
+            "a [fleet] configuration runs as a fleet (geokeep_experiments::fleet::run_fleet, as              geokeep run does)"
+                .into(),
+        ));
+    }
     if cfg.ground_planning().is_some() {
         let (grounded, scenario, names) = build_grounded(cfg, protocol, parts)?;
         let out = grounded.run(progress)?;
@@ -223,7 +231,8 @@ pub fn build_loop<'a>(
     let span = span_s(cfg, protocol);
     let sc = scenario_of(cfg, protocol, parts.ephemeris);
     let linear = Arc::new(sc.linear_model()?);
-    let setup = sc.loop_setup(&linear, protocol);
+    let mut setup = sc.loop_setup(&linear, protocol);
+    setup.slot = parts.slot;
     let navigation = Navigation::new(&setup).map_err(SimulationError::from)?;
     let bounds = tightened_bounds(cfg, &sc, &linear, span, navigation.as_ref());
     let controller = match parts.controller {
@@ -336,6 +345,7 @@ pub fn summarize(
         operations: out.operations.clone(),
         navigation: out.navigation.clone(),
         ground: out.ground.as_ref().map(|g| g.summary.clone()),
+        fleet: None,
         warnings,
         wall_time_s: wall_time.as_secs_f64(),
     }

@@ -126,7 +126,20 @@ impl Scenario {
 
     /// The configured initial truth state.
     pub fn initial_state(&self) -> TruthState {
-        self.truth.initial_state(&self.config.initial)
+        match &self.config.target {
+            None => self.truth.initial_state(&self.config.initial),
+            Some(t) => {
+                // A satellite with a target starts on it (crate::fleet::TargetConfig).
+                use geokeep_model::linear::idx;
+                let x = t.target().state(&self.truth.nominal, 0.0);
+                let mut init = self.config.initial.clone();
+                for j in 0..3 {
+                    init.position_offset_hill_m[j] += x[idx::DR + j];
+                    init.velocity_offset_hill_m_s[j] += x[idx::DV + j];
+                }
+                self.truth.initial_state(&init)
+            }
+        }
     }
 
     /// What a closed loop of this scenario on the control model `linear` needs for a run of
@@ -145,6 +158,8 @@ impl Scenario {
             uncertainty: c.uncertainty.clone(),
             faults: c.faults.clone(),
             navigation: c.navigation().cloned(),
+            target: c.target.as_ref().map(crate::fleet::TargetConfig::target),
+            slot: None,
         }
     }
 }

@@ -125,6 +125,10 @@ pub struct Summary {
     /// Ground planning's figures (absent when the satellite plans on board).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ground: Option<geokeep_sim::ground::GroundSummary>,
+    /// The fleet's figures, for a fleet run (docs/fleet.md; the other fields are then the
+    /// lead satellite's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fleet: Option<crate::fleet::FleetSummary>,
     /// Plain sentences, empty when the run is healthy ([`warnings`]).
     pub warnings: Vec<String>,
     /// Wall time of the run (s).

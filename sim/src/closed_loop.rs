@@ -5,8 +5,11 @@
 //! 2. **estimate**: what the controller plans from, the exact linear state or the
 //!    estimator's ([`Navigation`]);
 //! 3. **rules**: what the planners are told of the operating rules (usable fractions, dwell
-//!    times, burn states; [`PlanningContext`]);
-//! 4. **plan**: the controller's command u over the forecast horizon;
+//!    times, burn states; [`PlanningContext`]), the fleet's firing slots among them
+//!    ([`crate::fleet::FiringSlot`]);
+//! 4. **plan**: the controller's command u over the forecast horizon, planned from the
+//!    tracking error against the satellite's target in the slot when it has one
+//!    ([`crate::fleet::RelativeTarget`]);
 //! 5. **quantize**: the quantizer's firing schedule for the period, fitted to the rules' windows,
 //!    or the controller's own schedule;
 //! 6. **deliver**: what the thrusters deliver, with the errors of `[uncertainty]` and the
@@ -25,6 +28,8 @@
 //! share the Sun, Moon and Earth orientation of every step: the table is read-only.
 
 use crate::error::SimulationError;
+use crate::fleet::slot::union;
+use crate::fleet::FiringSlot;
 use crate::metrics::record::PeriodRecord;
 use crate::metrics::Metrics;
 use crate::navigation::{EstimateRecord, Navigation, NavigationSummary, PeriodFlight};
@@ -144,9 +149,9 @@ struct Rules {
 }
 
 impl Rules {
-    fn new(ops: &OperationsConfig) -> Self {
+    fn new(ops: &OperationsConfig, slot: Option<&FiringSlot>) -> Self {
         Self {
-            apply: ops.informs_planners(),
+            apply: ops.informs_planners() || slot.is_some(),
             forbidden_shadow: ops.eclipse == EclipseRule::Forbidden,
             enforcer: Enforcer::new(ops),
             burns: BurnTracker::default(),
@@ -302,7 +307,7 @@ impl<'a> ClosedLoop<'a> {
         Self {
             uncertainty: Uncertainty::new(&setup.uncertainty, &setup.truth.geometry),
             forecast: Forecast::new(&setup, horizon, clock.k),
-            rules: Rules::new(&setup.operations),
+            rules: Rules::new(&setup.operations, setup.slot.as_ref()),
             setup,
             controller,
             quantizer,
@@ -450,8 +455,32 @@ impl<'a> ClosedLoop<'a> {
             } else {
                 &self.forecast.no_shadow
             };
-            planning_context(&self.setup.operations, by_step, t, dt, &rules.burns)
+            match &self.setup.slot {
+                None => planning_context(&self.setup.operations, by_step, t, dt, &rules.burns),
+                Some(slot) => {
+                    let with_slots: Vec<Vec<Interval>> = by_step
+                        .iter()
+                        .enumerate()
+                        .map(|(k, f)| union(f, &slot.forbidden(t + k as f64 * dt)))
+                        .collect();
+                    planning_context(&self.setup.operations, &with_slots, t, dt, &rules.burns)
+                }
+            }
         })
+    }
+
+    /// The forbidden time of the current period `[t, t + dt]` the planners know: the forecast
+    /// shadow when it is forbidden, and the other satellites' firing slots.
+    fn forbidden_now(&self, t: f64) -> Vec<Interval> {
+        let shadow: &[Interval] = if self.rules.forbidden_shadow {
+            &self.forecast.shadow[0]
+        } else {
+            &[]
+        };
+        match &self.setup.slot {
+            None => shadow.to_vec(),
+            Some(slot) => union(shadow, &slot.forbidden(t)),
+        }
     }
 
     /// Step 4: the controller's command, and how long it took.
@@ -460,9 +489,16 @@ impl<'a> ClosedLoop<'a> {
         t: f64,
         planning: Option<&PlanningContext>,
     ) -> Result<(Command, Duration), SimulationError> {
+        let seen = self.seen.as_ref().unwrap_or(&self.x_lin);
+        // A target in the slot is tracked by planning from the tracking error, which obeys
+        // the model's own dynamics (crate::fleet::target).
+        let error = self
+            .setup
+            .target
+            .map(|target| seen - target.state(&self.setup.truth.nominal, t));
         let ctx = StepContext {
             t,
-            x: self.seen.as_ref().unwrap_or(&self.x_lin),
+            x: error.as_ref().unwrap_or(seen),
             forcing: self.forecast.forcing.make_contiguous(),
             operations: planning,
         };
@@ -489,14 +525,10 @@ impl<'a> ClosedLoop<'a> {
             (Some(schedule), _) => planned(schedule, t, dt)?,
             (None, None) => self.quantizer.schedule(&cmd.u, t, dt)?,
             (None, Some(p)) => {
-                let windows = if self.rules.forbidden_shadow {
-                    complement(t, t + dt, &self.forecast.shadow[0])
-                        .iter()
-                        .map(|iv| (iv.start, iv.end))
-                        .collect()
-                } else {
-                    vec![(t, t + dt)]
-                };
+                let windows = complement(t, t + dt, &self.forbidden_now(t))
+                    .iter()
+                    .map(|iv| (iv.start, iv.end))
+                    .collect();
                 let rules = PeriodRules {
                     windows,
                     out: std::array::from_fn(|i| ops.known_out(i, t, t + 0.5 * dt)),
@@ -531,7 +563,10 @@ impl<'a> ClosedLoop<'a> {
             // truth's own orbit).
             let near = self.near_shadow();
             let enforcer = &self.rules.enforcer;
-            let dark = enforcer.shadow_on_truth(&self.setup.plant, &self.x, t, t + dt, near);
+            let mut dark = enforcer.shadow_on_truth(&self.setup.plant, &self.x, t, t + dt, near);
+            if let Some(slot) = &self.setup.slot {
+                dark = union(&dark, &slot.forbidden(t));
+            }
             let q = delivery.planned();
             let (firings, dropped) = enforcer.deliver(&q.schedule.firings, &dark);
             let schedule = FiringSchedule {

@@ -24,6 +24,9 @@ pub enum SimulationError {
     /// The truth left the domain where the run means anything.
     #[error("the truth state became non-finite at t = {0} s")]
     NonFinite(f64),
+    /// A fleet that cannot be flown.
+    #[error("fleet: {0}")]
+    Fleet(String),
     /// The orbit determination failed at a contact.
     #[error("orbit determination: {0}")]
     OrbitDetermination(#[from] geokeep_estimators::od::OdError),

@@ -59,6 +59,8 @@
 //!     uncertainty: Default::default(),
 //!     faults: Default::default(),
 //!     navigation: Checked::new(Default::default(), "navigation")?,
+//!     target: None,
+//!     slot: None,
 //! };
 //! let mut sat = ClosedLoop::new(setup, Role::Owned(controller), Role::Owned(quantizer))?;
 //! while !sat.is_done() {
@@ -82,6 +84,7 @@ pub mod closed_loop;
 pub mod error;
 pub mod faults;
 pub mod firings;
+pub mod fleet;
 pub mod ground;
 pub mod metrics;
 pub mod navigation;

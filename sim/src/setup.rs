@@ -1,6 +1,7 @@
 //! What a closed loop is built from ([`LoopSetup`]) and its clock ([`Clock`]).
 
 use crate::faults::FaultConfig;
+use crate::fleet::{FiringSlot, RelativeTarget};
 use crate::uncertainty::UncertaintyConfig;
 use crate::windows::WindowConfig;
 use geokeep_estimators::NavigationConfig;
@@ -69,6 +70,12 @@ pub struct LoopSetup {
     pub faults: FaultConfig,
     /// The measurements and the estimator between the truth and the controller.
     pub navigation: Checked<NavigationConfig>,
+    /// The relative orbit the controller keeps in the slot (`None`: the slot's centre;
+    /// [`crate::fleet::RelativeTarget`]).
+    pub target: Option<RelativeTarget>,
+    /// The satellite's firing slot in its fleet (`None`: it may fire at any time;
+    /// [`crate::fleet::FiringSlot`]).
+    pub slot: Option<FiringSlot>,
 }
 
 /// A loop's clock: control periods of `dt`, counted from t = 0.

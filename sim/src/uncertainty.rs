@@ -62,6 +62,19 @@ pub struct UncertaintyConfig {
     /// Relative error of the SRP coefficient in the truth against the model, drawn once (σ,
     /// fraction).
     pub srp_coefficient_sigma: f64,
+    /// A known calibration offset of each thruster's thrust magnitude (fraction, added to its
+    /// drawn bias): what a fleet's satellite differs by (`fleet.satellite.thrust_offset`).
+    /// Not written when zero.
+    #[serde(skip_serializing_if = "is_zero4")]
+    pub thrust_offset: [f64; N_THRUSTERS],
+    /// A known calibration offset of each thruster's gimbal angle (deg, added to its drawn
+    /// bias). Not written when zero.
+    #[serde(skip_serializing_if = "is_zero4")]
+    pub gimbal_offset_deg: [f64; N_THRUSTERS],
+}
+
+fn is_zero4(v: &[f64; N_THRUSTERS]) -> bool {
+    v.iter().all(|x| *x == 0.0)
 }
 
 impl UncertaintyConfig {
@@ -93,6 +106,8 @@ impl UncertaintyConfig {
             position_noise_sigma_m: None,
             attitude_noise_sigma_deg: None,
             srp_coefficient_sigma: 0.05,
+            thrust_offset: [0.0; N_THRUSTERS],
+            gimbal_offset_deg: [0.0; N_THRUSTERS],
         }
     }
 
@@ -132,6 +147,22 @@ impl UncertaintyConfig {
                 self.gimbal_noise_sigma_deg,
             ),
         ];
+        for (i, (t, g)) in self.thrust_offset.iter().zip(&self.gimbal_offset_deg).enumerate() {
+            if !t.is_finite() || t.abs() > 0.5 {
+                return Err(ConfigError::invalid(
+                    format!("{prefix}.thrust_offset[{i}]"),
+                    t,
+                    "must be within ±0.5 (a fraction)",
+                ));
+            }
+            if !g.is_finite() || g.abs() > 10.0 {
+                return Err(ConfigError::invalid(
+                    format!("{prefix}.gimbal_offset_deg[{i}]"),
+                    g,
+                    "must be within ±10°",
+                ));
+            }
+        }
         for (name, v) in angles {
             let field = format!("{prefix}.{name}");
             require_non_negative(&field, v)?;
@@ -169,6 +200,8 @@ impl UncertaintyConfig {
     pub fn perturbs_firings(&self) -> bool {
         self.thrust_bias_sigma > 0.0
             || self.thrust_noise_sigma > 0.0
+            || !is_zero4(&self.thrust_offset)
+            || !is_zero4(&self.gimbal_offset_deg)
             || self.gimbal_bias_sigma_deg > 0.0
             || self.gimbal_noise_sigma_deg > 0.0
     }
@@ -241,8 +274,8 @@ impl RunDraws {
             srp_error: 0.0,
         };
         for i in 0..N_THRUSTERS {
-            d.thrust_bias[i] = cfg.thrust_bias_sigma * rng.normal();
-            d.gimbal_bias[i] = gim * rng.normal();
+            d.thrust_bias[i] = cfg.thrust_bias_sigma * rng.normal() + cfg.thrust_offset[i];
+            d.gimbal_bias[i] = gim * rng.normal() + cfg.gimbal_offset_deg[i].to_radians();
             let dir = geometry
                 .force(i, 1.0, geometry.gamma_nominal[i])
                 .normalize();

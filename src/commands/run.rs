@@ -47,6 +47,9 @@ pub fn run(args: RunArgs) -> Result<()> {
             protocol.scored_days, protocol.days
         );
     }
+    if cfg.fleet.is_some() {
+        return run_fleet(&args, cfg, protocol);
+    }
     let pb = progress_bar(1000, "run");
     let (summary, out) =
         geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;
@@ -82,6 +85,58 @@ pub fn run(args: RunArgs) -> Result<()> {
         );
     }
     print_warnings(&who, &summary.warnings);
+    eprintln!("wrote {}", args.out.display());
+    if args.fail_on_warning && !summary.warnings.is_empty() {
+        return Err(Finished(EXIT_WARNINGS).into());
+    }
+    Ok(())
+}
+
+/// A `[fleet]` configuration: every satellite's folder with its report, `separation.csv` and
+/// the fleet's summary and report.
+fn run_fleet(
+    args: &RunArgs,
+    cfg: geokeep_experiments::config::CheckedConfig,
+    protocol: geokeep_sim::Protocol,
+) -> Result<()> {
+    let n = cfg.fleet.as_ref().map_or(0, |f| f.size());
+    let pb = progress_bar(1000, &format!("fleet of {n}"));
+    let (summary, run) = geokeep_experiments::fleet::run_fleet(&cfg, protocol, |f| {
+        pb.set_position((f * 1000.0) as u64)
+    })?;
+    pb.finish_and_clear();
+    geokeep_experiments::fleet::write_fleet_outputs(&args.out, &cfg, &summary, &run)?;
+    for (((name, c), s), out) in run.configs.iter().zip(&run.summaries).zip(&run.output.members) {
+        let case = geokeep_report::run::CaseRun::from_output(s.clone(), out, c.clone().into_inner());
+        geokeep_report::run::write_run_report(&args.out.join(name), case)?;
+    }
+    geokeep_report::fleet::write_fleet_report(&args.out)?;
+    let f = summary.fleet.as_ref().expect("a fleet summary");
+    for s in &f.satellites {
+        eprintln!(
+            "{}: Δv {:.2} m/s/yr, outside the box {:.3} % and the attitude window {:.3} % of \
+             the time, {} ignitions",
+            s.name,
+            s.delta_v_m_s_per_yr,
+            100.0 * s.station_outside_time_fraction,
+            100.0 * s.attitude_outside_time_fraction,
+            s.ignitions
+        );
+    }
+    eprintln!(
+        "fleet of {n} ({}{}): closest approach {:.3} km ({} and {}, day {:.2}), {:.0} s below \
+         {} km; {:.1} s",
+        f.strategy,
+        if f.one_at_a_time { ", one at a time" } else { "" },
+        f.closest_approach_km,
+        f.closest_approach_pair[0],
+        f.closest_approach_pair[1],
+        f.closest_approach_t_s / 86_400.0,
+        f.time_below_min_separation_s,
+        f.min_separation_km,
+        summary.wall_time_s
+    );
+    print_warnings("fleet", &summary.warnings);
     eprintln!("wrote {}", args.out.display());
     if args.fail_on_warning && !summary.warnings.is_empty() {
         return Err(Finished(EXIT_WARNINGS).into());

@@ -275,6 +275,12 @@ impl Cell {
             source,
         })?;
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if self.config.fleet.is_some() {
+                let (summary, run) =
+                    crate::fleet::run_fleet(&self.config, protocol, &mut *progress)?;
+                crate::fleet::write_fleet_outputs(&dir, &self.config, &summary, &run)?;
+                return Ok::<_, RunError>(summary);
+            }
             let (summary, out) = run_with(
                 &self.config,
                 protocol,

@@ -60,6 +60,8 @@ pub fn plan(
         faults: FaultConfig::default(),
         navigation: Checked::new(NavigationConfig::default(), "navigation")
             .expect("the default navigation is valid"),
+        target: setup.target,
+        slot: setup.slot,
     };
     let dt = setup.linear.dt;
     let (controller, quantizer) = roles()?;
