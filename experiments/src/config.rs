@@ -26,12 +26,13 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Names of the built-in scenarios.
-pub const SCENARIOS: [&str; 5] = [
+pub const SCENARIOS: [&str; 6] = [
     "paper",
     "realistic",
     "efficient",
     "operations",
     "ground-weekly",
+    "colocation",
 ];
 
 /// The linear fuel term `r₁` of the `efficient` scenario (per N of input,
@@ -224,6 +225,22 @@ impl Config {
                 c.ground = Some(GroundConfig {
                     planning: Planning::Ground,
                     ..GroundConfig::default()
+                });
+                Ok(c)
+            }
+            "colocation" => {
+                // Four `operations` satellites sharing Astra's ±0.1° box at 19.2° E, each with
+                // its navigation in the loop, kept apart by relative eccentricity and
+                // inclination vectors (docs/fleet.md).
+                let mut c = Self::builtin("operations")?;
+                c.scenario.name = "colocation".into();
+                c.scenario.station_longitude_deg = 19.2;
+                // Between the J2,2 equilibria, so triaxiality drift is felt.
+                c.perturbations.j22 = true;
+                c.navigation = NavigationConfig::realistic();
+                c.fleet = Some(FleetConfig {
+                    count: Some(4),
+                    ..FleetConfig::default()
                 });
                 Ok(c)
             }

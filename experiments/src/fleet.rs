@@ -22,10 +22,10 @@ use crate::config::{CheckedConfig, Config};
 use crate::run::{build_loop, config_hash, summarize, write_outputs, Parts, RunError, Summary};
 use crate::scenario::Scenario;
 use geokeep_model::constants::geo_radius;
-use geokeep_model::error::ConfigError;
+use geokeep_model::error::{require_positive, ConfigError};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::NominalOrbit;
-use geokeep_sim::fleet::{Fleet, FiringSlot, FleetOutput, RelativeTarget};
+use geokeep_sim::fleet::{FiringSlot, Fleet, FleetOutput, RelativeTarget};
 use geokeep_sim::Protocol;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -197,21 +197,47 @@ impl Default for FleetConfig {
     }
 }
 
-/// The default layout of satellite `j` of `n` in a box of ±`box_deg` (docs/fleet.md §2):
-/// parallel relative e and i vectors, evenly phased at `2π j / n`, with `|δe| = tan(box)/4`
-/// (the along-track libration `2a|δe|` spans half the box) and `|δi| = box/2` (half the box in
-/// latitude), no longitude offset. A fleet of one keeps the centre.
-pub fn default_target(j: usize, n: usize, box_deg: f64) -> TargetConfig {
+/// How many times the minimum separation the default layout gives each pair of neighbours on
+/// its targets alone: room for the tracking and navigation errors of both satellites.
+pub const LAYOUT_SEPARATION_FACTOR: f64 = 2.0;
+
+/// The default layout of satellite `j` of `n` in a box of ±`box_deg` with neighbours
+/// `min_separation_km` apart (docs/fleet.md §2): parallel relative e and i vectors, evenly
+/// phased at `2π j / n`, no longitude offset. Neighbours on the circle differ by
+/// `2 |δ| sin(π/n)` in each vector, and a pair's distance never falls below `a` times the
+/// smaller of its two differences (parallel vectors put the radial and the cross-track
+/// separation out of phase), so both are sized to give [`LAYOUT_SEPARATION_FACTOR`] times the
+/// minimum separation:
+///
+/// - `|δi|` exactly that, and no more: every degree of relative inclination is taken from the
+///   latitude room the controller has to absorb the luni-solar drift, which sets the
+///   north–south Δv;
+/// - `|δe|` at least that and at least `tan(box)/4` (the daily along-track libration `2a|δe|`
+///   spans half the box): radial separation is cheap, the east–west budget being small.
+///
+/// Each is capped to what fits in the box with [`MIN_CONTROL_MARGIN_DEG`] to spare. A fleet
+/// of one keeps the centre.
+pub fn default_target(j: usize, n: usize, box_deg: f64, min_separation_km: f64) -> TargetConfig {
     if n <= 1 {
         return TargetConfig::default();
     }
+    let a = geo_radius();
+    let needed = LAYOUT_SEPARATION_FACTOR * min_separation_km * 1e3
+        / (a * 2.0 * (std::f64::consts::PI / n as f64).sin());
+    let room = (box_deg - MIN_CONTROL_MARGIN_DEG)
+        .max(0.0)
+        .to_radians()
+        .tan();
+    let e = needed.max(box_deg.to_radians().tan() / 4.0).min(room / 2.0);
+    let i_deg = needed.min(room).to_degrees();
     let phase = std::f64::consts::TAU * j as f64 / n as f64;
+    // Exact zeros at the quarter phases, for readable configurations.
+    let snap = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
     let (s, c) = phase.sin_cos();
-    let e = box_deg.to_radians().tan() / 4.0;
-    let i = box_deg / 2.0;
+    let (s, c) = (snap(s), snap(c));
     TargetConfig {
         delta_e: [e * c, e * s],
-        delta_i_deg: [i * c, i * s],
+        delta_i_deg: [i_deg * c, i_deg * s],
         delta_lon_deg: 0.0,
     }
 }
@@ -250,7 +276,7 @@ impl FleetConfig {
         if self.strategy == Strategy::Centre {
             return None;
         }
-        let layout = default_target(j, self.size(), self.box_deg);
+        let layout = default_target(j, self.size(), self.box_deg, self.min_separation_km);
         let t = TargetConfig {
             delta_e: sat.delta_e.unwrap_or(layout.delta_e),
             delta_i_deg: sat.delta_i_deg.unwrap_or(layout.delta_i_deg),
@@ -269,20 +295,8 @@ impl FleetConfig {
                 "must be in (0, 1] deg",
             ));
         }
-        if !(self.min_separation_km > 0.0) || !self.min_separation_km.is_finite() {
-            return Err(ConfigError::invalid(
-                field("min_separation_km"),
-                self.min_separation_km,
-                "must be > 0",
-            ));
-        }
-        if !(self.sample_s > 0.0) || !self.sample_s.is_finite() {
-            return Err(ConfigError::invalid(
-                field("sample_s"),
-                self.sample_s,
-                "must be > 0",
-            ));
-        }
+        require_positive(&field("min_separation_km"), self.min_separation_km)?;
+        require_positive(&field("sample_s"), self.sample_s)?;
         if self.strategy == Strategy::Coordinated {
             return Err(ConfigError::invalid(
                 field("strategy"),
@@ -327,13 +341,10 @@ impl FleetConfig {
                     "is the name of another satellite of the fleet",
                 ));
             }
-            let positive = [
-                ("mass_kg", sat.mass_kg),
-                ("srp_area_m2", sat.srp_area_m2),
-            ];
+            let positive = [("mass_kg", sat.mass_kg), ("srp_area_m2", sat.srp_area_m2)];
             for (name, v) in positive {
-                if let Some(v) = v.filter(|v| !(*v > 0.0) || !v.is_finite()) {
-                    return Err(ConfigError::invalid(format!("{at}.{name}"), v, "must be > 0"));
+                if let Some(v) = v {
+                    require_positive(&format!("{at}.{name}"), v)?;
                 }
             }
             if let Some(r) = sat.srp_reflectance.filter(|r| !(0.0..=1.0).contains(r)) {
@@ -607,9 +618,10 @@ fn fleet_summary(
             ));
         }
     }
-    let (closest_km, pair, t) = closest.map_or((f64::NAN, [String::new(), String::new()], 0.0), |c| {
-        (c.km, c.pair, c.t_s)
-    });
+    let (closest_km, pair, t) = closest
+        .map_or((f64::NAN, [String::new(), String::new()], 0.0), |c| {
+            (c.km, c.pair, c.t_s)
+        });
     let mut summary = summaries[0].clone();
     summary.config_hash = config_hash(cfg);
     summary.wall_time_s = wall.as_secs_f64();
@@ -639,7 +651,12 @@ pub fn write_fleet_outputs(
     summary: &Summary,
     run: &FleetRun,
 ) -> Result<(), RunError> {
-    for (((name, c), s), out) in run.configs.iter().zip(&run.summaries).zip(&run.output.members) {
+    for (((name, c), s), out) in run
+        .configs
+        .iter()
+        .zip(&run.summaries)
+        .zip(&run.output.members)
+    {
         write_outputs(&dir.join(name), c, s, out)?;
     }
     write(&dir.join("config.toml"), |w| {
@@ -647,7 +664,10 @@ pub fn write_fleet_outputs(
         w.write_all(cfg.to_toml().as_bytes())
     })?;
     write(&dir.join("separation.csv"), |w| {
-        run.output.separation.write(&mut *w).map_err(std::io::Error::other)
+        run.output
+            .separation
+            .write(&mut *w)
+            .map_err(std::io::Error::other)
     })?;
     write(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, summary)?;

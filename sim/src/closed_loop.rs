@@ -490,16 +490,25 @@ impl<'a> ClosedLoop<'a> {
         planning: Option<&PlanningContext>,
     ) -> Result<(Command, Duration), SimulationError> {
         let seen = self.seen.as_ref().unwrap_or(&self.x_lin);
-        // A target in the slot is tracked by planning from the tracking error, which obeys
-        // the model's own dynamics (crate::fleet::target).
-        let error = self
-            .setup
-            .target
-            .map(|target| seen - target.state(&self.setup.truth.nominal, t));
+        let forcing = self.forecast.forcing.make_contiguous();
+        // A target in the slot is tracked by planning from the tracking error, whose forcing
+        // carries what the linear model does not explain of the target's own motion
+        // (crate::fleet::target).
+        let tracking = self.setup.target.map(|target| {
+            let (nominal, linear) = (&self.setup.truth.nominal, &self.setup.linear);
+            let dt = linear.dt;
+            let error = seen - target.state(nominal, t);
+            let forcing: Vec<StateVector> = forcing
+                .iter()
+                .enumerate()
+                .map(|(k, f)| f - target.residual(nominal, &linear.a_d, t + k as f64 * dt, dt))
+                .collect();
+            (error, forcing)
+        });
         let ctx = StepContext {
             t,
-            x: error.as_ref().unwrap_or(seen),
-            forcing: self.forecast.forcing.make_contiguous(),
+            x: tracking.as_ref().map_or(seen, |(e, _)| e),
+            forcing: tracking.as_ref().map_or(forcing, |(_, f)| f),
             operations: planning,
         };
         if self.init_due {

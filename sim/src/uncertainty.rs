@@ -147,7 +147,12 @@ impl UncertaintyConfig {
                 self.gimbal_noise_sigma_deg,
             ),
         ];
-        for (i, (t, g)) in self.thrust_offset.iter().zip(&self.gimbal_offset_deg).enumerate() {
+        for (i, (t, g)) in self
+            .thrust_offset
+            .iter()
+            .zip(&self.gimbal_offset_deg)
+            .enumerate()
+        {
             if !t.is_finite() || t.abs() > 0.5 {
                 return Err(ConfigError::invalid(
                     format!("{prefix}.thrust_offset[{i}]"),

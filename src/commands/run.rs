@@ -106,8 +106,14 @@ fn run_fleet(
     })?;
     pb.finish_and_clear();
     geokeep_experiments::fleet::write_fleet_outputs(&args.out, &cfg, &summary, &run)?;
-    for (((name, c), s), out) in run.configs.iter().zip(&run.summaries).zip(&run.output.members) {
-        let case = geokeep_report::run::CaseRun::from_output(s.clone(), out, c.clone().into_inner());
+    for (((name, c), s), out) in run
+        .configs
+        .iter()
+        .zip(&run.summaries)
+        .zip(&run.output.members)
+    {
+        let case =
+            geokeep_report::run::CaseRun::from_output(s.clone(), out, c.clone().into_inner());
         geokeep_report::run::write_run_report(&args.out.join(name), case)?;
     }
     geokeep_report::fleet::write_fleet_report(&args.out)?;
@@ -127,7 +133,11 @@ fn run_fleet(
         "fleet of {n} ({}{}): closest approach {:.3} km ({} and {}, day {:.2}), {:.0} s below \
          {} km; {:.1} s",
         f.strategy,
-        if f.one_at_a_time { ", one at a time" } else { "" },
+        if f.one_at_a_time {
+            ", one at a time"
+        } else {
+            ""
+        },
         f.closest_approach_km,
         f.closest_approach_pair[0],
         f.closest_approach_pair[1],

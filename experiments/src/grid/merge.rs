@@ -464,9 +464,51 @@ pub const MEASURED: &[MeasuredColumn] = &[
     ("nav_outliers_rejected", |s| {
         Measure::Count(s.navigation.outliers_rejected)
     }),
+    ("fleet_satellites", |s| {
+        fleet_figure(s, |f| f.satellites.len() as f64)
+    }),
+    ("fleet_closest_approach_km", |s| {
+        fleet_figure(s, |f| f.closest_approach_km)
+    }),
+    ("fleet_time_below_min_separation_s", |s| {
+        fleet_figure(s, |f| f.time_below_min_separation_s)
+    }),
+    ("fleet_dv_mean_m_s_per_yr", |s| {
+        fleet_figure(s, |f| {
+            f.satellites
+                .iter()
+                .map(|x| x.delta_v_m_s_per_yr)
+                .sum::<f64>()
+                / f.satellites.len() as f64
+        })
+    }),
+    ("fleet_dv_max_m_s_per_yr", |s| {
+        fleet_max(s, |x| x.delta_v_m_s_per_yr)
+    }),
+    ("fleet_station_outside_time_fraction_max", |s| {
+        fleet_max(s, |x| x.station_outside_time_fraction)
+    }),
+    ("fleet_attitude_outside_time_fraction_max", |s| {
+        fleet_max(s, |x| x.attitude_outside_time_fraction)
+    }),
+    ("fleet_ignitions_total", |s| {
+        fleet_figure(s, |f| f.satellites.iter().map(|x| x.ignitions as f64).sum())
+    }),
     ("warnings", |s| Measure::Count(s.warnings.len() as u64)),
     ("wall_time_s", |s| Measure::Real(s.wall_time_s)),
 ];
+
+/// A figure of a fleet cell's `fleet` object (empty for a single satellite).
+fn fleet_figure(s: &Summary, f: impl Fn(&crate::fleet::FleetSummary) -> f64) -> Measure {
+    Measure::Real(s.fleet.as_ref().map_or(f64::NAN, f))
+}
+
+/// The largest of a figure over a fleet cell's satellites (empty for a single satellite).
+fn fleet_max(s: &Summary, f: impl Fn(&crate::fleet::SatelliteFigures) -> f64) -> Measure {
+    fleet_figure(s, |fl| {
+        fl.satellites.iter().map(&f).fold(f64::NAN, f64::max)
+    })
+}
 
 /// The columns measured with a clock, which differ from run to run of the same cell.
 pub const CLOCKED_COLUMNS: [&str; 4] = [

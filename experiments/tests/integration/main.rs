@@ -7,6 +7,7 @@ mod closed_loop;
 mod earth_of_date;
 mod efficiency;
 mod faults;
+mod fleet;
 mod ground;
 mod lock_step;
 mod miqp_export;

@@ -122,7 +122,11 @@ impl Separation {
 
     /// Adds the sample at `t` from each satellite's position `r[i]`.
     pub fn push(&mut self, t: f64, scored: bool, r: &[Vector3<f64>]) {
-        let row = self.pairs.iter().map(|&(i, j)| (r[i] - r[j]).norm()).collect();
+        let row = self
+            .pairs
+            .iter()
+            .map(|&(i, j)| (r[i] - r[j]).norm())
+            .collect();
         self.t.push(t);
         self.scored.push(scored);
         self.distance_m.push(row);

@@ -84,11 +84,21 @@ mod tests {
         for w in slots.windows(2) {
             assert!((w[0].end - w[1].start).abs() < 1e-9);
         }
-        let s = FiringSlot { index: 3, of: 7, dt };
+        let s = FiringSlot {
+            index: 3,
+            of: 7,
+            dt,
+        };
         let f = s.forbidden(t0);
         let total: f64 = f.iter().map(|iv| iv.end - iv.start).sum();
         assert!((total - dt * 6.0 / 7.0).abs() < 1e-9);
-        assert!(FiringSlot { index: 0, of: 1, dt }.forbidden(t0).is_empty());
+        assert!(FiringSlot {
+            index: 0,
+            of: 1,
+            dt
+        }
+        .forbidden(t0)
+        .is_empty());
     }
 
     #[test]
