@@ -474,7 +474,9 @@ pub struct FleetSummary {
     pub min_separation_km: f64,
     /// The distance samples' interval (s).
     pub sample_s: f64,
-    /// The smallest distance between two satellites over the scored span, on the truth (km).
+    /// The smallest distance between two satellites over the scored span, on the truth (km;
+    /// NaN, written `null`, for a fleet of one).
+    #[serde(deserialize_with = "nan_if_null")]
     pub closest_approach_km: f64,
     /// The pair of the closest approach.
     pub closest_approach_pair: [String; 2],
@@ -482,12 +484,19 @@ pub struct FleetSummary {
     pub closest_approach_t_s: f64,
     /// Scored time with some pair below `min_separation_km` (s).
     pub time_below_min_separation_s: f64,
-    /// The closest approach the targets alone design (km).
+    /// The closest approach the targets alone design (km; NaN, written `null`, for a fleet of
+    /// one).
+    #[serde(deserialize_with = "nan_if_null")]
     pub design_closest_approach_km: f64,
     /// The lead satellite, whose figures are the summary's other fields.
     pub lead: String,
     /// Each satellite's figures.
     pub satellites: Vec<SatelliteFigures>,
+}
+
+/// A number that JSON writes as `null` when it is NaN (JSON has no NaN), read back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// A finished fleet run: the satellites' configurations and summaries, and the output.

@@ -35,6 +35,14 @@ pub enum ReportError {
         /// The parser's message.
         message: String,
     },
+    /// Another CSV file of the directory (`separation.csv`) is malformed.
+    #[error("{}: {message}", .path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the line when it is known.
+        message: String,
+    },
     /// `reproduce.json` could not be read.
     #[error(transparent)]
     Reproduce(#[from] geokeep_experiments::reproduce::ReproduceError),

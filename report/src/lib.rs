@@ -7,6 +7,8 @@
 //!   paper-vs-geokeep table, constraints and resources, operations, warnings);
 //! - [`reproduction`]: `reproduce`'s report, with the paper's claims checked;
 //! - [`grid`]: a grid's comparison table, Pareto front and one figure per numeric axis;
+//! - [`fleet`]: the report of a fleet in one slot (co-location): the fleet's and each
+//!   satellite's figures, the relative motion in the box and the closest pair's distance;
 //! - [`plot`]: the figure primitives they share.
 //!
 //! Every report is built from what a run keeps in memory (a [`run::CaseRun`] made of its
@@ -36,6 +38,7 @@
 //! ```
 
 pub mod error;
+pub mod fleet;
 pub mod grid;
 pub mod plot;
 pub mod reproduction;

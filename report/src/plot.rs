@@ -85,7 +85,9 @@ pub struct Curve {
     pub label: String,
     /// Index into [`PALETTE`] (taken modulo its length).
     pub colour: usize,
-    /// The samples `(x, y)`, sorted by `x`; non-finite samples are skipped.
+    /// The samples `(x, y)`, sorted by `x`; non-finite samples are skipped. A path in another
+    /// order (a trajectory, `y` against a position `x`) is drawn in its order, each run of
+    /// consecutive samples in one pixel column reduced to its lowest and highest ([`envelope`]).
     pub points: Vec<(f64, f64)>,
     /// An optional band `(x, low, high)` drawn shaded behind the curve in its colour: the
     /// range the quantity covered around each sample (e.g. its extremes within each control

@@ -1,5 +1,6 @@
 //! `geokeep report`: a `run`, `reproduce` or `grid` directory's report written again from its
-//! finished outputs, without running anything.
+//! finished outputs, without running anything. A fleet run (`[fleet]`) has every satellite's
+//! report written again, then the fleet's.
 
 use anyhow::Result;
 use std::path::{Path, PathBuf};
@@ -10,7 +11,8 @@ pub fn run(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Rewrites the report of a `grid`, `reproduce` or `run` directory from its files.
+/// Rewrites the report of a `grid`, `reproduce` or `run` directory (a fleet run's included)
+/// from its files.
 fn regenerate_report(dir: &Path) -> Result<PathBuf> {
     use geokeep_report::ReportError;
     if geokeep_experiments::grid::Manifest::path(dir).exists() {
@@ -24,9 +26,19 @@ fn regenerate_report(dir: &Path) -> Result<PathBuf> {
         Ok(geokeep_report::reproduction::rewrite_reproduction_report(
             dir,
         )?)
+    } else if dir.join("separation.csv").exists() && is_fleet_summary(&dir.join("summary.json"))? {
+        Ok(geokeep_report::fleet::rewrite_fleet_report(dir)?)
     } else if dir.join("summary.json").exists() {
         Ok(geokeep_report::run::rewrite_run_report(dir)?)
     } else {
         Err(ReportError::NotAResultDirectory(dir.to_path_buf()).into())
     }
+}
+
+/// Whether `path` is the `summary.json` of a fleet run (it has a `fleet` object).
+fn is_fleet_summary(path: &Path) -> Result<bool> {
+    Ok(path.exists()
+        && geokeep_experiments::summary::Summary::read(path)?
+            .fleet
+            .is_some())
 }

@@ -100,7 +100,8 @@ fn run_fleet(
     protocol: geokeep_sim::Protocol,
 ) -> Result<()> {
     let n = cfg.fleet.as_ref().map_or(0, |f| f.size());
-    let pb = progress_bar(1000, &format!("fleet of {n}"));
+    let pb = progress_bar(1000, "fleet");
+    pb.set_message(format!("fleet of {n}"));
     let (summary, run) = geokeep_experiments::fleet::run_fleet(&cfg, protocol, |f| {
         pb.set_position((f * 1000.0) as u64)
     })?;
