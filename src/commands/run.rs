@@ -130,23 +130,33 @@ fn run_fleet(
             s.ignitions
         );
     }
-    eprintln!(
-        "fleet of {n} ({}{}): closest approach {:.3} km ({} and {}, day {:.2}), {:.0} s below \
-         {} km; {:.1} s",
+    let how = format!(
+        "{}{}",
         f.strategy,
         if f.one_at_a_time {
             ", one at a time"
         } else {
             ""
-        },
-        f.closest_approach_km,
-        f.closest_approach_pair[0],
-        f.closest_approach_pair[1],
-        f.closest_approach_t_s / 86_400.0,
-        f.time_below_min_separation_s,
-        f.min_separation_km,
-        summary.wall_time_s
+        }
     );
+    if f.closest_approach_km.is_finite() {
+        eprintln!(
+            "fleet of {n} ({how}): closest approach {:.3} km ({} and {}, day {:.2}), {:.0} s \
+             below {} km; {:.1} s",
+            f.closest_approach_km,
+            f.closest_approach_pair[0],
+            f.closest_approach_pair[1],
+            f.closest_approach_t_s / 86_400.0,
+            f.time_below_min_separation_s,
+            f.min_separation_km,
+            summary.wall_time_s
+        );
+    } else {
+        eprintln!(
+            "fleet of {n} ({how}): no pair to keep apart; {:.1} s",
+            summary.wall_time_s
+        );
+    }
     print_warnings("fleet", &summary.warnings);
     eprintln!("wrote {}", args.out.display());
     if args.fail_on_warning && !summary.warnings.is_empty() {
