@@ -117,7 +117,7 @@ fn markdown(files: &FleetFiles, motion: &FigureEntry, closest: Option<&FigureEnt
          the lowest and highest sample of each column, so every extreme is kept.\n",
     );
     for f in std::iter::once(motion).chain(closest) {
-        push_figure(&mut md, f);
+        f.write_markdown(&mut md);
     }
     if closest.is_none() {
         md.push_str(
@@ -138,18 +138,6 @@ fn markdown(files: &FleetFiles, motion: &FigureEntry, closest: Option<&FigureEnt
         }
     }
     md
-}
-
-/// One figure's heading, image and caption.
-fn push_figure(md: &mut String, f: &FigureEntry) {
-    let _ = write!(
-        md,
-        "\n### {}\n\n![{}](figures/{})\n\n{}\n",
-        f.heading,
-        f.heading.replace('`', ""),
-        f.file,
-        f.caption
-    );
 }
 
 /// The fleet's figures, one row each.

@@ -28,6 +28,21 @@ pub struct FigureEntry {
     pub caption: String,
 }
 
+impl FigureEntry {
+    /// The figure's Markdown: its heading, the image under `figures/` and the caption.
+    pub fn write_markdown(&self, md: &mut String) {
+        use std::fmt::Write as _;
+        let _ = write!(
+            md,
+            "\n### {}\n\n![{}](figures/{})\n\n{}\n",
+            self.heading,
+            self.heading.replace('`', ""),
+            self.file,
+            self.caption
+        );
+    }
+}
+
 /// A case name as a file-name fragment.
 pub fn file_stem(name: &str) -> String {
     name.chars()

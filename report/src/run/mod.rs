@@ -21,7 +21,6 @@ use figures::FigureEntry;
 pub use geokeep_experiments::cases::{PaperFigure, PaperMetric, ReportCase};
 use geokeep_model::error::FileError;
 pub use read::CaseRun;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Reads the runs of `cases` that did not fail.
@@ -185,14 +184,7 @@ pub fn write_report_with_runs(
              kept.\n",
         );
         for f in &figures_written {
-            let _ = write!(
-                md,
-                "\n### {}\n\n![{}](figures/{})\n\n{}\n",
-                f.heading,
-                f.heading.replace('`', ""),
-                f.file,
-                f.caption
-            );
+            f.write_markdown(&mut md);
         }
     }
     md.push('\n');
