@@ -161,6 +161,14 @@ fn a_product_with_a_zip_group_runs_every_cell_into_one_row_each_with_axes_metric
         "nav_position_error_max_m",
         "nav_nees_mean",
         "nav_outliers_rejected",
+        "fleet_satellites",
+        "fleet_closest_approach_km",
+        "fleet_time_below_min_separation_s",
+        "fleet_dv_mean_m_s_per_yr",
+        "fleet_dv_max_m_s_per_yr",
+        "fleet_station_outside_time_fraction_max",
+        "fleet_attitude_outside_time_fraction_max",
+        "fleet_ignitions_total",
         "warnings",
         "wall_time_s",
         "error",
@@ -188,6 +196,9 @@ fn a_product_with_a_zip_group_runs_every_cell_into_one_row_each_with_axes_metric
         let dv: f64 = r[col("dv_total_m_s_per_yr")].parse().unwrap();
         assert!(dv > 1.0 && dv < 1000.0, "{dv}");
         assert!(r[col("error")].is_empty());
+        // A run without [fleet] leaves the fleet's columns empty.
+        assert!(r[col("fleet_satellites")].is_empty(), "{r:?}");
+        assert!(r[col("fleet_closest_approach_km")].is_empty(), "{r:?}");
         // Each cell holds exactly the outputs of `run`, its configuration that of its row.
         let cell = out.join("cells").join(&r[col("cell")]);
         let mut files: Vec<String> = std::fs::read_dir(&cell)
