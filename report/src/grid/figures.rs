@@ -279,8 +279,40 @@ const AXIS_PANELS: [(&str, &str, &str, f64); 3] = [
     ),
 ];
 
+/// The panels an axis figure adds when some cell is a fleet of two or more satellites
+/// (column, title, vertical label, scale): the fleet's own figures, which the lead
+/// satellite's panels above them do not show.
+const FLEET_AXIS_PANELS: [(&str, &str, &str, f64); 4] = [
+    (
+        "fleet_closest_approach_km",
+        "Closest approach of any two satellites (truth, scored span)",
+        "distance (km)",
+        1.0,
+    ),
+    (
+        "fleet_dv_max_m_s_per_yr",
+        "Largest Δv per year of the fleet's satellites",
+        "Δv (m/s per year)",
+        1.0,
+    ),
+    (
+        "fleet_station_outside_time_fraction_max",
+        "Largest time outside the station window of the fleet's satellites (truth)",
+        "% of the scored time",
+        100.0,
+    ),
+    (
+        "fleet_attitude_outside_time_fraction_max",
+        "Largest time outside the attitude window of the fleet's satellites (truth)",
+        "% of the scored time",
+        100.0,
+    ),
+];
+
 /// The figure of numeric axis `(fi, j)`: Δv and both violations against it, one line per
-/// combination of the other factors, then the out-of-plane Δv beside its ideal.
+/// combination of the other factors, then the out-of-plane Δv beside its ideal, then, when
+/// some cell is a fleet, the fleet's closest approach, largest Δv and largest violations
+/// ([`FLEET_AXIS_PANELS`]; a fleet's first panels are its lead satellite's).
 pub(super) fn axis_figure(
     path: &Path,
     factors: &[Factor],
@@ -320,6 +352,18 @@ pub(super) fn axis_figure(
     );
     panel.curves = out_of_plane_curves(&lines, col);
     panels.push(panel);
+    if super::tables::has_fleets(ok) {
+        for (column, title, y_label, scale) in FLEET_AXIS_PANELS {
+            let mut panel = Panel::new(title, &x_label, y_label, x_range);
+            for (n, line) in lines.iter().enumerate() {
+                let pts = series(&line.members, col, column, scale);
+                panel
+                    .curves
+                    .push(Curve::new(line.name.clone(), n, pts).styled(Style::LineAndPoints));
+            }
+            panels.push(panel);
+        }
+    }
     plot::render(path, &format!("Against {axis}"), &panels, 1, 320).map_err(ReportError::from)?;
     Ok(())
 }

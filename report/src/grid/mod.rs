@@ -70,6 +70,9 @@ pub fn write_grid_report(
         rows,
         &on_front,
     ));
+    if tables::has_fleets(&ok) {
+        md.push_str(&tables::fleets_section(&status.manifest.axis_paths(), &ok));
+    }
     let fig_dir = dir.join("figures");
     std::fs::create_dir_all(&fig_dir)
         .map_err(|e| ReportError::File(FileError::new(fig_dir.clone(), e)))?;

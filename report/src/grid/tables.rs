@@ -166,6 +166,68 @@ fn measured_fields(r: &Row, on_front: bool) -> [String; 16] {
     ]
 }
 
+/// Whether any finished row is a fleet of two or more satellites (its fleet columns filled).
+pub(super) fn has_fleets(ok: &[&Row]) -> bool {
+    ok.iter().any(|r| {
+        r.get("fleet_closest_approach_km")
+            .is_some_and(f64::is_finite)
+    })
+}
+
+/// The section of the fleets' figures (only when some cell is a fleet of two or more): the
+/// table of cells and the Pareto figure give a fleet's lead satellite, this table the fleet.
+pub(super) fn fleets_section(paths: &[String], ok: &[&Row]) -> String {
+    let mut md = String::from("\n## Fleets\n\n");
+    md.push_str(
+        "For a fleet, the table of cells and the Pareto figure give its lead (first) \
+         satellite; here are the fleet's own figures: the closest approach of any two \
+         satellites on the truth over the scored span, the time some pair spent below \
+         `fleet.min_separation_km`, and the mean and the largest of the satellites' Δv, time \
+         outside each window and ignitions. The figure of each numeric axis ends with the \
+         closest approach, the largest Δv and the largest times outside of each fleet.\n\n",
+    );
+    let mut header: Vec<String> = vec!["#".into(), "Cell".into()];
+    header.extend(paths.iter().map(|p| format!("`{p}`")));
+    header.extend(
+        [
+            "Satellites",
+            "Closest approach (km)",
+            "Below min. separation (days)",
+            "Δv/yr mean (m/s)",
+            "Δv/yr max (m/s)",
+            "SK outside, max (%)",
+            "Att. outside, max (%)",
+            "Ignitions (all)",
+        ]
+        .map(String::from),
+    );
+    let _ = write!(md, "| {} |\n|", header.join(" | "));
+    for i in 0..header.len() {
+        md.push_str(if i < 2 + paths.len() { "---|" } else { "---:|" });
+    }
+    md.push('\n');
+    for r in ok
+        .iter()
+        .filter(|r| r.get("fleet_satellites").is_some_and(f64::is_finite))
+    {
+        let g = |n: &str| r.get(n).unwrap_or(f64::NAN);
+        let mut fields: Vec<String> = vec![r.index.to_string(), format!("`{}`", r.id)];
+        fields.extend(r.values.iter().map(|v| cell(&display_value(v))));
+        fields.extend([
+            format!("{:.0}", g("fleet_satellites")),
+            sig(g("fleet_closest_approach_km"), 4),
+            sig(g("fleet_time_below_min_separation_s") / 86_400.0, 4),
+            sig(g("fleet_dv_mean_m_s_per_yr"), 4),
+            sig(g("fleet_dv_max_m_s_per_yr"), 4),
+            pct(g("fleet_station_outside_time_fraction_max")),
+            pct(g("fleet_attitude_outside_time_fraction_max")),
+            format!("{:.0}", g("fleet_ignitions_total")),
+        ]);
+        let _ = writeln!(md, "| {} |", fields.join(" | "));
+    }
+    md
+}
+
 /// The text of the Pareto figure `file`.
 pub(super) fn pareto_text(file: &str) -> String {
     format!(

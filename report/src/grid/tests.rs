@@ -1,6 +1,6 @@
 //! Tests of the figures along an axis on small made-up grids.
 
-use super::{axes, figures};
+use super::{axes, figures, tables};
 use geokeep_experiments::grid::merge::{Measure, Row, MEASURED};
 use geokeep_experiments::grid::spec::Factor;
 
@@ -125,4 +125,76 @@ fn lines_of_two_kind_axes_name_each_kind_by_its_table() {
             "controller.kind=lqr, quantizer.kind=pwm",
         ]
     );
+}
+
+/// `row` with the fleet's columns set from `fleet` (`(column, value)`), the others NaN: a
+/// finished cell that is not a fleet when `fleet` is empty.
+fn fleet_row(index: usize, values: Vec<toml::Value>, fleet: &[(&str, f64)]) -> Row {
+    let mut r = row(index, values, 10.0);
+    if let Ok(m) = &mut r.measured {
+        for (i, (name, _)) in MEASURED.iter().enumerate() {
+            if name.starts_with("fleet_") {
+                m[i] = Measure::Real(
+                    fleet
+                        .iter()
+                        .find(|(n, _)| n == name)
+                        .map_or(f64::NAN, |(_, v)| *v),
+                );
+            }
+        }
+    }
+    r
+}
+
+#[test]
+fn a_grid_of_fleets_reports_the_fleets_figures_in_its_table_and_axis_figure() {
+    let count = Factor {
+        paths: vec!["fleet.count".into()],
+        levels: vec![vec![toml::Value::Integer(2)], vec![toml::Value::Integer(8)]],
+        zipped: false,
+    };
+    let fleet = |n: f64, closest: f64| {
+        vec![
+            ("fleet_satellites", n),
+            ("fleet_closest_approach_km", closest),
+            ("fleet_time_below_min_separation_s", 0.0),
+            ("fleet_dv_mean_m_s_per_yr", 63.5),
+            ("fleet_dv_max_m_s_per_yr", 65.25),
+            ("fleet_station_outside_time_fraction_max", 0.0),
+            ("fleet_attitude_outside_time_fraction_max", 1e-5),
+            ("fleet_ignitions_total", 17_000.0),
+        ]
+    };
+    let rows = [
+        fleet_row(0, vec![toml::Value::Integer(2)], &fleet(2.0, 32.75)),
+        fleet_row(1, vec![toml::Value::Integer(8)], &fleet(8.0, 6.895)),
+    ];
+    let ok: Vec<&Row> = rows.iter().collect();
+    assert!(tables::has_fleets(&ok));
+    let md = tables::fleets_section(&["fleet.count".into()], &ok);
+    assert!(md.contains("## Fleets"), "{md}");
+    assert!(
+        md.contains("| 1 | `001` | 8 | 8 | 6.895 | 0 | 63.50 | 65.25 |"),
+        "{md}"
+    );
+    let dir = geokeep_experiments::scratch::tempdir().unwrap();
+    let path = dir.path().join("axis.svg");
+    figures::axis_figure(&path, &[count.clone()], 0, 0, &ok).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    assert!(svg.contains("Closest approach of any two satellites"));
+    assert!(svg.contains("Largest Δv per year of the fleet"));
+    // Cells that are no fleet (or a fleet of one: no pair) leave both out.
+    let rows = [
+        fleet_row(0, vec![toml::Value::Integer(2)], &[]),
+        fleet_row(
+            1,
+            vec![toml::Value::Integer(8)],
+            &[("fleet_satellites", 1.0)],
+        ),
+    ];
+    let ok: Vec<&Row> = rows.iter().collect();
+    assert!(!tables::has_fleets(&ok));
+    figures::axis_figure(&path, &[count], 0, 0, &ok).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    assert!(!svg.contains("Closest approach of any two satellites"));
 }
