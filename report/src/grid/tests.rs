@@ -179,7 +179,7 @@ fn a_grid_of_fleets_reports_the_fleets_figures_in_its_table_and_axis_figure() {
     );
     let dir = geokeep_experiments::scratch::tempdir().unwrap();
     let path = dir.path().join("axis.svg");
-    figures::axis_figure(&path, &[count.clone()], 0, 0, &ok).unwrap();
+    figures::axis_figure(&path, std::slice::from_ref(&count), 0, 0, &ok).unwrap();
     let svg = std::fs::read_to_string(&path).unwrap();
     assert!(svg.contains("Closest approach of any two satellites"));
     assert!(svg.contains("Largest Δv per year of the fleet"));
