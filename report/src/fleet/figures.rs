@@ -30,15 +30,36 @@ pub fn box_half_width_m(box_deg: f64) -> f64 {
     geo_radius() * box_deg.to_radians().tan()
 }
 
-/// The relative motion of every satellite over the scored span: (a) along-track and (b)
-/// cross-track against radial offset from the slot's centre (km), one colour per satellite,
-/// with the box's half-width as dashed window lines.
+/// The day the relative-motion figure draws (s): one day centred on the scored closest
+/// approach, kept inside the run, or the last day of the scored span when there is none. A
+/// day is the period of the relative motion; a year of daily loops drawn over each other
+/// hides every satellite but the last drawn (each satellite's own report has its year).
+pub(super) fn motion_window_s(files: &FleetFiles) -> (f64, f64) {
+    let fleet = files.fleet();
+    let end = files.simulated_s();
+    let (t0, t1) = if fleet.closest_approach_km.is_finite() {
+        let t = fleet.closest_approach_t_s;
+        (t - DAY_S / 2.0, t + DAY_S / 2.0)
+    } else {
+        (files.scored_range_s().1 - DAY_S, files.scored_range_s().1)
+    };
+    // Slide the day inside [0, end] (a run shorter than a day is drawn whole).
+    let shift = (-t0).max(0.0) - (t1 - end).max(0.0);
+    ((t0 + shift).max(0.0), (t1 + shift).min(end))
+}
+
+/// The relative motion of every satellite over one day ([`motion_window_s`]): (a)
+/// along-track and (b) cross-track against radial offset from the slot's centre (km), one
+/// colour per satellite, the closest pair marked at the control sample nearest the closest
+/// approach, with the box's half-width as dashed window lines.
 pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry, ReportError> {
     let fleet = files.fleet();
-    let range = files.scored_range_s();
+    let range = motion_window_s(files);
     let half_km = box_half_width_m(fleet.box_deg) / 1e3;
-    // Each satellite's offsets (km) at the control samples of the scored span.
-    let tracks: Vec<(&str, [Vec<f64>; 3])> = files
+    let closest = fleet.closest_approach_km.is_finite();
+    // Each satellite's offsets (km) at the control samples of the day, and the one nearest
+    // the closest approach.
+    let tracks: Vec<Track<'_>> = files
         .satellites
         .iter()
         .map(|(name, ts)| {
@@ -50,13 +71,19 @@ pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry
                     .map(|(_, v)| v / 1e3)
                     .collect()
             };
-            (name.as_str(), [axis(0), axis(1), axis(2)])
+            let marked = (closest && fleet.closest_approach_pair.iter().any(|p| p == name))
+                .then(|| {
+                    let k = nearest_index(&ts.t_s, fleet.closest_approach_t_s)?;
+                    Some([0, 1, 2].map(|i| ts.dr_h_m[i][k] / 1e3))
+                })
+                .flatten();
+            (name.as_str(), [axis(0), axis(1), axis(2)], marked)
         })
         .collect();
     let radial = plot::padded_range(
         tracks
             .iter()
-            .flat_map(|(_, t)| t[0].iter().copied())
+            .flat_map(|(_, t, _)| t[0].iter().copied())
             .chain([0.0]),
     );
     let mut panels = Vec::new();
@@ -67,9 +94,20 @@ pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry
             &format!("{name} offset δr_h{} (km)", axis + 1),
             radial,
         );
-        for (j, (sat, t)) in tracks.iter().enumerate() {
+        for (j, (sat, t, _)) in tracks.iter().enumerate() {
             let points = t[0].iter().copied().zip(t[axis].iter().copied()).collect();
             p.curves.push(Curve::new(*sat, j, points));
+        }
+        let (names, points): (Vec<String>, Vec<(f64, f64)>) = tracks
+            .iter()
+            .filter_map(|(sat, _, m)| m.map(|m| (sat.to_string(), (m[0], m[axis]))))
+            .unzip();
+        if !points.is_empty() {
+            p.curves.push(
+                Curve::new("closest pair (nearest sample)", tracks.len(), points)
+                    .styled(Style::Points)
+                    .labelled(names),
+            );
         }
         p.limits = vec![half_km, -half_km];
         p.limit_label = format!("±{}° box (±{} km)", plain(fleet.box_deg), sig(half_km, 3));
@@ -80,15 +118,30 @@ pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry
         " With `ei-separation`, each satellite follows its own relative orbit about the slot's \
          centre (parallel relative eccentricity and inclination vectors: an ellipse in the \
          radial/cross-track plane), so that the satellites stay apart radially and across \
-         the track where their along-track positions meet."
+         the track where their along-track positions meet; the whole fleet drifts together \
+         inside the box as one satellite alone does."
     } else {
         ""
+    };
+    let which = if closest {
+        format!(
+            "the day centred on the scored closest approach ({} km between `{}` and `{}` on \
+             day {}; the pair is marked at the control sample nearest it)",
+            sig(fleet.closest_approach_km, 4),
+            fleet.closest_approach_pair[0],
+            fleet.closest_approach_pair[1],
+            day(fleet.closest_approach_t_s)
+        )
+    } else {
+        "the last day of the scored span".to_string()
     };
     plot::render(
         &fig_dir.join(RELATIVE_MOTION_FILE),
         &format!(
-            "Relative motion of {} in the box, scored span",
-            super::satellites_text(files.satellites.len())
+            "Relative motion of {} in the box, days {} to {}",
+            super::satellites_text(files.satellites.len()),
+            day(range.0),
+            day(range.1)
         ),
         &panels,
         1,
@@ -99,10 +152,12 @@ pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry
         file: RELATIVE_MOTION_FILE.into(),
         caption: format!(
             "Each satellite's offset from the slot's centre in the Hill frame (radial δr_h1, \
-             along-track δr_h2, cross-track δr_h3; km), at the start of each control period of \
-             the scored span, days {} to {}: (a) along-track and (b) cross-track against \
-             radial, one colour per satellite. Dashed red: the shared box, ±{}° in longitude \
-             and latitude, ±{} km at the geostationary radius (r̄ tan {}°).{ei}",
+             along-track δr_h2, cross-track δr_h3; km) at the start of each control period \
+             over one day, {which}, days {} to {}: (a) along-track and (b) cross-track \
+             against radial, one colour per satellite. A day is the period of the relative \
+             motion; each satellite's report draws its whole run. Dashed red: the shared box, \
+             ±{}° in longitude and latitude, ±{} km at the geostationary radius (r̄ tan {}°).\
+             {ei}",
             day(range.0),
             day(range.1),
             plain(fleet.box_deg),
@@ -110,6 +165,15 @@ pub fn relative_motion(fig_dir: &Path, files: &FleetFiles) -> Result<FigureEntry
             plain(fleet.box_deg)
         ),
     })
+}
+
+/// A satellite's name, its offsets (km) over the drawn day on each Hill axis, and its offset
+/// at the sample nearest the closest approach when it is one of the closest pair.
+type Track<'a> = (&'a str, [Vec<f64>; 3], Option<[f64; 3]>);
+
+/// The index of the sample of `t_s` (sorted) nearest `t`.
+fn nearest_index(t_s: &[f64], t: f64) -> Option<usize> {
+    (0..t_s.len()).min_by(|&a, &b| (t_s[a] - t).abs().total_cmp(&(t_s[b] - t).abs()))
 }
 
 /// `(day, km)` of a distance series (m) over the run, thinned to [`DISTANCE_BINS`] bins that

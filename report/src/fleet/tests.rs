@@ -144,6 +144,15 @@ fn the_report_of_a_pair_names_both_and_its_closest_approach() {
         .fold(f64::INFINITY, f64::min);
     assert!((scored_min / 1e3 - fleet.closest_approach_km).abs() < 1e-3);
     assert_eq!(files.distances.closest_pair_m, files.distances.fleet_min_m);
+    // The relative motion is drawn over one day of the run holding the closest approach, and
+    // its caption says so.
+    let (t0, t1) = figures::motion_window_s(&files);
+    assert!(t0 >= 0.0 && t1 <= files.simulated_s() && t1 - t0 <= 86_400.0 + 1e-9);
+    assert!((t0..=t1).contains(&fleet.closest_approach_t_s));
+    assert!(
+        md.contains("the day centred on the scored closest approach"),
+        "{md}"
+    );
     // `geokeep report DIR` writes every report again from the files.
     std::fs::remove_file(dir.path().join("sat-2").join("report.md")).unwrap();
     assert_eq!(rewrite_fleet_report(dir.path()).unwrap(), path);

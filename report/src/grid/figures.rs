@@ -333,8 +333,8 @@ pub(super) fn axis_figure(
         (false, None) => axis.clone(),
     };
     let x_range = plot::padded_range(ok.iter().filter_map(|r| axis_x(&r.values[col])));
-    let mut panels = Vec::new();
-    for (column, title, y_label, scale) in AXIS_PANELS {
+    // One panel of `column` against the axis, a line per combination of the other factors.
+    let against = |(column, title, y_label, scale): (&str, &str, &str, f64)| {
         let mut panel = Panel::new(title, &x_label, y_label, x_range);
         for (n, line) in lines.iter().enumerate() {
             let pts = series(&line.members, col, column, scale);
@@ -342,8 +342,9 @@ pub(super) fn axis_figure(
                 .curves
                 .push(Curve::new(line.name.clone(), n, pts).styled(Style::LineAndPoints));
         }
-        panels.push(panel);
-    }
+        panel
+    };
+    let mut panels: Vec<Panel> = AXIS_PANELS.into_iter().map(against).collect();
     let mut panel = Panel::new(
         "Out-of-plane Δv and the ideal (free inclination drift × orbital speed)",
         &x_label,
@@ -353,16 +354,7 @@ pub(super) fn axis_figure(
     panel.curves = out_of_plane_curves(&lines, col);
     panels.push(panel);
     if super::tables::has_fleets(ok) {
-        for (column, title, y_label, scale) in FLEET_AXIS_PANELS {
-            let mut panel = Panel::new(title, &x_label, y_label, x_range);
-            for (n, line) in lines.iter().enumerate() {
-                let pts = series(&line.members, col, column, scale);
-                panel
-                    .curves
-                    .push(Curve::new(line.name.clone(), n, pts).styled(Style::LineAndPoints));
-            }
-            panels.push(panel);
-        }
+        panels.extend(FLEET_AXIS_PANELS.into_iter().map(against));
     }
     plot::render(path, &format!("Against {axis}"), &panels, 1, 320).map_err(ReportError::from)?;
     Ok(())
