@@ -22,6 +22,7 @@ use crate::config::{CheckedConfig, Config};
 use crate::run::{build_loop, config_hash, summarize, write_outputs, Parts, RunError, Summary};
 use crate::scenario::Scenario;
 use geokeep_model::constants::geo_radius;
+use geokeep_model::ephemeris::SunMoonTable;
 use geokeep_model::error::{require_positive, ConfigError};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::NominalOrbit;
@@ -527,6 +528,18 @@ pub fn run_fleet(
     protocol: Protocol,
     progress: impl FnMut(f64),
 ) -> Result<(Summary, FleetRun), RunError> {
+    run_fleet_with(cfg, protocol, None, progress)
+}
+
+/// [`run_fleet`] on a given Sun/Moon table (a grid's, shared by its cells of one epoch), or
+/// on one built for the fleet when `ephemeris` is `None`. Every satellite reads the same
+/// table: the Sun and Moon are computed once for the whole fleet.
+pub fn run_fleet_with(
+    cfg: &CheckedConfig,
+    protocol: Protocol,
+    ephemeris: Option<Arc<SunMoonTable>>,
+    progress: impl FnMut(f64),
+) -> Result<(Summary, FleetRun), RunError> {
     let start = Instant::now();
     let fleet = cfg.fleet.as_ref().expect("a fleet configuration");
     if cfg.ground_planning().is_some() {
@@ -542,7 +555,10 @@ pub fn run_fleet(
         .collect::<Result<_, _>>()?;
     let n = configs.len();
     let span = crate::run::span_s(&configs[0].1, protocol);
-    let table = Arc::new(Scenario::ephemeris(&configs[0].1, span));
+    let table = match ephemeris {
+        Some(t) if t.covers(span) => t,
+        _ => Arc::new(Scenario::ephemeris(&configs[0].1, span)),
+    };
     let mut loops = Vec::with_capacity(n);
     let mut scenarios = Vec::with_capacity(n);
     let mut names = Vec::with_capacity(n);

@@ -276,8 +276,12 @@ impl Cell {
         })?;
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             if self.config.fleet.is_some() {
-                let (summary, run) =
-                    crate::fleet::run_fleet(&self.config, protocol, &mut *progress)?;
+                let (summary, run) = crate::fleet::run_fleet_with(
+                    &self.config,
+                    protocol,
+                    ephemeris.clone(),
+                    &mut *progress,
+                )?;
                 crate::fleet::write_fleet_outputs(&dir, &self.config, &summary, &run)?;
                 return Ok::<_, RunError>(summary);
             }
