@@ -5,8 +5,9 @@
 
 use crate::common::config;
 use geokeep_experiments::config::{CheckedConfig, Config};
-use geokeep_experiments::fleet::{run_fleet, write_fleet_outputs, FleetRun};
+use geokeep_experiments::fleet::{run_fleet, run_fleet_with, write_fleet_outputs, FleetRun};
 use geokeep_experiments::run::{run, write_outputs, Summary};
+use geokeep_experiments::scenario::Scenario;
 use geokeep_experiments::scratch::tempdir;
 use geokeep_sim::Protocol;
 use std::path::Path;
@@ -101,6 +102,14 @@ fn the_closest_approach_is_the_minimum_of_separation_csv_and_the_seed_repeats_th
             read(&dir2.path().join(&file))
         );
     }
+    // On a longer Sun/Moon table of the same epoch, as a grid shares one among its cells, the
+    // fleet is the same to the bit.
+    let table = std::sync::Arc::new(Scenario::ephemeris(&cfg, 10.0 * 86_400.0));
+    let (_, r3) = run_fleet_with(&cfg, SHORT, Some(table), |_| {}).unwrap();
+    assert_eq!(
+        r3.output.separation.distance_m,
+        r.output.separation.distance_m
+    );
 }
 
 #[test]
