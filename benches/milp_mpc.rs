@@ -134,6 +134,7 @@ fn bench(c: &mut Criterion) {
                 x,
                 forcing: f,
                 operations: ops.as_ref(),
+                keep_out: None,
             };
             let cmd = mpc.step(&ctx).unwrap();
             burns.advance(*t, rec.lin.dt, &cmd);
@@ -145,6 +146,7 @@ fn bench(c: &mut Criterion) {
             x: x0,
             forcing: f0,
             operations: None,
+            keep_out: None,
         })
         .unwrap();
         // First pass: every step once.

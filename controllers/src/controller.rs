@@ -8,10 +8,11 @@
 //! horizon. A solver that fails to find a solution is an *outcome* ([`SolveStatus`]), reported
 //! in the [`Command`]; [`ControllerError`] is reserved for bugs and bad configuration.
 
+use crate::keep_out::KeepOut;
 use crate::riccati::RiccatiError;
 use geokeep_model::error::ConfigError;
 use geokeep_model::firing::FiringSchedule;
-use geokeep_model::linear::{InputVector, StateVector};
+use geokeep_model::linear::{idx, InputVector, StateVector};
 use geokeep_model::operations::PlanningContext;
 use geokeep_qp::QpError;
 use serde::{Deserialize, Serialize};
@@ -33,6 +34,11 @@ pub struct StepContext<'a> {
     /// for the idealised thruster, which may fire at any time. A controller that ignores it
     /// still cannot cheat: the simulator delivers only what the rules allow.
     pub operations: Option<&'a PlanningContext>,
+    /// The keep-out bounds of a coordinated fleet over the horizon ([`crate::keep_out`]):
+    /// where the others' predicted trajectories say this satellite must not go. `None` outside
+    /// a coordinated fleet; a controller built without keep-out rows refuses bounds
+    /// ([`ControllerError::NoKeepOut`]).
+    pub keep_out: Option<&'a KeepOut>,
 }
 
 impl StepContext<'_> {
@@ -159,6 +165,20 @@ pub enum ControllerError {
     /// A back-end reported malformed input (a bug in the problem set-up).
     #[error("solver back-end: {0}")]
     Backend(#[from] QpError),
+    /// Keep-out bounds given to a controller built without keep-out rows.
+    #[error(
+        "keep-out bounds given to a controller built without keep-out rows \
+         (build it with the fleet's separation, BuildContext::keep_out_m)"
+    )]
+    NoKeepOut,
+    /// Keep-out bounds shorter than the horizon.
+    #[error("keep-out bounds cover {got} steps, the controller needs {needed}")]
+    ShortKeepOut {
+        /// Steps needed.
+        needed: usize,
+        /// Steps given.
+        got: usize,
+    },
 }
 
 /// A receding-horizon (or static) feedback law on the linear model of eq. 7.
@@ -179,6 +199,22 @@ pub trait Controller {
 
     /// The command for the period starting at `ctx.t`.
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError>;
+
+    /// The positions δr_h of x_1 … x_N that the plan of the last [`Controller::step`]
+    /// predicts (in the coordinates of [`StepContext::x`]), when that step solved a plan of
+    /// its own; `None` otherwise (a fallback, a failure, a controller without a plan). A
+    /// coordinated fleet exchanges them ([`crate::keep_out`]).
+    fn predicted_positions(&self) -> Option<Vec<nalgebra::Vector3<f64>>> {
+        None
+    }
+}
+
+/// The positions δr_h of predicted states.
+pub fn positions_of(states: &[StateVector]) -> Vec<nalgebra::Vector3<f64>> {
+    states
+        .iter()
+        .map(|x| x.fixed_rows::<3>(idx::DR).into_owned())
+        .collect()
 }
 
 /// Clips `u` component-wise to the box `0 ≤ u ≤ u_max` of eq. 8–9; returns the clipped input
@@ -209,6 +245,7 @@ mod tests {
             x: &x,
             forcing: &f,
             operations: None,
+            keep_out: None,
         };
         ctx.check(3).unwrap();
         assert_eq!(

@@ -16,6 +16,8 @@
 //! - [`lqr`]: the saturated infinite-horizon LQR, a baseline that does not see the windows;
 //! - [`mpc`]: what the two MPCs share: the soft state bounds, the condensed QP, the step's
 //!   set-up and the fallback to the last plan;
+//! - [`keep_out`]: the soft keep-out rows with which both MPCs keep a satellite of a
+//!   coordinated fleet away from the others' predicted trajectories;
 //! - [`weights`]: the cost weights of eq. 10, shared by every controller; [`riccati`]: the
 //!   DARE behind the LQR gain and the MPCs' terminal cost;
 //! - [`registered`]: what a controller that configuration can choose implements and is built
@@ -58,7 +60,7 @@
 //! let mut x = StateVector::zeros();
 //! x[idx::DR] = 300.0;
 //! let forcing = lin.forcing_horizon(&truth, 0.0, mpc.horizon());
-//! let ctx = StepContext { t: 0.0, x: &x, forcing: &forcing, operations: None };
+//! let ctx = StepContext { t: 0.0, x: &x, forcing: &forcing, operations: None, keep_out: None };
 //! mpc.init(&ctx)?;
 //! let cmd = mpc.step(&ctx)?;
 //!
@@ -73,6 +75,7 @@
 //! ```
 
 pub mod controller;
+pub mod keep_out;
 pub mod linear_loop;
 pub mod lqr;
 pub mod milp_mpc;

@@ -32,6 +32,7 @@ where
             x: &x,
             forcing: &forcing,
             operations: None,
+            keep_out: None,
         };
         if k == 0 {
             ctrl.init(&ctx)?;

@@ -109,6 +109,15 @@ impl Registered for LqrController {
         ctx: &BuildContext<'_>,
         _settings: Checked<&LqrConfig>,
     ) -> Result<Self, ControllerError> {
+        if ctx.keep_out_m.is_some() {
+            return Err(geokeep_model::error::ConfigError::invalid(
+                "controller.kind",
+                "\"lqr\"",
+                "has no horizon to keep a coordinated fleet apart on (fleet.strategy = \
+                 \"coordinated\"); use \"qp-mpc\" or \"milp-mpc\"",
+            )
+            .into());
+        }
         Self::new(ctx.model.clone(), ctx.weights)
     }
 }

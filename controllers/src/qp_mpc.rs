@@ -23,7 +23,9 @@
 //! second-order cone (Clarabel only); absolute gimbal-range limits γ_min ≤ γ_i ≤ γ_max as the
 //! linear rows `u_sin − tan γ_max u_cos ≤ 0 ≤ u_sin − tan γ_min u_cos`.
 
-use crate::controller::{Command, Controller, ControllerError, SolveStats, StepContext};
+use crate::controller::{
+    positions_of, Command, Controller, ControllerError, SolveStats, StepContext,
+};
 use crate::mpc::{
     command_status, register_mpc, start_step, CondenseOptions, CondensedQp, LastPlan, StateBounds,
     NY,
@@ -133,6 +135,7 @@ impl QpMpcConfig {
             gimbal_limits_deg: self.gimbal_limits_deg,
             input_bounds: self.input_bounds,
             magnitude_cone: self.magnitude_cone,
+            keep_out_m: None,
         }
     }
 }
@@ -190,6 +193,11 @@ pub struct QpMpc {
     /// x_0 and the forcing of the most recent step (for its stage-wise form).
     last_inputs: Option<(StateVector, Vec<StateVector>)>,
     plan: LastPlan,
+    /// The same QP with the keep-out rows of a coordinated fleet and its back-end, solved in
+    /// the periods a neighbour bounds ([`Self::keeping_out`]).
+    keep: Option<Box<(CondensedQp, Box<dyn QpSolver>)>>,
+    /// The positions the last plan predicts, kept when the step had keep-out bounds.
+    predicted: Option<Vec<nalgebra::Vector3<f64>>>,
 }
 
 impl std::fmt::Debug for QpMpc {
@@ -213,32 +221,44 @@ impl QpMpc {
         bounds: StateBounds,
         config: Checked<&QpMpcConfig>,
     ) -> Result<Self, ControllerError> {
+        Self::keeping_out(model, weights, bounds, config, None)
+    }
+
+    /// [`Self::new`] with the keep-out rows of a coordinated fleet in units of the separation
+    /// `keep_out_m` (m; [`crate::keep_out`]) when it is given. The stage-wise back-end holds
+    /// no such rows and refuses it.
+    pub fn keeping_out(
+        model: Arc<LinearModel>,
+        weights: Checked<&MpcWeights>,
+        bounds: StateBounds,
+        config: Checked<&QpMpcConfig>,
+        keep_out_m: Option<f64>,
+    ) -> Result<Self, ControllerError> {
         let (weights, config): (&MpcWeights, &QpMpcConfig) = (&weights, &config);
+        if keep_out_m.is_some() && config.backend == QpBackend::Riccati {
+            return Err(geokeep_model::error::ConfigError::invalid(
+                "controller.qp_mpc.backend",
+                "\"riccati\"",
+                "holds no keep-out rows (fleet.strategy = \"coordinated\"); use \"active-set\" \
+                 or \"clarabel\"",
+            )
+            .into());
+        }
         let qp = CondensedQp::build(&model, weights, bounds, &config.condense_options(), None)?;
-        let problem = &qp.problem;
-        let backend: Box<dyn QpSolver> = match config.backend {
-            QpBackend::ActiveSet => {
-                let settings = ActiveSetSettings {
-                    warm_start: config.warm_start,
-                    ..ActiveSetSettings::default()
+        let backend = make_backend(config, &qp)?;
+        // With keep-out rows, a second QP that has them: the QP of a period that no neighbour
+        // bounds is the one without them (open rows change no optimum), at its cost.
+        let keep = keep_out_m
+            .map(|d| {
+                let options = CondenseOptions {
+                    keep_out_m: Some(d),
+                    ..config.condense_options()
                 };
-                if config.hard_first {
-                    // The working set shifted by one period (`SoftBoundSolver::set_shift`)
-                    // saves 40 % of the iterations but not time (the shifted set is factorised
-                    // afresh; `cargo bench --bench qp`), so the same set is reused.
-                    Box::new(SoftBoundSolver::new(problem, settings)?)
-                } else {
-                    Box::new(ActiveSetSolver::new(problem, settings)?)
-                }
-            }
-            QpBackend::Clarabel => {
-                Box::new(ClarabelSolver::new(problem, ClarabelSettings::default())?)
-            }
-            QpBackend::Riccati => {
-                let stage = qp.stage.as_ref().expect("the QP MPC has no extra rows");
-                Box::new(StagewiseSolver::new(stage, StagewiseSettings::default())?)
-            }
-        };
+                let qp = CondensedQp::build(&model, weights, bounds, &options, None)?;
+                let backend = make_backend(config, &qp)?;
+                Ok::<_, ControllerError>(Box::new((qp, backend)))
+            })
+            .transpose()?;
         Ok(Self {
             model,
             config: config.clone(),
@@ -248,6 +268,8 @@ impl QpMpc {
             last_solution: None,
             last_inputs: None,
             plan: LastPlan::default(),
+            keep,
+            predicted: None,
         })
     }
 
@@ -308,6 +330,35 @@ impl QpMpc {
     }
 }
 
+/// The back-end of `config` set up on `qp`.
+fn make_backend(
+    config: &QpMpcConfig,
+    qp: &CondensedQp,
+) -> Result<Box<dyn QpSolver>, ControllerError> {
+    let problem = &qp.problem;
+    Ok(match config.backend {
+        QpBackend::ActiveSet => {
+            let settings = ActiveSetSettings {
+                warm_start: config.warm_start,
+                ..ActiveSetSettings::default()
+            };
+            if config.hard_first {
+                // The working set shifted by one period (`SoftBoundSolver::set_shift`)
+                // saves 40 % of the iterations but not time (the shifted set is factorised
+                // afresh; `cargo bench --bench qp`), so the same set is reused.
+                Box::new(SoftBoundSolver::new(problem, settings)?)
+            } else {
+                Box::new(ActiveSetSolver::new(problem, settings)?)
+            }
+        }
+        QpBackend::Clarabel => Box::new(ClarabelSolver::new(problem, ClarabelSettings::default())?),
+        QpBackend::Riccati => {
+            let stage = qp.stage.as_ref().expect("the QP MPC has no extra rows");
+            Box::new(StagewiseSolver::new(stage, StagewiseSettings::default())?)
+        }
+    })
+}
+
 /// Move `offset` of plan `z`, clamped to `[0, f_max]` when the input box is imposed
 /// (`f_max` is `None` otherwise).
 fn plan_move(z: &DVector<f64>, offset: usize, f_max: Option<f64>) -> InputVector {
@@ -335,6 +386,41 @@ impl Controller for QpMpc {
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
+        // A period a neighbour bounds is solved on the QP with the keep-out rows.
+        let bounded = ctx.keep_out.is_some_and(|k| !k.is_open());
+        let swap = match (&mut self.keep, bounded) {
+            (Some(keep), true) => {
+                std::mem::swap(&mut self.qp, &mut keep.0);
+                std::mem::swap(&mut self.backend, &mut keep.1);
+                true
+            }
+            (None, true) => return Err(ControllerError::NoKeepOut),
+            _ => false,
+        };
+        let out = self.solve_step(ctx);
+        if ctx.keep_out.is_some() {
+            self.predicted = self
+                .last_solution
+                .as_ref()
+                .filter(|s| out.is_ok() && s.status.is_solved())
+                .map(|s| positions_of(&self.qp.predicted_states(&s.x)));
+        }
+        if swap {
+            let keep = self.keep.as_mut().expect("swapped in");
+            std::mem::swap(&mut self.qp, &mut keep.0);
+            std::mem::swap(&mut self.backend, &mut keep.1);
+        }
+        out
+    }
+
+    fn predicted_positions(&self) -> Option<Vec<nalgebra::Vector3<f64>>> {
+        self.predicted.clone()
+    }
+}
+
+impl QpMpc {
+    /// One step on the QP in place (`self.qp`, `self.backend`).
+    fn solve_step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
         let start = start_step(&mut self.qp, &self.model, ctx)?;
         let (x0, forcing) = self
             .last_inputs

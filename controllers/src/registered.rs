@@ -22,6 +22,10 @@ pub struct BuildContext<'a> {
     /// The soft state bounds (SI), already adapted to the sampling
     /// ([`BoundsMode`](crate::registry::BoundsMode)).
     pub bounds: StateBounds,
+    /// The separation (m) a coordinated fleet keeps: build the keep-out rows of
+    /// [`crate::keep_out`] in units of it. `None` outside a coordinated fleet; a controller
+    /// that cannot keep out refuses `Some`.
+    pub keep_out_m: Option<f64>,
 }
 
 /// A controller that configuration can choose.

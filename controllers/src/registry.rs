@@ -135,10 +135,23 @@ macro_rules! controllers {
             model: &Arc<LinearModel>,
             bounds: StateBounds,
         ) -> Result<Box<dyn Controller + Send>, ControllerError> {
+            build_keeping_out(cfg, model, bounds, None)
+        }
+
+        /// [`build`] for a satellite of a coordinated fleet: with the keep-out rows of
+        /// [`crate::keep_out`] in units of the separation `keep_out_m` (m) when it is given.
+        /// Controllers that cannot keep out refuse it with a configuration error.
+        pub fn build_keeping_out(
+            cfg: Checked<&ControllerConfig>,
+            model: &Arc<LinearModel>,
+            bounds: StateBounds,
+            keep_out_m: Option<f64>,
+        ) -> Result<Box<dyn Controller + Send>, ControllerError> {
             let ctx = BuildContext {
                 model,
                 weights: cfg.map(|c| &c.weights),
                 bounds,
+                keep_out_m,
             };
             Ok(match cfg.kind {
                 $(ControllerKind::$variant => {

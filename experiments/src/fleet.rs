@@ -110,8 +110,9 @@ pub enum Strategy {
     #[default]
     #[serde(rename = "ei-separation")]
     EiSeparation,
-    /// As `ei-separation`, with each MPC also keeping a linearised keep-out constraint
-    /// against the others' predicted trajectories (not available yet: refused with a message).
+    /// As `ei-separation`, with each MPC also keeping linearised keep-out half-spaces against
+    /// the others' predicted trajectories, exchanged every period
+    /// ([`geokeep_sim::fleet::Fleet::coordinated`]).
     #[serde(rename = "coordinated")]
     Coordinated,
 }
@@ -298,14 +299,6 @@ impl FleetConfig {
         }
         require_positive(&field("min_separation_km"), self.min_separation_km)?;
         require_positive(&field("sample_s"), self.sample_s)?;
-        if self.strategy == Strategy::Coordinated {
-            return Err(ConfigError::invalid(
-                field("strategy"),
-                "\"coordinated\"",
-                "is not available yet (the MPCs take no keep-out rows); use \"ei-separation\" \
-                 or \"centre\" (docs/fleet.md §6)",
-            ));
-        }
         let n = self.size();
         if n == 0 {
             return Err(ConfigError::invalid(
@@ -570,6 +563,8 @@ pub fn run_fleet_with(
                 of: n,
                 dt: c.controller.dt_s,
             }),
+            keep_out_m: (fleet.strategy == Strategy::Coordinated)
+                .then_some(fleet.min_separation_km * 1e3),
             ..Parts::default()
         };
         let built = build_loop(c, protocol, parts)?;
@@ -577,7 +572,11 @@ pub fn run_fleet_with(
         scenarios.push(built.scenario);
         loops.push((name.clone(), built.closed_loop));
     }
-    let output = Fleet::new(loops, fleet.sample_s)?.run(progress)?;
+    let mut run = Fleet::new(loops, fleet.sample_s)?;
+    if fleet.strategy == Strategy::Coordinated {
+        run = run.coordinated(fleet.min_separation_km * 1e3);
+    }
+    let output = run.run(progress)?;
     let wall = start.elapsed();
     let summaries: Vec<Summary> = configs
         .iter()

@@ -83,6 +83,10 @@ pub struct Parts<'a> {
     pub ephemeris: Option<Arc<SunMoonTable>>,
     /// The satellite's firing slot in its fleet (`fleet.one_at_a_time`; [`crate::fleet`]).
     pub slot: Option<geokeep_sim::fleet::FiringSlot>,
+    /// The separation (m) a coordinated fleet keeps: the controller is built with keep-out
+    /// rows in units of it ([`geokeep_controllers::keep_out`]; `fleet.strategy =
+    /// "coordinated"`).
+    pub keep_out_m: Option<f64>,
 }
 
 /// Makes a run's controller ([`Parts::controller`]).
@@ -241,10 +245,16 @@ pub fn build_loop<'a>(
                 model: &linear,
                 weights: cfg.controller().map(|c| &c.weights),
                 bounds,
+                keep_out_m: parts.keep_out_m,
             };
             make(&ctx)?
         }
-        None => geokeep_controllers::registry::build(cfg.controller(), &linear, bounds)?,
+        None => geokeep_controllers::registry::build_keeping_out(
+            cfg.controller(),
+            &linear,
+            bounds,
+            parts.keep_out_m,
+        )?,
     };
     if controller.horizon() > horizon.max(1) {
         return Err(RunError::Horizon {

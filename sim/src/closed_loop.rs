@@ -42,13 +42,15 @@ use crate::output::{FiringLog, RunOutput, TimeSeriesLog};
 use crate::setup::{Clock, LoopSetup};
 use crate::uncertainty::Uncertainty;
 use geokeep_controllers::controller::{Command, Controller, StepContext};
+use geokeep_controllers::keep_out::KeepOut;
 use geokeep_model::firing::FiringSchedule;
-use geokeep_model::linear::StateVector;
+use geokeep_model::linear::{idx, StateVector};
 use geokeep_model::operations::{EclipseRule, OperationsConfig, PlanningContext};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_model::truth::TruthState;
 use geokeep_quantizers::operations::{schedule_within, DwellGuard, PeriodRules};
 use geokeep_quantizers::{Quantized, Quantizer, QuantizerStats};
+use nalgebra::Vector3;
 use std::collections::VecDeque;
 use std::ops::{Deref, DerefMut};
 use std::time::{Duration, Instant};
@@ -244,6 +246,20 @@ pub struct ClosedLoop<'a> {
     dv_cum: f64,
     recorders: Recorders,
     observers: Vec<Box<dyn Observer + Send + 'a>>,
+    /// The keep-out bounds the next period plans with (a coordinated fleet's).
+    keep_out: Option<KeepOut>,
+    /// What the last plan solved with keep-out bounds predicts.
+    planned: Option<PlannedPositions>,
+}
+
+/// The positions a period's plan predicts in the slot's Hill frame (the target's position
+/// added to the planned tracking error): `positions[k]` at `t + (k + 1) Δt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedPositions {
+    /// The period's start (s).
+    pub t: f64,
+    /// δr_h of x_1 … x_N (m).
+    pub positions: Vec<Vector3<f64>>,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -322,6 +338,8 @@ impl<'a> ClosedLoop<'a> {
             dv_cum: 0.0,
             recorders,
             observers: Vec::new(),
+            keep_out: None,
+            planned: None,
         }
     }
 
@@ -375,6 +393,30 @@ impl<'a> ClosedLoop<'a> {
     /// Whether every period has run.
     pub fn is_done(&self) -> bool {
         self.clock.is_done()
+    }
+
+    /// Sets the keep-out bounds of the next period (a coordinated fleet's,
+    /// [`geokeep_controllers::keep_out`]); while they are set, each period also keeps what its
+    /// plan predicts ([`Self::planned_positions`]).
+    pub fn set_keep_out(&mut self, keep_out: Option<KeepOut>) {
+        self.keep_out = keep_out;
+    }
+
+    /// What the last plan the controller solved with keep-out bounds predicts (`None` before
+    /// the first).
+    pub fn planned_positions(&self) -> Option<&PlannedPositions> {
+        self.planned.as_ref()
+    }
+
+    /// The position δr_h (m) of the satellite's target at `t` in the slot's Hill frame (the
+    /// centre, zero, without a target).
+    pub fn target_position(&self, t: f64) -> Vector3<f64> {
+        self.setup.target.map_or(Vector3::zeros(), |target| {
+            target
+                .state(&self.setup.truth.nominal, t)
+                .fixed_rows::<3>(idx::DR)
+                .into_owned()
+        })
     }
 
     /// Replaces the controller between two periods; its `init` runs at the next period. Its
@@ -510,6 +552,7 @@ impl<'a> ClosedLoop<'a> {
             x: tracking.as_ref().map_or(seen, |(e, _)| e),
             forcing: tracking.as_ref().map_or(forcing, |(_, f)| f),
             operations: planning,
+            keep_out: self.keep_out.as_ref(),
         };
         if self.init_due {
             self.controller.init(&ctx)?;
@@ -517,7 +560,25 @@ impl<'a> ClosedLoop<'a> {
         }
         let start = Instant::now();
         let cmd = self.controller.step(&ctx)?;
-        Ok((cmd, start.elapsed()))
+        let elapsed = start.elapsed();
+        // A step without a plan of its own (a fallback) keeps the last plan, which still
+        // predicts the periods it covers.
+        if let Some(p) = self
+            .keep_out
+            .as_ref()
+            .and_then(|_| self.controller.predicted_positions())
+        {
+            let dt = self.setup.linear.dt;
+            self.planned = Some(PlannedPositions {
+                t,
+                positions: p
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| r + self.target_position(t + (k + 1) as f64 * dt))
+                    .collect(),
+            });
+        }
+        Ok((cmd, elapsed))
     }
 
     /// Step 5: the firing schedule of the period, the controller's own or the quantizer's

@@ -102,6 +102,8 @@ pub struct FaultyController {
     rng: SplitMix64,
     steps: u64,
     last_u: InputVector,
+    /// The last step's solve was discarded.
+    discarded: bool,
 }
 
 impl FaultyController {
@@ -114,6 +116,7 @@ impl FaultyController {
             rng: SplitMix64::new(faults.seed),
             steps: 0,
             last_u: InputVector::zeros(),
+            discarded: false,
         }
     }
 
@@ -142,13 +145,19 @@ impl Controller for FaultyController {
         self.steps += 1;
         // One draw per step whatever the period says, so the two settings do not interact.
         let drawn = self.rng.chance(self.rate);
-        let out = if drawn || self.period_fails(self.steps) {
+        self.discarded = drawn || self.period_fails(self.steps);
+        let out = if self.discarded {
             Command::new(self.last_u, SolveStatus::Fallback, cmd.stats)
         } else {
             cmd
         };
         self.last_u = out.u;
         Ok(out)
+    }
+
+    fn predicted_positions(&self) -> Option<Vec<nalgebra::Vector3<f64>>> {
+        // A discarded solve has no plan of its own.
+        (!self.discarded).then(|| self.inner.predicted_positions())?
     }
 }
 

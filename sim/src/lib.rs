@@ -97,7 +97,9 @@ pub mod timeseries;
 pub mod uncertainty;
 pub mod windows;
 
-pub use closed_loop::{ClosedLoop, ControllerRole, PeriodReport, QuantizerRole, Role};
+pub use closed_loop::{
+    ClosedLoop, ControllerRole, PeriodReport, PlannedPositions, QuantizerRole, Role,
+};
 pub use error::SimulationError;
 pub use observer::{Observer, PeriodEnd, PeriodStart, Progress};
 pub use output::RunOutput;

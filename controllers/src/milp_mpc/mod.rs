@@ -404,6 +404,55 @@ pub struct MilpMpc {
     plan_choices: Option<Vec<Choice>>,
     limit_hits: u64,
     last: Option<MilpOutcome>,
+    /// The relaxed QP with the keep-out rows of a coordinated fleet and its back-end, solved
+    /// in the periods a neighbour bounds ([`Self::keeping_out`]).
+    keep: Option<Box<(CondensedQp, Engine)>>,
+    /// The positions the last plan predicts, kept when the step had keep-out bounds.
+    predicted: Option<Vec<nalgebra::Vector3<f64>>>,
+}
+
+/// The relaxed QP (the QP MPC's, the hull rows, with `keep_out_m` the keep-out rows; the
+/// tightened Hessian on `bnb`) and the back-end on it.
+fn build_engine(
+    model: &LinearModel,
+    weights: &MpcWeights,
+    bounds: StateBounds,
+    config: &MilpMpcConfig,
+    keep_out_m: Option<f64>,
+) -> Result<(CondensedQp, Engine), ControllerError> {
+    let qp_config = config.qp_config();
+    let f_max = model.geometry.f_max;
+    let hull = move |n: usize, nv: usize| hull_rows(n, nv, f_max);
+    let options = crate::mpc::CondenseOptions {
+        keep_out_m,
+        ..qp_config.condense_options()
+    };
+    let mut qp = CondensedQp::build(model, weights, bounds, &options, Some(&hull))?;
+    if config.tightened_relaxation && config.backend == MilpBackend::Bnb {
+        let a = tightening_vectors(
+            &weights.r_matrix(&model.geometry),
+            &model.geometry.gamma_nominal,
+        );
+        tighten_hessian(&mut qp.problem.h, &a, config.binary_horizon);
+    }
+    let groups: Vec<ExclusiveSet> = (0..config.binary_horizon).map(step_group).collect();
+    let engine = match config.backend {
+        MilpBackend::Bnb => Engine::Bnb(Box::new(BranchAndBound::new(
+            &qp.problem,
+            groups,
+            BnbSettings {
+                rel_gap: config.mip_rel_gap,
+                node_limit: config.node_limit,
+                time_limit: Some(Duration::from_secs_f64(config.time_limit_s)),
+                warm_start: config.warm_start,
+                on_tol: ON_TOL * f_max,
+            },
+        )?)),
+        MilpBackend::Highs => {
+            Engine::Highs(Box::new(highs::HighsMilp::new(model, weights, config)?))
+        }
+    };
+    Ok((qp, engine))
 }
 
 impl std::fmt::Debug for MilpMpc {
@@ -424,41 +473,35 @@ impl MilpMpc {
         bounds: StateBounds,
         config: Checked<&MilpMpcConfig>,
     ) -> Result<Self, ControllerError> {
+        Self::keeping_out(model, weights, bounds, config, None)
+    }
+
+    /// [`Self::new`] with the keep-out rows of a coordinated fleet in units of the separation
+    /// `keep_out_m` (m; [`crate::keep_out`]) when it is given (`bnb` only: the HiGHS MILP is
+    /// built from its own rows and refuses it).
+    pub fn keeping_out(
+        model: Arc<LinearModel>,
+        weights: Checked<&MpcWeights>,
+        bounds: StateBounds,
+        config: Checked<&MilpMpcConfig>,
+        keep_out_m: Option<f64>,
+    ) -> Result<Self, ControllerError> {
         let config: &MilpMpcConfig = &config;
-        let qp_config = config.qp_config();
-        let f_max = model.geometry.f_max;
-        let hull = move |n: usize, nv: usize| hull_rows(n, nv, f_max);
-        let mut qp = CondensedQp::build(
-            &model,
-            &weights,
-            bounds,
-            &qp_config.condense_options(),
-            Some(&hull),
-        )?;
-        if config.tightened_relaxation && config.backend == MilpBackend::Bnb {
-            let a = tightening_vectors(
-                &weights.r_matrix(&model.geometry),
-                &model.geometry.gamma_nominal,
-            );
-            tighten_hessian(&mut qp.problem.h, &a, config.binary_horizon);
+        if keep_out_m.is_some() && config.backend == MilpBackend::Highs {
+            return Err(ConfigError::invalid(
+                "controller.milp_mpc.backend",
+                "\"highs\"",
+                "holds no keep-out rows (fleet.strategy = \"coordinated\"); use \"bnb\"",
+            )
+            .into());
         }
+        let (qp, engine) = build_engine(&model, &weights, bounds, config, None)?;
+        // With keep-out rows, a second relaxed QP and back-end that have them: a period that no
+        // neighbour bounds is solved without them (open rows change no optimum), at its cost.
+        let keep = keep_out_m
+            .map(|d| build_engine(&model, &weights, bounds, config, Some(d)).map(Box::new))
+            .transpose()?;
         let groups: Vec<ExclusiveSet> = (0..config.binary_horizon).map(step_group).collect();
-        let engine = match config.backend {
-            MilpBackend::Bnb => Engine::Bnb(Box::new(BranchAndBound::new(
-                &qp.problem,
-                groups.clone(),
-                BnbSettings {
-                    rel_gap: config.mip_rel_gap,
-                    node_limit: config.node_limit,
-                    time_limit: Some(Duration::from_secs_f64(config.time_limit_s)),
-                    warm_start: config.warm_start,
-                    on_tol: ON_TOL * f_max,
-                },
-            )?)),
-            MilpBackend::Highs => {
-                Engine::Highs(Box::new(highs::HighsMilp::new(&model, &weights, config)?))
-            }
-        };
         Ok(Self {
             model,
             config: config.clone(),
@@ -469,6 +512,8 @@ impl MilpMpc {
             plan_choices: None,
             limit_hits: 0,
             last: None,
+            keep,
+            predicted: None,
         })
     }
 
@@ -577,6 +622,42 @@ impl Controller for MilpMpc {
     }
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
+        // A period a neighbour bounds is solved on the relaxed QP with the keep-out rows.
+        let bounded = ctx.keep_out.is_some_and(|k| !k.is_open());
+        let swap = match (&mut self.keep, bounded) {
+            (Some(keep), true) => {
+                std::mem::swap(&mut self.qp, &mut keep.0);
+                std::mem::swap(&mut self.engine, &mut keep.1);
+                true
+            }
+            (None, true) => return Err(ControllerError::NoKeepOut),
+            _ => false,
+        };
+        let out = self.solve_step(ctx);
+        if ctx.keep_out.is_some() {
+            self.predicted = self
+                .last
+                .as_ref()
+                .and_then(|o| o.x.as_ref())
+                .filter(|_| out.is_ok())
+                .map(|x| crate::controller::positions_of(&self.qp.predicted_states(x)));
+        }
+        if swap {
+            let keep = self.keep.as_mut().expect("swapped in");
+            std::mem::swap(&mut self.qp, &mut keep.0);
+            std::mem::swap(&mut self.engine, &mut keep.1);
+        }
+        out
+    }
+
+    fn predicted_positions(&self) -> Option<Vec<nalgebra::Vector3<f64>>> {
+        self.predicted.clone()
+    }
+}
+
+impl MilpMpc {
+    /// One step on the relaxed QP and back-end in place (`self.qp`, `self.engine`).
+    fn solve_step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
         let start = start_step(&mut self.qp, &self.model, ctx)?;
         let f_max = self.model.geometry.f_max;
         // The operating rules: usable fractions (with the forced-off steps) as input bounds,

@@ -24,8 +24,9 @@ use std::time::Instant;
 
 /// The registration of an MPC ([`Registered`](crate::registered::Registered)), the same for
 /// both: its name, its help line and its settings table, whose `horizon` is the forecast it
-/// asks for, and its build through `new(model, weights, bounds, settings)` from the build
-/// context's shared linear model, weights and soft state bounds.
+/// asks for, and its build through `keeping_out(model, weights, bounds, settings, keep_out_m)`
+/// from the build context's shared linear model, weights, soft state bounds and keep-out
+/// separation.
 macro_rules! register_mpc {
     ($ty:ty, $settings:ty, $name:literal, $help:literal $(,)?) => {
         impl $crate::registered::Registered for $ty {
@@ -41,7 +42,13 @@ macro_rules! register_mpc {
                 ctx: &$crate::registered::BuildContext<'_>,
                 settings: geokeep_model::error::Checked<&$settings>,
             ) -> Result<Self, $crate::controller::ControllerError> {
-                Self::new(ctx.model.clone(), ctx.weights, ctx.bounds, settings)
+                Self::keeping_out(
+                    ctx.model.clone(),
+                    ctx.weights,
+                    ctx.bounds,
+                    settings,
+                    ctx.keep_out_m,
+                )
             }
         }
     };
@@ -49,8 +56,8 @@ macro_rules! register_mpc {
 pub(crate) use register_mpc;
 
 /// The set-up of an MPC step, the same for both: the context checked against the horizon,
-/// then the condensed QP brought to the measured state and the forecast forcing. Returns the
-/// time the step started (for its solve time).
+/// then the condensed QP brought to the measured state, the forecast forcing and the keep-out
+/// bounds. Returns the time the step started (for its solve time).
 pub(crate) fn start_step(
     qp: &mut CondensedQp,
     model: &LinearModel,
@@ -59,6 +66,7 @@ pub(crate) fn start_step(
     ctx.check(qp.n)?;
     let start = Instant::now();
     qp.update(&model.a_d, ctx.x, ctx.forcing);
+    qp.set_keep_out(ctx.keep_out)?;
     Ok(start)
 }
 

@@ -53,6 +53,7 @@ fn run(
         x: &x,
         forcing: &[],
         operations: None,
+        keep_out: None,
     };
     c.init(&ctx).unwrap();
     let (mut umax, mut umin) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -64,6 +65,7 @@ fn run(
             x: &x,
             forcing: &[],
             operations: None,
+            keep_out: None,
         };
         let cmd = c.step(&ctx).unwrap();
         assert_eq!(cmd.status, SolveStatus::Optimal);
@@ -194,6 +196,7 @@ fn saturation_is_respected_for_large_offsets() {
         x: &x,
         forcing: &[],
         operations: None,
+        keep_out: None,
     };
     let cmd = c.step(&ctx).unwrap();
     let raw = c.unsaturated(&x);
@@ -218,6 +221,7 @@ fn step_before_init_and_bad_weights_are_errors() {
         x: &x,
         forcing: &[],
         operations: None,
+        keep_out: None,
     };
     assert_eq!(c.step(&ctx).unwrap_err(), ControllerError::NotInitialised);
     assert_eq!(c.name(), "lqr");

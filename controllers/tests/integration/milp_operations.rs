@@ -51,6 +51,7 @@ fn step(mpc: &mut MilpMpc, i: usize, ops: Option<&PlanningContext>) -> MilpOutco
         x,
         forcing: f,
         operations: ops,
+        keep_out: None,
     };
     let cmd = mpc.step(&ctx).unwrap();
     assert!(

@@ -70,6 +70,7 @@ fn without_input_bounds_or_forecast_the_first_move_is_the_lqr_move() {
             x: &x,
             forcing: &zero,
             operations: None,
+            keep_out: None,
         };
         mpc.init(&ctx).unwrap();
         let cmd = mpc.step(&ctx).unwrap();
@@ -262,6 +263,7 @@ fn the_linear_term_is_two_gamma_transpose_qbar_times_the_free_response() {
         x: &x,
         forcing: &forcing,
         operations: None,
+        keep_out: None,
     };
     mpc.step(&ctx).unwrap();
     // The free response by its definition, c_1 = A x_0 + f_0, c_{k+1} = A c_k + f_k.

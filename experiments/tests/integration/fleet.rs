@@ -1,7 +1,8 @@
 //! Co-location (`[fleet]`, docs/fleet.md): a fleet of one is the satellite alone, the closest
 //! approach is the minimum of `separation.csv`, the same seed gives the same fleet, bad fleets
 //! are refused naming the satellite and the field, e/i separation keeps the satellites apart
-//! where the centre strategy does not, and one at a time means no two firings overlap.
+//! where the centre strategy does not, coordination keeps apart a pair that e/i separation
+//! lets come closer than the threshold, and one at a time means no two firings overlap.
 
 use crate::common::config;
 use geokeep_experiments::config::{CheckedConfig, Config};
@@ -153,6 +154,73 @@ fn e_i_separation_keeps_the_designed_distance_and_the_centre_does_not() {
         .warnings
         .iter()
         .any(|w| w.contains("closer than 5 km")));
+}
+
+/// Two satellites whose targets are designed 4.0 km apart, below the 5 km threshold.
+fn close_pair(strategy: &str) -> CheckedConfig {
+    config(&format!(
+        "[fleet]\nstrategy = \"{strategy}\"\n\
+         [[fleet.satellite]]\nname = \"a\"\ndelta_e = [1.0e-4, 0.0]\ndelta_i_deg = [0.0057, 0.0]\n\
+         [[fleet.satellite]]\nname = \"b\"\ndelta_e = [1.95e-4, 0.0]\ndelta_i_deg = [0.01114, 0.0]\n"
+    ))
+}
+
+#[test]
+fn coordination_keeps_apart_a_pair_that_e_i_separation_lets_come_too_close() {
+    let protocol = Protocol {
+        days: 3.0,
+        scored_days: 2.0,
+    };
+    let (sep, _) = fleet(&close_pair("ei-separation"), protocol);
+    let (co, run_co) = fleet(&close_pair("coordinated"), protocol);
+    let (s, c) = (sep.fleet.as_ref().unwrap(), co.fleet.as_ref().unwrap());
+    assert!((s.design_closest_approach_km - 4.0).abs() < 0.05, "{s:?}");
+    // Decentralised, each tracks its target: the pair comes within the design, below 5 km,
+    // for hours of the scored span.
+    assert!(s.closest_approach_km < 4.5, "{s:?}");
+    assert!(s.time_below_min_separation_s > 6.0 * 3600.0, "{s:?}");
+    // Coordinated, the keep-out rows hold the pair at the threshold (soft, linearised, on
+    // predictions one period old: within a few per cent of it, and below it for 1.3 h of the
+    // 11.5 h), at the cost of leaving the targets.
+    assert!(c.closest_approach_km > 4.8, "{c:?}");
+    assert!(
+        c.time_below_min_separation_s < 0.2 * s.time_below_min_separation_s,
+        "{} s below against {} s",
+        c.time_below_min_separation_s,
+        s.time_below_min_separation_s
+    );
+    for sat in &run_co.summaries {
+        assert_eq!(sat.metrics.station_keeping.time_outside_fraction, 0.0);
+    }
+    assert_eq!(c.strategy, "coordinated");
+}
+
+#[test]
+fn coordination_needs_a_controller_with_a_horizon_and_keep_out_rows() {
+    let cases = [
+        ("[controller]\nkind = \"lqr\"\n", "controller.kind"),
+        (
+            "[controller.qp_mpc]\nbackend = \"riccati\"\n",
+            "controller.qp_mpc.backend",
+        ),
+        (
+            "[controller]\nkind = \"milp-mpc\"\n[controller.milp_mpc]\nbackend = \"highs\"\n",
+            "controller.milp_mpc.backend",
+        ),
+    ];
+    for (extra, field) in cases {
+        let cfg = config(&format!(
+            "{extra}[fleet]\ncount = 2\nstrategy = \"coordinated\"\n"
+        ));
+        let e = run_fleet(&cfg, SHORT, |_| {})
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains(field) && e.contains("coordinated"),
+            "{extra}→ {e}"
+        );
+    }
 }
 
 #[test]

@@ -16,10 +16,11 @@ pub use prediction::INCLINATION_STATES;
 pub(crate) use rows::ExtraRows;
 
 use crate::controller::ControllerError;
+use crate::keep_out::{keep_out_direction, KeepOut, KEEP_OUT_DIRECTIONS};
 use crate::mpc::StateBounds;
 use crate::riccati::{dare_fixed_with, DareOptions};
 use crate::weights::MpcWeights;
-use geokeep_model::linear::{InputVector, LinearModel, StateVector, NU, NX};
+use geokeep_model::linear::{idx, InputVector, LinearModel, StateVector, NU, NX};
 use geokeep_model::spacecraft::N_THRUSTERS;
 use geokeep_qp::{QpData, QpProblem, StageQp, INFINITY};
 use nalgebra::{DMatrix, DVector, SMatrix};
@@ -42,6 +43,9 @@ pub(crate) struct CondenseOptions {
     pub input_bounds: bool,
     /// ‖u_i‖₂ ≤ f_max as second-order cones.
     pub magnitude_cone: bool,
+    /// The soft keep-out rows of a coordinated fleet, in units of this separation (m;
+    /// [`crate::keep_out`]), or none.
+    pub keep_out_m: Option<f64>,
 }
 
 /// The condensed QP of eq. 10 shared by the MPCs: prediction matrices, fixed H and A, the
@@ -64,6 +68,10 @@ pub(crate) struct CondensedQp {
     pub n_soft_rows: usize,
     /// Number of gimbal-range rows (2 per thruster and step) below them.
     pub n_gimbal_rows: usize,
+    /// Number of keep-out rows (2 per direction and step) below those, with their separation
+    /// (m; [`CondenseOptions::keep_out_m`]).
+    pub n_keep_out_rows: usize,
+    pub keep_out_m: Option<f64>,
     /// Terminal weight P (the DARE solution).
     pub p: SMatrix<f64, NX, NX>,
     /// The weight of each predicted state x_1 … x_N (Q, …, Q, P; see
@@ -76,8 +84,8 @@ pub(crate) struct CondensedQp {
     /// Whether the input box `0 ≤ u ≤ f_max` is kept ([`CondenseOptions::input_bounds`]).
     pub input_bounds: bool,
     /// The same QP in its stage-wise form (states as variables, the dynamics as equalities;
-    /// [`geokeep_qp::stagewise`]), whose condensed twin is `problem`; `None` with extra rows,
-    /// which the stage-wise form does not hold.
+    /// [`geokeep_qp::stagewise`]), whose condensed twin is `problem`; `None` with extra or
+    /// keep-out rows, which the stage-wise form does not hold.
     pub stage: Option<StageQp>,
 }
 
@@ -110,14 +118,22 @@ impl CondensedQp {
         let outs = bounds.outputs();
         let nu_all = NU * n;
         let ns = outs.len() * n;
-        let nv = nu_all + ns;
-        let h = hessian::condensed_hessian(&gamma, &stage_weights, &r, ns, options.slack_quadratic);
+        let nk = options.keep_out_m.map_or(0, |_| KEEP_OUT_DIRECTIONS * n);
+        let nv = nu_all + ns + nk;
+        let h = hessian::condensed_hessian(
+            &gamma,
+            &stage_weights,
+            &r,
+            ns + nk,
+            options.slack_quadratic,
+        );
         let rows = rows::condensed_rows(
             &gamma,
             &outs,
             n,
             nv,
             options.gimbal_limits_deg,
+            options.keep_out_m,
             extra.map(|e| e(n, nv)),
         );
         let f_max = model.geometry.f_max;
@@ -139,7 +155,7 @@ impl CondensedQp {
         } else {
             Vec::new()
         };
-        let stage = extra.is_none().then(|| {
+        let stage = (extra.is_none() && options.keep_out_m.is_none()).then(|| {
             stage_form(
                 model,
                 &stage_weights,
@@ -171,6 +187,8 @@ impl CondensedQp {
             problem,
             n_soft_rows: rows.n_soft,
             n_gimbal_rows: rows.n_gimbal,
+            n_keep_out_rows: rows.n_keep_out,
+            keep_out_m: options.keep_out_m,
             p,
             stage_weights,
             free: DVector::zeros(NX * n),
@@ -251,6 +269,43 @@ impl CondensedQp {
         debug_assert!(self.n_soft_rows == 2 * ny * self.n);
     }
 
+    /// Sets the keep-out rows' bounds for the free response of the last [`Self::update`]: row
+    /// `(k, m)` keeps `d_mᵀ δr(x_{k+1}) ≥ keep_out.lower_m[k][m]` (soft), and every row is
+    /// open with `None`. Errors when the QP was built without keep-out rows and `keep_out`
+    /// bounds one, or when it covers fewer steps than the horizon.
+    pub(crate) fn set_keep_out(
+        &mut self,
+        keep_out: Option<&KeepOut>,
+    ) -> Result<(), ControllerError> {
+        if let Some(k) = keep_out.filter(|k| k.len() < self.n) {
+            return Err(ControllerError::ShortKeepOut {
+                needed: self.n,
+                got: k.len(),
+            });
+        }
+        let Some(d) = self.keep_out_m else {
+            return match keep_out {
+                Some(k) if !k.is_open() => Err(ControllerError::NoKeepOut),
+                _ => Ok(()),
+            };
+        };
+        let base = self.n_soft_rows + self.n_gimbal_rows;
+        let data = &mut self.problem.data;
+        for k in 0..self.n {
+            let c = self.free.fixed_rows::<3>(NX * k + idx::DR);
+            for m in 0..KEEP_OUT_DIRECTIONS {
+                let lower = keep_out.map_or(f64::NEG_INFINITY, |ko| ko.lower_m[k][m]);
+                let lo = base + 2 * (KEEP_OUT_DIRECTIONS * k + m) + 1;
+                data.bl[lo] = if lower == f64::NEG_INFINITY {
+                    -INFINITY
+                } else {
+                    (lower - keep_out_direction(m).dot(&c)) / d
+                };
+            }
+        }
+        Ok(())
+    }
+
     /// Sets the input box of every step k and thruster i to `0 ≤ u_{i,k} ≤ usable[k][i] f_max`
     /// (both components of u_i): the time-varying input bounds of the operating rules
     /// ([`geokeep_model::operations::PlanningContext::usable`]: 0 in a known outage, the
@@ -292,11 +347,18 @@ impl CondensedQp {
         } else {
             0
         };
+        let n_keep_out = if self.n_keep_out_rows > 0 {
+            KEEP_OUT_DIRECTIONS
+        } else {
+            0
+        };
         let blocks = [
             (0, NU),
             (nu_all, ny),
+            (nu_all + ny * n, n_keep_out),
             (nv, 2 * ny),
             (nv + self.n_soft_rows, n_gimbal),
+            (nv + self.n_soft_rows + self.n_gimbal_rows, 2 * n_keep_out),
         ];
         for (start, size) in blocks {
             for k in 1..n {
@@ -366,5 +428,67 @@ fn stage_form(
         outputs: outputs.to_vec(),
         slack_hessian: 2.0 * slack_quadratic,
         input_rows,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geokeep_model::attitude::AttitudeLoopConfig;
+    use geokeep_model::forces::PerturbationConfig;
+    use geokeep_model::truth::{IntegratorConfig, TruthModel};
+    use geokeep_qp::{ActiveSetSettings, QpSolver, SoftBoundSolver};
+
+    /// The QP of one step from `x` with and without keep-out rows.
+    fn pair(x: &StateVector) -> (CondensedQp, CondensedQp) {
+        let truth = TruthModel::at_epoch(
+            "2017-01-01T00:00:00Z",
+            3.0 * 86_400.0,
+            &PerturbationConfig::default(),
+            &AttitudeLoopConfig::default(),
+            &IntegratorConfig::default(),
+        )
+        .unwrap();
+        let lin = LinearModel::new(&truth, 3600.0).unwrap();
+        let bounds = StateBounds::from_windows(lin.r_bar, 0.1, 0.1, [0.02; 3]);
+        let options = crate::qp_mpc::QpMpcConfig::default().condense_options();
+        let with = CondenseOptions {
+            keep_out_m: Some(5_000.0),
+            ..options.clone()
+        };
+        let forcing = lin.forcing_horizon(&truth, 0.0, options.horizon);
+        let w = MpcWeights::default();
+        let mut a = CondensedQp::build(&lin, &w, bounds, &options, None).unwrap();
+        let mut b = CondensedQp::build(&lin, &w, bounds, &with, None).unwrap();
+        for qp in [&mut a, &mut b] {
+            qp.update(&lin.a_d, x, &forcing);
+            qp.set_keep_out(None).unwrap();
+        }
+        (a, b)
+    }
+
+    #[test]
+    fn open_keep_out_rows_and_their_slacks_leave_the_optimum_where_it_is() {
+        let mut x = StateVector::zeros();
+        x[idx::DR] = 300.0;
+        x[idx::DR + 1] = -2_000.0;
+        let (a, b) = pair(&x);
+        assert_eq!(b.nv, a.nv + KEEP_OUT_DIRECTIONS * a.n);
+        assert_eq!(b.n_keep_out_rows, 2 * KEEP_OUT_DIRECTIONS * a.n);
+        assert!(b.stage.is_none());
+        let solve = |qp: &CondensedQp| {
+            SoftBoundSolver::new(&qp.problem, ActiveSetSettings::default())
+                .unwrap()
+                .solve(&qp.problem.data)
+                .unwrap()
+        };
+        let (sa, sb) = (solve(&a), solve(&b));
+        assert!(sa.status.is_solved() && sb.status.is_solved());
+        let nu = NU * a.n;
+        let diff = (sa.x.rows(0, nu) - sb.x.rows(0, nu)).amax();
+        assert!(diff < 1e-9, "inputs differ by {diff} N");
+        assert!(sa.x.amax() > 1e-3, "the plan fires");
+        // Every keep-out slack is zero.
+        assert!(sb.x.rows(a.nv, b.nv - a.nv).amax() < 1e-12);
     }
 }
