@@ -464,6 +464,10 @@ pub struct SatelliteFigures {
     pub ignitions: u64,
     /// Its target (`null`: the centre).
     pub target: Option<TargetConfig>,
+    /// Scored control periods planned with a keep-out row bounded by a neighbour's prediction
+    /// (`coordinated`; 0 otherwise, and in summaries written before the field).
+    #[serde(default)]
+    pub keep_out_periods: u64,
 }
 
 /// `summary.json`'s `fleet` object.
@@ -614,13 +618,15 @@ fn fleet_summary(
     let satellites = configs
         .iter()
         .zip(summaries)
-        .map(|((name, c), s)| SatelliteFigures {
+        .zip(&output.keep_out_periods)
+        .map(|(((name, c), s), &keep_out_periods)| SatelliteFigures {
             name: name.clone(),
             delta_v_m_s_per_yr: s.metrics.delta_v_m_s.total_per_year,
             station_outside_time_fraction: s.metrics.station_keeping.time_outside_fraction,
             attitude_outside_time_fraction: s.metrics.attitude.time_outside_fraction,
             ignitions: s.operations.ignitions_per_thruster.iter().sum(),
             target: c.target.clone(),
+            keep_out_periods,
         })
         .collect();
     let mut warnings = Vec::new();

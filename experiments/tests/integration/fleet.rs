@@ -193,6 +193,18 @@ fn coordination_keeps_apart_a_pair_that_e_i_separation_lets_come_too_close() {
         assert_eq!(sat.metrics.station_keeping.time_outside_fraction, 0.0);
     }
     assert_eq!(c.strategy, "coordinated");
+    // Both satellites planned with bounded rows (the pair is always within 2 × 5 km: in
+    // most of the 48 scored periods); never without coordination.
+    let periods = 48;
+    for (sat, e) in c.satellites.iter().zip(&s.satellites) {
+        assert!(
+            (periods / 2..=periods).contains(&sat.keep_out_periods),
+            "{}: {}",
+            sat.name,
+            sat.keep_out_periods
+        );
+        assert_eq!(e.keep_out_periods, 0);
+    }
 }
 
 #[test]

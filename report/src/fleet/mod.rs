@@ -223,12 +223,19 @@ fn target_cells(sat: &SatelliteFigures) -> [String; 3] {
     }
 }
 
-/// Each satellite's target and figures, with a link to its report.
+/// Each satellite's target and figures, with a link to its report; a coordinated fleet's also
+/// with the scored periods each planned with a keep-out row bounded.
 fn satellites_table(fleet: &FleetSummary) -> String {
-    let mut md = String::from(
+    let coordinated = fleet.strategy == "coordinated";
+    let (extra_head, extra_rule) = if coordinated {
+        (" Periods with keep-out bounds |", "---:|")
+    } else {
+        ("", "")
+    };
+    let mut md = format!(
         "| Satellite | Target δe | Target δi (deg) | Target δλ (deg) | Δv/yr (m/s) | Outside \
-         the box, truth (%) | Outside the attitude window, truth (%) | Ignitions | Report |\n\
-         |---|---|---|---:|---:|---:|---:|---:|---|\n",
+         the box, truth (%) | Outside the attitude window, truth (%) | Ignitions |{extra_head} \
+         Report |\n|---|---|---|---:|---:|---:|---:|---:|{extra_rule}---|\n",
     );
     for sat in &fleet.satellites {
         let name = cell(&sat.name);
@@ -238,9 +245,14 @@ fn satellites_table(fleet: &FleetSummary) -> String {
             ""
         };
         let [de, di, dl] = target_cells(sat);
+        let extra = if coordinated {
+            format!(" {} |", sat.keep_out_periods)
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
-            "| `{name}`{lead} | {de} | {di} | {dl} | {} | {} | {} | {} | \
+            "| `{name}`{lead} | {de} | {di} | {dl} | {} | {} | {} | {} |{extra} \
              [{name}/report.md]({name}/report.md) |",
             sig(sat.delta_v_m_s_per_yr, 4),
             pct(sat.station_outside_time_fraction),

@@ -48,6 +48,8 @@ pub struct Fleet<'a> {
     separation: Separation,
     /// The separation (m) a coordinated fleet's plans keep ([`Fleet::coordinated`]).
     keep_out_m: Option<f64>,
+    /// Each satellite's scored periods planned with a keep-out row bounded.
+    keep_out_periods: Vec<u64>,
 }
 
 /// A pair is kept apart at a horizon step when the two predictions are closer than this many
@@ -66,6 +68,9 @@ pub struct FleetOutput {
     pub members: Vec<RunOutput>,
     /// Every pair's distance on the truth.
     pub separation: Separation,
+    /// Each satellite's scored periods planned with a keep-out row bounded (a coordinated
+    /// fleet's; zero otherwise).
+    pub keep_out_periods: Vec<u64>,
 }
 
 impl<'a> Fleet<'a> {
@@ -104,6 +109,7 @@ impl<'a> Fleet<'a> {
         }
         let mut fleet = Self {
             members,
+            keep_out_periods: vec![0; names.len()],
             separation: Separation::new(names, sample_s),
             keep_out_m: None,
         };
@@ -140,7 +146,15 @@ impl<'a> Fleet<'a> {
     pub fn step_period(&mut self) -> Result<(), SimulationError> {
         if let Some(d) = self.keep_out_m {
             let bounds = keep_out_bounds(&self.members, d);
-            for (m, b) in self.members.iter_mut().zip(bounds) {
+            let clock = self.members[0].closed_loop.clock();
+            let scored = clock.is_scored(clock.t());
+            for ((m, b), count) in self
+                .members
+                .iter_mut()
+                .zip(bounds)
+                .zip(&mut self.keep_out_periods)
+            {
+                *count += u64::from(scored && !b.is_open());
                 m.closed_loop.set_keep_out(Some(b));
             }
         }
@@ -199,6 +213,7 @@ impl<'a> Fleet<'a> {
             names,
             members,
             separation: self.separation,
+            keep_out_periods: self.keep_out_periods,
         }
     }
 }
