@@ -27,8 +27,8 @@ use crate::controller::{
     positions_of, Command, Controller, ControllerError, SolveStats, StepContext,
 };
 use crate::mpc::{
-    command_status, register_mpc, start_step, CondenseOptions, CondensedQp, LastPlan, StateBounds,
-    NY,
+    command_status, exchange, keep_out_due, register_mpc, start_step, CondenseOptions, CondensedQp,
+    KeepOutQp, LastPlan, StateBounds, NY,
 };
 use crate::registered::Registered;
 use crate::weights::MpcWeights;
@@ -195,7 +195,7 @@ pub struct QpMpc {
     plan: LastPlan,
     /// The same QP with the keep-out rows of a coordinated fleet and its back-end, solved in
     /// the periods a neighbour bounds ([`Self::keeping_out`]).
-    keep: Option<Box<(CondensedQp, Box<dyn QpSolver>)>>,
+    keep: KeepOutQp<Box<dyn QpSolver>>,
     /// The positions the last plan predicts, kept when the step had keep-out bounds.
     predicted: Option<Vec<nalgebra::Vector3<f64>>>,
 }
@@ -387,16 +387,10 @@ impl Controller for QpMpc {
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
         // A period a neighbour bounds is solved on the QP with the keep-out rows.
-        let bounded = ctx.keep_out.is_some_and(|k| !k.is_open());
-        let swap = match (&mut self.keep, bounded) {
-            (Some(keep), true) => {
-                std::mem::swap(&mut self.qp, &mut keep.0);
-                std::mem::swap(&mut self.backend, &mut keep.1);
-                true
-            }
-            (None, true) => return Err(ControllerError::NoKeepOut),
-            _ => false,
-        };
+        let swap = keep_out_due(self.keep.is_some(), ctx)?;
+        if swap {
+            exchange(&mut self.qp, &mut self.backend, &mut self.keep);
+        }
         let out = self.solve_step(ctx);
         if ctx.keep_out.is_some() {
             self.predicted = self
@@ -406,9 +400,7 @@ impl Controller for QpMpc {
                 .map(|s| positions_of(&self.qp.predicted_states(&s.x)));
         }
         if swap {
-            let keep = self.keep.as_mut().expect("swapped in");
-            std::mem::swap(&mut self.qp, &mut keep.0);
-            std::mem::swap(&mut self.backend, &mut keep.1);
+            exchange(&mut self.qp, &mut self.backend, &mut self.keep);
         }
         out
     }

@@ -82,7 +82,10 @@ pub mod operations;
 use crate::controller::{
     Command, Controller, ControllerError, SolveStats, SolveStatus, StepContext,
 };
-use crate::mpc::{register_mpc, start_step, CondensedQp, ExtraRows, LastPlan, StateBounds};
+use crate::mpc::{
+    exchange, keep_out_due, register_mpc, start_step, CondensedQp, ExtraRows, KeepOutQp, LastPlan,
+    StateBounds,
+};
 use crate::qp_mpc::QpMpcConfig;
 use crate::registered::Registered;
 use crate::weights::MpcWeights;
@@ -406,7 +409,7 @@ pub struct MilpMpc {
     last: Option<MilpOutcome>,
     /// The relaxed QP with the keep-out rows of a coordinated fleet and its back-end, solved
     /// in the periods a neighbour bounds ([`Self::keeping_out`]).
-    keep: Option<Box<(CondensedQp, Engine)>>,
+    keep: KeepOutQp<Engine>,
     /// The positions the last plan predicts, kept when the step had keep-out bounds.
     predicted: Option<Vec<nalgebra::Vector3<f64>>>,
 }
@@ -623,16 +626,10 @@ impl Controller for MilpMpc {
 
     fn step(&mut self, ctx: &StepContext<'_>) -> Result<Command, ControllerError> {
         // A period a neighbour bounds is solved on the relaxed QP with the keep-out rows.
-        let bounded = ctx.keep_out.is_some_and(|k| !k.is_open());
-        let swap = match (&mut self.keep, bounded) {
-            (Some(keep), true) => {
-                std::mem::swap(&mut self.qp, &mut keep.0);
-                std::mem::swap(&mut self.engine, &mut keep.1);
-                true
-            }
-            (None, true) => return Err(ControllerError::NoKeepOut),
-            _ => false,
-        };
+        let swap = keep_out_due(self.keep.is_some(), ctx)?;
+        if swap {
+            exchange(&mut self.qp, &mut self.engine, &mut self.keep);
+        }
         let out = self.solve_step(ctx);
         if ctx.keep_out.is_some() {
             self.predicted = self
@@ -643,9 +640,7 @@ impl Controller for MilpMpc {
                 .map(|x| crate::controller::positions_of(&self.qp.predicted_states(x)));
         }
         if swap {
-            let keep = self.keep.as_mut().expect("swapped in");
-            std::mem::swap(&mut self.qp, &mut keep.0);
-            std::mem::swap(&mut self.engine, &mut keep.1);
+            exchange(&mut self.qp, &mut self.engine, &mut self.keep);
         }
         out
     }

@@ -70,6 +70,31 @@ pub(crate) fn start_step(
     Ok(start)
 }
 
+/// A condensed QP with the keep-out rows of a coordinated fleet and its back-end, beside an
+/// MPC's QP without them (both MPCs): a period that a neighbour bounds is solved on it, swapped
+/// in for the step ([`keep_out_due`], [`exchange`]); the others on the QP without rows, at its
+/// cost (open rows change no optimum).
+pub(crate) type KeepOutQp<E> = Option<Box<(CondensedQp, E)>>;
+
+/// Whether the step of `ctx` is solved on the keep-out QP: when its bounds bound a row. Bounds
+/// given to an MPC built without keep-out rows (`has_keep_out` false) are an error.
+pub(crate) fn keep_out_due(
+    has_keep_out: bool,
+    ctx: &StepContext<'_>,
+) -> Result<bool, ControllerError> {
+    match (has_keep_out, ctx.keep_out.is_some_and(|k| !k.is_open())) {
+        (false, true) => Err(ControllerError::NoKeepOut),
+        (_, bounded) => Ok(bounded),
+    }
+}
+
+/// Exchanges `qp` and `engine` with the keep-out pair (in for a bounded step, back after it).
+pub(crate) fn exchange<E>(qp: &mut CondensedQp, engine: &mut E, keep: &mut KeepOutQp<E>) {
+    let keep = keep.as_mut().expect("an MPC built with keep-out rows");
+    std::mem::swap(qp, &mut keep.0);
+    std::mem::swap(engine, &mut keep.1);
+}
+
 /// The command status of a step that uses its own solve: the solution when the QP solved,
 /// zero input when it did not and there is no plan to fall back on.
 pub(crate) fn command_status(status: QpStatus) -> SolveStatus {
