@@ -808,6 +808,7 @@ impl<'a> ClosedLoop<'a> {
     /// Runs every period left (`progress(fraction)` after each) and closes the loop.
     pub fn run(mut self, mut progress: impl FnMut(f64)) -> Result<RunOutput, SimulationError> {
         while !self.is_done() {
+            crate::interrupt::check(self.clock.t())?;
             self.step_period()?;
             progress(self.clock.k as f64 / self.clock.periods as f64);
         }

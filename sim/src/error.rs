@@ -52,4 +52,7 @@ pub enum SimulationError {
     /// An error injected by `faults.error_at_hour` (a testing aid, [`crate::faults`]).
     #[error("injected fault at simulated hour {0} (faults.error_at_hour)")]
     InjectedFault(f64),
+    /// A stop was requested ([`crate::interrupt`]; Ctrl-C in the Python package).
+    #[error("interrupted at t = {0} s")]
+    Interrupted(f64),
 }

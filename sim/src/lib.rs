@@ -86,6 +86,7 @@ pub mod faults;
 pub mod firings;
 pub mod fleet;
 pub mod ground;
+pub mod interrupt;
 pub mod metrics;
 pub mod navigation;
 pub mod observer;

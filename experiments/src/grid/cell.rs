@@ -299,6 +299,10 @@ impl Cell {
         }));
         let error = match attempt {
             Ok(Ok(summary)) => return Ok(summary),
+            // A stop the user asked for leaves the cell missing, for the next run to run.
+            Ok(Err(e @ RunError::Simulation(geokeep_sim::SimulationError::Interrupted(_)))) => {
+                return Err(CellError::Run(e))
+            }
             Ok(Err(e)) => CellError::Run(e),
             Err(payload) => CellError::Panicked(panic_message(payload.as_ref())),
         };

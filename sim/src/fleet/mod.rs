@@ -194,6 +194,7 @@ impl<'a> Fleet<'a> {
     /// Runs every period left (`progress(fraction)` after each) and closes every loop.
     pub fn run(mut self, mut progress: impl FnMut(f64)) -> Result<FleetOutput, SimulationError> {
         while !self.is_done() {
+            crate::interrupt::check(self.members[0].closed_loop.clock().t())?;
             self.step_period()?;
             let c = self.members[0].closed_loop.clock();
             progress(c.k as f64 / c.periods as f64);

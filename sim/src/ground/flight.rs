@@ -422,6 +422,7 @@ impl<'a> GroundedLoop<'a> {
     /// Runs every period left (`progress(fraction)` after each) and closes the loop.
     pub fn run(mut self, mut progress: impl FnMut(f64)) -> Result<RunOutput, SimulationError> {
         while !self.is_done() {
+            crate::interrupt::check(self.onboard.clock().t())?;
             self.step_period()?;
             let c = self.onboard.clock();
             progress(c.k as f64 / c.periods as f64);
