@@ -165,6 +165,10 @@ pub enum ControllerError {
     /// A back-end reported malformed input (a bug in the problem set-up).
     #[error("solver back-end: {0}")]
     Backend(#[from] QpError),
+    /// A controller defined outside geokeep failed (a Python controller raised); the message
+    /// is its own.
+    #[error("{0}")]
+    External(String),
     /// Keep-out bounds given to a controller built without keep-out rows.
     #[error(
         "keep-out bounds given to a controller built without keep-out rows \

@@ -118,6 +118,10 @@ pub enum QuantizerError {
     /// The period is not positive.
     #[error("period dt = {0} s: must be > 0")]
     BadPeriod(f64),
+    /// A quantizer defined outside geokeep failed (a Python quantizer raised, or returned
+    /// firings that are not firings); the message is its own.
+    #[error("{0}")]
+    External(String),
 }
 
 /// Turns a continuous command into on-off firings, one control period at a time.
