@@ -1,6 +1,7 @@
 //! `geokeep model export`: every matrix of the linear model (paper eq. 7), the MPC weights
 //! (eq. 10) and the DARE solution as one JSON object, so that others can check them
-//! (docs/architecture.md §5). SI units; matrices as arrays of rows.
+//! (docs/architecture.md §5). SI units; matrices as arrays of rows. And `geokeep ephemeris`:
+//! the analytic Sun and Moon positions and the Earth's orientation of date at one epoch.
 
 use crate::scenario::Scenario;
 use geokeep_controllers::controller::ControllerError;
@@ -123,6 +124,32 @@ fn base(
         "thruster_force_dirs_nominal": dirs,
         "gamma_nominal_deg": g.gamma_nominal.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
         "cant_deg": g.cant.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
+    })
+}
+
+/// `geokeep ephemeris`'s object at `epoch`: the analytic Sun and Moon positions (geocentric,
+/// J2000, m) and the Earth's orientation of date that the truth uses (the command's help lists
+/// every field).
+pub fn ephemeris_export(epoch: &hifitime::Epoch) -> Value {
+    use geokeep_model::earth_of_date::EarthOrientation;
+    let (sun, moon) = geokeep_model::ephemeris::sun_moon_j2000(epoch);
+    let earth = EarthOrientation::at(epoch);
+    json!({
+        "epoch_utc": geokeep_model::time::format_utc(epoch),
+        "frame": "J2000",
+        "sun_m": [sun.x, sun.y, sun.z],
+        "moon_m": [moon.x, moon.y, moon.z],
+        "earth": {
+            "gmst_rad": earth.gmst_rad,
+            "gast_rad": earth.gast_rad,
+            "equation_of_equinoxes_rad": earth.equation_of_equinoxes_rad,
+            "nutation_dpsi_rad": earth.nutation_dpsi_rad,
+            "nutation_deps_rad": earth.nutation_deps_rad,
+            "mean_obliquity_rad": earth.mean_obliquity_rad,
+            "precession_matrix": rows(&earth.precession),
+            "nutation_matrix": rows(&earth.nutation),
+            "precession_nutation_matrix": rows(&earth.precession_nutation),
+        },
     })
 }
 

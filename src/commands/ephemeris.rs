@@ -4,10 +4,7 @@
 use crate::values;
 use anyhow::Result;
 use clap::Args;
-use geokeep_model::earth_of_date::EarthOrientation;
-use geokeep_model::ephemeris::sun_moon_j2000;
-use geokeep_model::time::{format_utc, parse_utc};
-use nalgebra::Matrix3;
+use geokeep_model::time::parse_utc;
 
 /// The full help of `geokeep ephemeris`: every key of its output.
 pub const LONG_ABOUT: &str = "\
@@ -43,32 +40,10 @@ pub struct EphemerisArgs {
     epoch: String,
 }
 
-/// A matrix as three rows of three.
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
-}
-
+/// Prints the object of [`geokeep_experiments::export::ephemeris_export`] on one line.
 pub fn run(args: EphemerisArgs) -> Result<()> {
     let e = parse_utc(&args.epoch).map_err(|e| anyhow::anyhow!("--epoch: {e}"))?;
-    let (sun, moon) = sun_moon_j2000(&e);
-    let earth = EarthOrientation::at(&e);
-    let v = serde_json::json!({
-        "epoch_utc": format_utc(&e),
-        "frame": "J2000",
-        "sun_m": [sun.x, sun.y, sun.z],
-        "moon_m": [moon.x, moon.y, moon.z],
-        "earth": {
-            "gmst_rad": earth.gmst_rad,
-            "gast_rad": earth.gast_rad,
-            "equation_of_equinoxes_rad": earth.equation_of_equinoxes_rad,
-            "nutation_dpsi_rad": earth.nutation_dpsi_rad,
-            "nutation_deps_rad": earth.nutation_deps_rad,
-            "mean_obliquity_rad": earth.mean_obliquity_rad,
-            "precession_matrix": rows(&earth.precession),
-            "nutation_matrix": rows(&earth.nutation),
-            "precession_nutation_matrix": rows(&earth.precession_nutation),
-        },
-    });
+    let v = geokeep_experiments::export::ephemeris_export(&e);
     println!("{}", serde_json::to_string(&v)?);
     Ok(())
 }
