@@ -17,7 +17,9 @@ period is the whole price of writing the role in Python.
 """
 
 import argparse
+import pathlib
 import statistics
+import subprocess
 import sys
 import time
 
@@ -26,7 +28,8 @@ import numpy as np
 import geokeep
 from geokeep import _geokeep
 
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "tests"))
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python" / "tests"))
 from test_roles import CentredPulse, PythonLqr  # noqa: E402
 
 
@@ -48,13 +51,14 @@ def per_call(periods, repeats, **role):
     return statistics.median(medians) / 1e3, min(medians) / 1e3
 
 
-def year(days, repeats, **kw):
-    walls = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        geokeep.run(scenario="paper", days=days, progress=False, **kw)
-        walls.append(time.perf_counter() - t)
-    return walls
+def timed(f):
+    t = time.perf_counter()
+    f()
+    return time.perf_counter() - t
+
+
+def year(days, **kw):
+    return timed(lambda: geokeep.run(scenario="paper", days=days, progress=False, **kw))
 
 
 def main():
@@ -74,18 +78,24 @@ def main():
         print(f"  {name:<24} {med:7.2f}  (best {best:.2f})")
     periods = int(round(a.year_days * 24))
     print(f"closed loop, {a.year_days:g} days ({periods} periods), {a.repeats} pairs in turn (s):")
-    for label, rust, python in [
-        ("LQR", {"controller": "lqr"}, {"controller": PythonLqr()}),
-        ("centred quantizer", {"quantizer": "pwm"}, {"quantizer": CentredPulse()}),
-    ]:
+    example = ROOT / "target" / "release" / "examples" / "custom_quantizer"
+    pairs = [("LQR", lambda: year(a.year_days, controller="lqr"),
+              lambda: year(a.year_days, controller=PythonLqr()))]
+    if example.is_file():
+        # The Rust centred pulse is examples/custom_quantizer.rs, run as its own process.
+        days = str(a.year_days)
+        pairs.append(("centred quantizer",
+                      lambda: timed(lambda: subprocess.run([str(example), days], check=True,
+                                                           capture_output=True)),
+                      lambda: year(a.year_days, quantizer=CentredPulse())))
+    for label, rust, python in pairs:
         r, py = [], []
         for _ in range(a.repeats):
-            r += year(a.year_days, 1, **rust)
-            py += year(a.year_days, 1, **python)
+            r.append(rust())
+            py.append(python())
         mr, mp = statistics.median(r), statistics.median(py)
         print(f"  {label:<18} Rust {mr:6.2f}  Python {mp:6.2f}  "
               f"difference {1e6 * (mp - mr) / periods:6.1f} µs/period")
-
 
 if __name__ == "__main__":
     main()

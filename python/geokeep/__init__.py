@@ -19,9 +19,7 @@ import io
 import json
 import os
 import pathlib
-from typing import Any, Mapping, Optional, Protocol, Sequence, Union
-
-import numpy as np
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Protocol, Sequence, Union
 
 from . import _geokeep
 from ._errors import ConfigError, GeokeepError
@@ -44,6 +42,11 @@ __all__ = [
     "reproduce",
     "run",
 ]
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# NumPy is imported where arrays are made, so that `import geokeep` stays quick.
 
 __version__ = _geokeep.__version__
 
@@ -167,6 +170,8 @@ class _Progress:
 
 def _columns(data: bytes) -> dict:
     """A CSV's columns as NumPy arrays (numbers as float64, the rest as str)."""
+    import numpy as np
+
     rows = list(csv.reader(io.StringIO(data.decode("utf-8"))))
     header, body = rows[0], rows[1:]
     out = {}
@@ -190,6 +195,8 @@ def _frame(data: bytes):
 
 def _arrays(value):
     """JSON with every rectangular list of numbers turned into a NumPy array."""
+    import numpy as np
+
     if isinstance(value, dict):
         return {k: _arrays(v) for k, v in value.items()}
     if isinstance(value, list):

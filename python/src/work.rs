@@ -55,7 +55,10 @@ pub fn run_released<T: Send>(
         std::thread::scope(|s| {
             let caller = std::thread::current();
             let handle = s.spawn(move || {
-                let out = work();
+                // The worker's thread state lives for the whole work (attached once, then
+                // released): a Python role's calls then only take the interpreter's lock,
+                // instead of making and dropping a thread state each control period.
+                let out = Python::attach(|py| py.detach(work));
                 caller.unpark();
                 out
             });

@@ -1,5 +1,7 @@
 """Controllers and quantizers written in Python inside the Rust closed loop."""
 
+import json
+import math
 import subprocess
 
 import numpy as np
@@ -29,21 +31,23 @@ class PythonLqr:
 
 class CentredPulse:
     """examples/custom_quantizer.rs in Python: one pulse of f_max per thruster, centred in the
-    period, as long as the commanded impulse needs, at the commanded angle."""
+    period, as long as the commanded impulse needs, at the commanded angle. The arithmetic is
+    the Rust example's, on Python floats (`math` is the C library's, as Rust's f64 is)."""
 
     name = "centred-pulse"
 
     def quantize(self, u, ctx):
-        s, c = u[0::2], u[1::2]
-        magnitude = np.sqrt(s * s + c * c)
-        gamma = np.arctan2(s, c)
-        mid = ctx.t0 + 0.5 * ctx.dt
+        u = u.tolist()
+        f_max, dt = ctx.f_max, ctx.dt
+        mid = ctx.t0 + 0.5 * dt
         firings, limited = [], 0
         for i in range(4):
-            limited += int(magnitude[i] > ctx.f_max)
-            on = min(magnitude[i], ctx.f_max) / ctx.f_max * ctx.dt
+            s, c = u[2 * i], u[2 * i + 1]
+            magnitude = math.sqrt(s * s + c * c)
+            limited += magnitude > f_max
+            on = min(magnitude, f_max) / f_max * dt
             if on > 0.0:
-                firings.append((i, mid - 0.5 * on, mid + 0.5 * on, gamma[i], ctx.f_max))
+                firings.append((i, mid - 0.5 * on, mid + 0.5 * on, math.atan2(s, c), f_max))
         return firings, {"magnitude_limited": limited}
 
 
@@ -75,8 +79,13 @@ def test_the_centred_quantizer_equals_the_rust_example(custom_quantizer_example,
     assert (rust["thruster"] == mine["thruster"]).all()
     for col in ("t_on_s", "t_off_s"):
         assert np.max(np.abs(mine[col] - rust[col])) <= 1e-12
-    np.testing.assert_allclose(mine["gamma_deg"], rust["gamma_deg"], rtol=0, atol=1e-9)
+    # The same arithmetic gives the same file, to the byte.
+    assert (tmp_path / "py" / "firings.csv").read_bytes() == \
+        (tmp_path / "rust" / "firings.csv").read_bytes()
     assert py.summary["quantizer"] == "centred-pulse"
+    assert py.summary["quantizer_stats"]["magnitude_limited"] == \
+        json.loads((tmp_path / "rust" / "summary.json").read_text())["quantizer_stats"][
+            "magnitude_limited"]
 
 
 def test_the_step_context_holds_the_rust_fields():
