@@ -162,6 +162,9 @@ def test_roles_are_checked_before_the_run():
 
     with pytest.raises(geokeep.GeokeepError, match="forecast of 500 steps"):
         geokeep.run(scenario="paper", days=1, controller=LongHorizon(), progress=False)
+    # A plan made on the ground builds its roles from the configuration, each plan afresh.
+    with pytest.raises(geokeep.GeokeepError, match="supplied one cannot be used"):
+        geokeep.run(scenario="ground-weekly", days=1, quantizer=CentredPulse(), progress=False)
 
 
 def test_a_quantizer_may_answer_with_dicts_and_init():
