@@ -83,11 +83,13 @@ impl PyRun {
         let written = py.detach(|| -> Result<(), String> {
             geokeep_experiments::run::write_outputs(&out, &self.cfg, &self.summary, &self.out)
                 .map_err(|e| errors::chain(&e))?;
-            let run = geokeep_report::run::CaseRun::from_output(
+            let run = geokeep_report::run::CaseRun::from_written(
                 self.summary.clone(),
                 &self.out,
                 self.cfg.clone().into_inner(),
-            );
+                &out,
+            )
+            .map_err(|e| errors::chain(&e))?;
             geokeep_report::run::write_run_report(&out, run).map_err(|e| errors::chain(&e))?;
             Ok(())
         });

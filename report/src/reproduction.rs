@@ -16,15 +16,21 @@ pub fn write_reproduction_report(
     reproduction: &Reproduction,
 ) -> Result<PathBuf, ReportError> {
     let manifest = &reproduction.manifest;
+    // Each case's outputs were written into dir/<case>/: its time series is read from there.
     let runs: Vec<Option<CaseRun>> = reproduction
         .outputs
         .iter()
         .zip(&reproduction.configs)
-        .map(|(out, config)| {
+        .zip(&manifest.cases)
+        .map(|((out, config), case)| {
             out.as_ref()
-                .map(|(summary, out)| CaseRun::from_output(summary.clone(), out, config.clone()))
+                .map(|(summary, out)| {
+                    let case_dir = dir.join(&case.name);
+                    CaseRun::from_written(summary.clone(), out, config.clone(), &case_dir)
+                })
+                .transpose()
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     write_with_runs(dir, manifest, &runs)
 }
 

@@ -55,7 +55,12 @@ pub fn run(args: RunArgs) -> Result<()> {
         geokeep_experiments::run::run(&cfg, protocol, |f| pb.set_position((f * 1000.0) as u64))?;
     pb.finish_and_clear();
     geokeep_experiments::run::write_outputs(&args.out, &cfg, &summary, &out)?;
-    let run = geokeep_report::run::CaseRun::from_output(summary.clone(), &out, cfg.into_inner());
+    let run = geokeep_report::run::CaseRun::from_written(
+        summary.clone(),
+        &out,
+        cfg.into_inner(),
+        &args.out,
+    )?;
     geokeep_report::run::write_run_report(&args.out, run)?;
     let m = &summary.metrics;
     let who = format!("{} + {}", summary.controller, summary.quantizer);

@@ -67,6 +67,24 @@ impl CaseRun {
         }
     }
 
+    /// A run kept in memory whose outputs were just written into `dir`
+    /// (`geokeep_experiments::run::write_outputs`): its time series is read from
+    /// `dir/timeseries.csv` rather than written again in memory to be read back
+    /// ([`TimeSeries::from_records`] does both), the same series for one formatting fewer.
+    pub fn from_written(
+        summary: Summary,
+        out: &RunOutput,
+        config: Config,
+        dir: &Path,
+    ) -> Result<Self, ReportError> {
+        Ok(Self {
+            summary,
+            series: TimeSeries::read(&dir.join("timeseries.csv"))?,
+            config,
+            contacts: out.ground.as_ref().map(|g| g.contacts.clone()),
+        })
+    }
+
     /// Simulated span (s).
     pub fn simulated_s(&self) -> f64 {
         self.summary.days_simulated * DAY_S
