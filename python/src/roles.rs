@@ -92,10 +92,8 @@ fn keep(failures: &Failures, error: PyErr, name: &str, method: &str, t: f64, dt:
 /// The 8 inputs a role returned (a NumPy array or any sequence of numbers).
 fn extract_u(v: &Bound<'_, PyAny>, what: &str) -> PyResult<InputVector> {
     let values: Vec<f64> = match v.extract::<PyReadonlyArray1<'_, f64>>() {
-        Ok(a) => a
-            .as_slice()
-            .map(<[f64]>::to_vec)
-            .unwrap_or_else(|_| a.to_vec().unwrap_or_default()),
+        // Any strides (a slice such as u[::2] of a longer array reads as it is).
+        Ok(a) => a.as_array().iter().copied().collect(),
         Err(_) => v.extract().map_err(|_| {
             PyTypeError::new_err(format!(
                 "{what} must be 8 numbers (a NumPy array or a sequence), got {}",

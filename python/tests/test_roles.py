@@ -192,3 +192,12 @@ def test_the_example_compares_three_quantizers(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     runpy.run_path(str(ROOT / "examples" / "python" / "quantizers.py"), run_name="__main__")
     assert (tmp_path / "quantizers.png").stat().st_size > 10_000
+
+
+def test_a_strided_array_is_read_as_it_is():
+    class Strided:
+        def step(self, ctx):
+            return np.zeros(16)[::2]
+
+    run = geokeep.run(scenario="paper", days=1, controller=Strided(), progress=False)
+    assert run.summary["delta_v_m_s"]["total"] == 0.0
